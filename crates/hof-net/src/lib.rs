@@ -1,0 +1,1 @@
+//! hof-net (being built).

@@ -1,0 +1,45 @@
+//! `cargo xtask`: the c2g command line. One module per subcommand; algorithms live in the
+//! library crates, this binary only parses arguments, wires crates together and prints.
+
+mod rs;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "cargo xtask", about = "c2g: learned cost-to-go planning for Reeds-Shepp cars")]
+struct Cli {
+    /// Print only errors and the final result.
+    #[arg(short, long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Reeds-Shepp lengths and paths for a CSV of pose pairs, or an in-process timing.
+    Rs(rs::Args),
+}
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    init_tracing(cli.quiet);
+    match cli.cmd {
+        Cmd::Rs(args) => rs::run(args),
+    }
+}
+
+fn init_tracing(quiet: bool) {
+    let default = if quiet { "error" } else { "info" };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+}
+
+/// The repository root, found from this crate's manifest directory.
+#[allow(dead_code)]
+pub fn project_root() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    dir.parent().map(PathBuf::from).unwrap_or(dir)
+}
