@@ -1,0 +1,136 @@
+//! The `eval` section of a run profile: suite sizes, baseline budgets, figure settings.
+
+use serde::{Deserialize, Serialize};
+
+use crate::EvalError;
+
+/// How the evaluation of one profile is run. Every field has a documented default sized for
+/// the `quick` profile (a few dozen problems a suite, RRT* at one second a problem), so that
+/// the whole evaluation takes a minute or two on two cores.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvalConfig {
+    /// Root seed of the evaluation; every problem and every planner run derives its own seed
+    /// from it and its indices. Default `0x0E7A1`.
+    pub seed: u64,
+    /// Number of start/goal pairs in the free-space suite. Default 24.
+    pub free_problems: usize,
+    /// Number of start/goal pairs in the fixed five-obstacle workspace (boxes5). Default 16.
+    pub five_obstacle_problems: usize,
+    /// Number of fresh cluttered workspaces drawn from the profile's generator. Default 8.
+    pub cluttered_workspaces: usize,
+    /// Start/goal pairs per cluttered workspace. Default 2.
+    pub problems_per_workspace: usize,
+    /// Problems of each hard kind (reversed heading close by, parallel beside). Default 8.
+    pub hard_problems: usize,
+    /// Minimum start-goal distance of random problems, in units of ρ. Default 2.0.
+    pub min_separation_rho: f64,
+    /// Goal bias of the RRT baseline (the paper: 3 %). Default 0.03.
+    pub rrt_goal_bias: f64,
+    /// Wall-clock budget of the RRT baseline (it stops at its first solution). Default 2.0 s.
+    pub rrt_time_limit_s: f64,
+    /// Wall-clock budget of the RRT* baseline; its best path at the deadline counts. Default 1.0 s.
+    pub rrtstar_time_limit_s: f64,
+    /// Run the RRT and RRT* baselines in the free-space suite too. Default true.
+    pub baselines_in_free_space: bool,
+    /// Run the c2g planner with the network floored by the RS distance as a variant. Default true.
+    pub floored_variant: bool,
+    /// Run the uniform-trained network on every suite, not only on the hard cases. Default true.
+    pub uniform_on_all_suites: bool,
+    /// Worker threads for the runs; 0 means one per core. Default 0.
+    pub threads: usize,
+    /// Cells per side of the cost-to-go cross-section figures. Default 64.
+    pub figure_grid: usize,
+    /// Goals of the cost-to-go cross-sections as `[x, y, θ]` with x and y as fractions of the
+    /// workspace bounds (θ in radians). Default four goals spread over the workspace.
+    pub figure_goals: Vec<[f64; 3]>,
+    /// Trajectory panels drawn per suite figure. Default 4.
+    pub figure_trajectories: usize,
+}
+
+impl Default for EvalConfig {
+    fn default() -> Self {
+        EvalConfig {
+            seed: 0x0E7A1,
+            free_problems: 24,
+            five_obstacle_problems: 16,
+            cluttered_workspaces: 8,
+            problems_per_workspace: 2,
+            hard_problems: 8,
+            min_separation_rho: 2.0,
+            rrt_goal_bias: 0.03,
+            rrt_time_limit_s: 2.0,
+            rrtstar_time_limit_s: 1.0,
+            baselines_in_free_space: true,
+            floored_variant: true,
+            uniform_on_all_suites: true,
+            threads: 0,
+            figure_grid: 64,
+            figure_goals: vec![
+                [0.5, 0.5, 0.0],
+                [0.25, 0.75, std::f64::consts::FRAC_PI_2],
+                [0.75, 0.3, std::f64::consts::PI],
+                [0.3, 0.25, -std::f64::consts::FRAC_PI_4],
+            ],
+            figure_trajectories: 4,
+        }
+    }
+}
+
+impl EvalConfig {
+    /// Checks every field that could make a run impossible or meaningless; the error names
+    /// the field and its value.
+    pub fn validate(&self) -> Result<(), EvalError> {
+        let bad = |field: &'static str, value: String, reason: &'static str| {
+            Err(EvalError::InvalidConfig { field, value, reason })
+        };
+        if !(0.0..1.0).contains(&self.rrt_goal_bias) {
+            return bad("rrt_goal_bias", self.rrt_goal_bias.to_string(), "must lie in [0, 1)");
+        }
+        for (field, v) in [
+            ("rrt_time_limit_s", self.rrt_time_limit_s),
+            ("rrtstar_time_limit_s", self.rrtstar_time_limit_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(field, v.to_string(), "must be finite and > 0");
+            }
+        }
+        if !(self.min_separation_rho.is_finite() && self.min_separation_rho >= 0.0) {
+            return bad(
+                "min_separation_rho",
+                self.min_separation_rho.to_string(),
+                "must be finite and >= 0",
+            );
+        }
+        if self.figure_grid < 2 || self.figure_grid > 1024 {
+            return bad("figure_grid", self.figure_grid.to_string(), "must lie in 2..=1024");
+        }
+        for g in &self.figure_goals {
+            let inside = (0.0..=1.0).contains(&g[0]) && (0.0..=1.0).contains(&g[1]);
+            if !inside || !g[2].is_finite() {
+                return bad(
+                    "figure_goals",
+                    format!("{g:?}"),
+                    "x and y are fractions in [0, 1], θ is finite",
+                );
+            }
+        }
+        if self.cluttered_workspaces > 0 && self.problems_per_workspace == 0 {
+            return bad(
+                "problems_per_workspace",
+                "0".into(),
+                "must be > 0 with cluttered workspaces",
+            );
+        }
+        Ok(())
+    }
+
+    /// The total number of problems the suites will hold.
+    #[must_use]
+    pub fn problem_count(&self) -> usize {
+        self.free_problems
+            + self.five_obstacle_problems
+            + self.cluttered_workspaces * self.problems_per_workspace
+            + 2 * self.hard_problems
+    }
+}

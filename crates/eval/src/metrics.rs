@@ -1,0 +1,183 @@
+//! Metrics of one planner over one suite: success rate, normalised length, time quantiles,
+//! gear switches.
+
+use serde::{Deserialize, Serialize};
+
+/// What one planner run produced, reduced to the numbers the metrics need.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// Whether the planner reached the goal with a collision-free path.
+    pub success: bool,
+    /// Path length in metres (meaningful only on success).
+    pub length: f64,
+    /// Wall-clock planning time in seconds, measured on the run's own thread.
+    pub time_s: f64,
+    /// Number of gear switches along the path (meaningful only on success).
+    pub gear_switches: u32,
+}
+
+/// The metrics of one planner over one suite.
+///
+/// Lengths are normalised as the paper does: the mean length of this planner divided by the
+/// mean length of the reference planner (optimal Reeds-Shepp in free space, RRT* in
+/// clutter), both over the problems that the two solved. The per-problem median ratio is kept
+/// as well, since a mean of lengths weighs long problems more.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlannerSummary {
+    /// The planner's label.
+    pub planner: String,
+    /// Problems attempted.
+    pub runs: usize,
+    /// Problems solved.
+    pub successes: usize,
+    /// `successes / runs` (0 when there were no runs).
+    pub success_rate: f64,
+    /// Mean length over the solved problems (`NaN` when none).
+    pub mean_length: f64,
+    /// The label of the reference planner, if any.
+    pub reference: Option<String>,
+    /// Problems solved by both this planner and the reference.
+    pub compared: usize,
+    /// Mean length over the compared problems divided by the reference's mean over them.
+    pub length_ratio: Option<f64>,
+    /// Median over the compared problems of length / reference length.
+    pub length_ratio_median: Option<f64>,
+    /// Mean over the solved problems of length / free-space RS distance (≥ 1 for a valid path).
+    pub lower_bound_ratio: Option<f64>,
+    /// Median planning time over all runs, seconds.
+    pub time_median_s: f64,
+    /// 90th percentile of the planning time over all runs, seconds.
+    pub time_p90_s: f64,
+    /// Mean planning time over all runs, seconds.
+    pub time_mean_s: f64,
+    /// Mean number of gear switches over the solved problems (`NaN` when none).
+    pub gear_switches_mean: f64,
+}
+
+/// The `q`-quantile (0 ≤ q ≤ 1) of `values` with linear interpolation between order
+/// statistics; `NaN` for an empty slice. NaN values are ignored.
+#[must_use]
+pub fn quantile(values: &[f64], q: f64) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let q = q.clamp(0.0, 1.0);
+    let pos = q * (v.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = pos.ceil() as usize;
+    let frac = pos - lo as f64;
+    match (v.get(lo), v.get(hi)) {
+        (Some(a), Some(b)) => a + (b - a) * frac,
+        _ => f64::NAN,
+    }
+}
+
+/// The arithmetic mean; `NaN` for an empty slice.
+#[must_use]
+pub fn mean(values: &[f64]) -> f64 {
+    if values.is_empty() { f64::NAN } else { values.iter().sum::<f64>() / values.len() as f64 }
+}
+
+/// Summarises one planner's outcomes over a suite.
+///
+/// `runs[i]` is the outcome on problem `i`; `reference`, when given, is `(label, outcomes)`
+/// of the reference planner on the same problems (same indices); `lower_bounds[i]`, when not
+/// empty, is the free-space RS distance of problem `i`.
+#[must_use]
+pub fn summarize(
+    planner: &str,
+    runs: &[Outcome],
+    reference: Option<(&str, &[Outcome])>,
+    lower_bounds: &[f64],
+) -> PlannerSummary {
+    let solved: Vec<&Outcome> = runs.iter().filter(|o| o.success).collect();
+    let lengths: Vec<f64> = solved.iter().map(|o| o.length).collect();
+    let times: Vec<f64> = runs.iter().map(|o| o.time_s).collect();
+    let gears: Vec<f64> = solved.iter().map(|o| f64::from(o.gear_switches)).collect();
+
+    let (mut ours, mut theirs, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    if let Some((_, refs)) = reference {
+        for (a, b) in runs.iter().zip(refs) {
+            if a.success && b.success && b.length > 0.0 {
+                ours.push(a.length);
+                theirs.push(b.length);
+                ratios.push(a.length / b.length);
+            }
+        }
+    }
+    let length_ratio = (!ours.is_empty()).then(|| mean(&ours) / mean(&theirs));
+    let length_ratio_median = (!ratios.is_empty()).then(|| quantile(&ratios, 0.5));
+
+    let lb: Vec<f64> = runs
+        .iter()
+        .zip(lower_bounds)
+        .filter(|(o, lb)| o.success && **lb > 0.0)
+        .map(|(o, lb)| o.length / lb)
+        .collect();
+
+    PlannerSummary {
+        planner: planner.to_string(),
+        runs: runs.len(),
+        successes: solved.len(),
+        success_rate: if runs.is_empty() { 0.0 } else { solved.len() as f64 / runs.len() as f64 },
+        mean_length: mean(&lengths),
+        reference: reference.map(|(label, _)| label.to_string()),
+        compared: ours.len(),
+        length_ratio,
+        length_ratio_median,
+        lower_bound_ratio: (!lb.is_empty()).then(|| mean(&lb)),
+        time_median_s: quantile(&times, 0.5),
+        time_p90_s: quantile(&times, 0.9),
+        time_mean_s: mean(&times),
+        gear_switches_mean: mean(&gears),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ok(length: f64, time_s: f64) -> Outcome {
+        Outcome { success: true, length, time_s, gear_switches: 1 }
+    }
+
+    fn fail(time_s: f64) -> Outcome {
+        Outcome { success: false, length: f64::NAN, time_s, gear_switches: 0 }
+    }
+
+    #[test]
+    fn quantiles_interpolate_between_order_statistics() {
+        let v = [4.0, 1.0, 3.0, 2.0, 5.0];
+        for (q, want) in [(0.0, 1.0), (0.5, 3.0), (0.9, 4.6), (1.0, 5.0), (0.25, 2.0)] {
+            assert!((quantile(&v, q) - want).abs() < 1e-12, "q = {q}");
+        }
+        assert!(quantile(&[], 0.5).is_nan());
+        assert_eq!(quantile(&[f64::NAN, 2.0], 0.5), 2.0);
+    }
+
+    #[test]
+    fn ratio_uses_only_problems_both_solved() {
+        let ours = [ok(11.0, 0.1), ok(22.0, 0.2), fail(0.3), ok(5.0, 0.4)];
+        let refs = [ok(10.0, 1.0), ok(20.0, 1.0), ok(30.0, 1.0), fail(1.0)];
+        let s = summarize("c2g", &ours, Some(("RRT*", &refs)), &[10.0, 20.0, 25.0, 5.0]);
+        assert_eq!((s.runs, s.successes, s.compared), (4, 3, 2));
+        assert!((s.success_rate - 0.75).abs() < 1e-12);
+        assert!((s.length_ratio.unwrap() - 33.0 / 30.0).abs() < 1e-12);
+        assert!((s.length_ratio_median.unwrap() - 1.1).abs() < 1e-12);
+        assert!((s.lower_bound_ratio.unwrap() - (1.1 + 1.1 + 1.0) / 3.0).abs() < 1e-12);
+        assert!((s.time_median_s - 0.25).abs() < 1e-12);
+        assert!((s.gear_switches_mean - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn empty_and_unsolved_suites_give_nan_not_panic() {
+        let s = summarize("x", &[], None, &[]);
+        assert_eq!(s.success_rate, 0.0);
+        assert!(s.mean_length.is_nan() && s.time_median_s.is_nan());
+        let s = summarize("x", &[fail(1.0)], Some(("r", &[fail(1.0)])), &[3.0]);
+        assert_eq!(s.length_ratio, None);
+        assert_eq!(s.lower_bound_ratio, None);
+    }
+}
