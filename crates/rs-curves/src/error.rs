@@ -18,4 +18,41 @@ pub enum RsError {
         /// The value that was given.
         value: f64,
     },
+    /// The poses are so far apart, in units of ρ, that the curve cannot be computed in f64.
+    #[error(
+        "poses are {distance} turning radii apart, more than the supported {max}: use a larger rho or closer poses"
+    )]
+    OutOfRange {
+        /// Distance between the positions in units of ρ (may be infinite).
+        distance: f64,
+        /// The largest supported distance in units of ρ.
+        max: f64,
+    },
+    /// A path was built from too few or too many segments.
+    #[error("a path needs 1 to {max} segments, got {count}")]
+    SegmentCount {
+        /// Segments given.
+        count: usize,
+        /// The most a path holds.
+        max: usize,
+    },
+    /// A segment length was NaN or infinite.
+    #[error("segment {index} has non-finite length {length}")]
+    NonFiniteSegment {
+        /// Index of the segment.
+        index: usize,
+        /// The length that was given.
+        length: f64,
+    },
+    /// No word solved the query: a defect of this crate, never expected; please report the
+    /// poses and radius.
+    #[error("no Reeds-Shepp word reached the goal ({x}, {y}, {phi}) in units of rho (a bug)")]
+    NoPath {
+        /// Goal x in the start frame, units of ρ.
+        x: f64,
+        /// Goal y in the start frame, units of ρ.
+        y: f64,
+        /// Heading change, radians.
+        phi: f64,
+    },
 }

@@ -1,9 +1,13 @@
-//! Exact Reeds-Shepp (and Dubins) curves for a car with minimum turning radius ρ.
-//!
-//! The crate does no IO and knows nothing of obstacles or networks.
+//! Exact, fast Reeds-Shepp and Dubins curves; the crate documentation is its README below.
+#![doc = include_str!("../README.md")]
 
+mod curves;
 mod error;
+mod path;
 mod pose;
+mod solver;
 
+pub use curves::{Dubins, MAX_RANGE, ReedsShepp};
 pub use error::RsError;
+pub use path::{PathSample, RsPath};
 pub use pose::{Gear, Pose, Segment, SegmentKind, advance, normalize_angle};

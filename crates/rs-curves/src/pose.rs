@@ -156,6 +156,7 @@ pub fn advance(pose: &Pose, curvature: f64, signed_length: f64) -> Pose {
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
     use super::*;
 
     #[test]

@@ -1,0 +1,195 @@
+//! `ReedsShepp` and `Dubins`: the public queries over the word search in `solver`.
+
+use crate::solver::{self, All, Best, Goal, Shortest};
+use crate::{Pose, RsError, RsPath};
+
+/// Largest supported distance between the poses, in units of ρ. Beyond it the squares in the
+/// formulas would lose all meaning (and eventually overflow).
+pub const MAX_RANGE: f64 = 1e100;
+
+/// Checks a turning radius.
+fn check_rho(rho: f64) -> Result<f64, RsError> {
+    if rho.is_finite() && rho > 0.0 { Ok(rho) } else { Err(RsError::InvalidRadius { rho }) }
+}
+
+/// The goal `b` in the frame of the start `a`, in units of `rho`.
+#[inline]
+fn normalise(a: &Pose, b: &Pose, rho: f64) -> Result<Goal, RsError> {
+    a.check_finite()?;
+    b.check_finite()?;
+    let dx = b.x - a.x;
+    let dy = b.y - a.y;
+    let (s, c) = a.theta.sin_cos();
+    let inv = 1.0 / rho;
+    let x = (c * dx + s * dy) * inv;
+    let y = (c * dy - s * dx) * inv;
+    if !(x.abs() <= MAX_RANGE && y.abs() <= MAX_RANGE) {
+        return Err(RsError::OutOfRange { distance: dx.hypot(dy) * inv, max: MAX_RANGE });
+    }
+    Ok(Goal::new(x, y, b.theta - a.theta))
+}
+
+/// Optimal Reeds-Shepp curves (forward and reverse) for one turning radius.
+///
+/// ```
+/// use rs_curves::{Pose, ReedsShepp};
+/// let rs = ReedsShepp::new(1.0)?;
+/// let (a, b) = (Pose::new(0.0, 0.0, 0.0), Pose::new(-2.0, 0.0, 0.0));
+/// assert!((rs.distance(&a, &b)? - 2.0).abs() < 1e-12); // straight back
+/// assert_eq!(rs.shortest_path(&a, &b)?.gear_switches(), 0);
+/// # Ok::<(), rs_curves::RsError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReedsShepp {
+    rho: f64,
+}
+
+impl ReedsShepp {
+    /// A solver for turning radius `rho` (finite, > 0).
+    pub fn new(rho: f64) -> Result<ReedsShepp, RsError> {
+        Ok(ReedsShepp { rho: check_rho(rho)? })
+    }
+
+    /// The turning radius.
+    #[must_use]
+    pub fn rho(&self) -> f64 {
+        self.rho
+    }
+
+    /// Length of the shortest path from `a` to `b`, in metres. Builds no paths.
+    pub fn distance(&self, a: &Pose, b: &Pose) -> Result<f64, RsError> {
+        let g = normalise(a, b, self.rho)?;
+        let mut sink = Shortest(f64::INFINITY);
+        solver::reeds_shepp(g, &mut sink);
+        if sink.0.is_finite() {
+            Ok(sink.0 * self.rho)
+        } else {
+            Err(RsError::NoPath { x: g.x, y: g.y, phi: g.phi })
+        }
+    }
+
+    /// The shortest path from `a` to `b` (the first word found among equally short ones).
+    pub fn shortest_path(&self, a: &Pose, b: &Pose) -> Result<RsPath, RsError> {
+        let g = normalise(a, b, self.rho)?;
+        let mut sink = Best::new();
+        solver::reeds_shepp(g, &mut sink);
+        match sink.best {
+            Some(c) => Ok(RsPath::from_candidate(&c, self.rho)),
+            None => Err(RsError::NoPath { x: g.x, y: g.y, phi: g.phi }),
+        }
+    }
+
+    /// Every feasible word from `a` to `b`, shortest first (at most 44 paths; a word whose
+    /// free arc can take either gear counts once per evaluation that solves it).
+    pub fn candidates(&self, a: &Pose, b: &Pose) -> Result<Vec<RsPath>, RsError> {
+        let g = normalise(a, b, self.rho)?;
+        let mut sink = All(Vec::with_capacity(48));
+        solver::reeds_shepp(g, &mut sink);
+        let mut out: Vec<RsPath> =
+            sink.0.iter().map(|c| RsPath::from_candidate(c, self.rho)).collect();
+        out.sort_by(|p, q| p.length().total_cmp(&q.length()));
+        Ok(out)
+    }
+}
+
+/// Optimal Dubins curves (forward only) for one turning radius, from the same geometry.
+///
+/// ```
+/// use rs_curves::{Dubins, Pose};
+/// let d = Dubins::new(1.0)?;
+/// let (a, b) = (Pose::new(0.0, 0.0, 0.0), Pose::new(-2.0, 0.0, 0.0));
+/// let p = d.shortest_path(&a, &b)?;
+/// assert!(p.segments().iter().all(|s| s.length >= 0.0));
+/// assert!(p.length() > 2.0);
+/// # Ok::<(), rs_curves::RsError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dubins {
+    rho: f64,
+}
+
+impl Dubins {
+    /// A solver for turning radius `rho` (finite, > 0).
+    pub fn new(rho: f64) -> Result<Dubins, RsError> {
+        Ok(Dubins { rho: check_rho(rho)? })
+    }
+
+    /// The turning radius.
+    #[must_use]
+    pub fn rho(&self) -> f64 {
+        self.rho
+    }
+
+    /// Length of the shortest forward path from `a` to `b`, in metres. Builds no paths.
+    pub fn distance(&self, a: &Pose, b: &Pose) -> Result<f64, RsError> {
+        let g = normalise(a, b, self.rho)?;
+        let mut sink = Shortest(f64::INFINITY);
+        solver::dubins(g, &mut sink);
+        if sink.0.is_finite() {
+            Ok(sink.0 * self.rho)
+        } else {
+            Err(RsError::NoPath { x: g.x, y: g.y, phi: g.phi })
+        }
+    }
+
+    /// The shortest forward path from `a` to `b`.
+    pub fn shortest_path(&self, a: &Pose, b: &Pose) -> Result<RsPath, RsError> {
+        let g = normalise(a, b, self.rho)?;
+        let mut sink = Best::new();
+        solver::dubins(g, &mut sink);
+        match sink.best {
+            Some(c) => Ok(RsPath::from_candidate(&c, self.rho)),
+            None => Err(RsError::NoPath { x: g.x, y: g.y, phi: g.phi }),
+        }
+    }
+
+    /// Every feasible Dubins word from `a` to `b`, shortest first.
+    pub fn candidates(&self, a: &Pose, b: &Pose) -> Result<Vec<RsPath>, RsError> {
+        let g = normalise(a, b, self.rho)?;
+        let mut sink = All(Vec::with_capacity(8));
+        solver::dubins(g, &mut sink);
+        let mut out: Vec<RsPath> =
+            sink.0.iter().map(|c| RsPath::from_candidate(c, self.rho)).collect();
+        out.sort_by(|p, q| p.length().total_cmp(&q.length()));
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn bad_radius_and_poses_are_errors() {
+        for rho in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(matches!(ReedsShepp::new(rho), Err(RsError::InvalidRadius { .. })));
+            assert!(matches!(Dubins::new(rho), Err(RsError::InvalidRadius { .. })));
+        }
+        let rs = ReedsShepp::new(1.0).unwrap();
+        let ok = Pose::new(0.0, 0.0, 0.0);
+        let bad = Pose { x: 0.0, y: 0.0, theta: f64::INFINITY };
+        assert!(matches!(
+            rs.distance(&ok, &bad),
+            Err(RsError::NonFinitePose { field: "theta", .. })
+        ));
+        let far = Pose::new(1e300, 0.0, 0.0);
+        let tiny = ReedsShepp::new(1e-300).unwrap();
+        assert!(matches!(tiny.distance(&ok, &far), Err(RsError::OutOfRange { .. })));
+    }
+
+    #[test]
+    fn simple_cases() {
+        let rs = ReedsShepp::new(2.0).unwrap();
+        let a = Pose::new(1.0, 1.0, 0.5);
+        let b = Pose::new(1.0 + 0.05 * 0.5f64.cos(), 1.0 + 0.05 * 0.5f64.sin(), 0.5);
+        assert!((rs.distance(&a, &b).unwrap() - 0.05).abs() < 1e-12);
+        // A quarter turn on the circle: rho * π/2.
+        let c = Pose::new(0.0, 0.0, 0.0);
+        let d = Pose::new(2.0, 2.0, PI / 2.0);
+        assert!((rs.distance(&c, &d).unwrap() - PI).abs() < 1e-12);
+        let p = rs.shortest_path(&c, &d).unwrap();
+        assert!(p.end(&c).distance(&d) < 1e-12);
+    }
+}

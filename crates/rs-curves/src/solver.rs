@@ -1,0 +1,574 @@
+//! The 48 Reeds-Shepp words and the 6 Dubins words in normalised coordinates.
+//!
+//! Everything here works for a unit turning radius with the start at the origin facing +x:
+//! the goal is `(x, y, phi)`. Each base formula (numbered as in Reeds and Shepp, 1990, §8)
+//! solves one word; the other members of its family come from three symmetries of the
+//! problem: time-flip `(x, y, φ) → (-x, y, -φ)` reverses every gear, reflection
+//! `(x, y, φ) → (x, -y, -φ)` swaps left and right, and "backwards"
+//! `(x, y) → (x cos φ + y sin φ, x sin φ - y cos φ)` reads the word from its end. Forty-four
+//! evaluations cover all 48 words, because the sign of the free last arc of `C|C C` splits
+//! two words in one evaluation.
+//!
+//! The formulas report their candidates to a [`Sink`]. A sink exposes an upper bound (the
+//! best length found so far), and each formula skips its expensive trigonometry when a cheap
+//! lower bound on its word's length already reaches that bound. A sink that keeps every
+//! candidate returns an infinite bound and so sees every feasible word.
+
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// Tolerance, in units of ρ, of the sign tests on segment lengths.
+///
+/// Each base formula solves the kinematic equations exactly; its sign tests only choose the
+/// gear pattern of the word. A solution with a slightly wrong sign is therefore still a
+/// valid path that reaches the goal, and its length (the sum of the absolute values) is a
+/// true upper bound on the optimum: accepting it can never make an answer too short. A zero
+/// tolerance (or `10·DBL_EPSILON`) is what makes well-known implementations reject exact
+/// straight moves whose arcs come out at `-3e-15`, and rounding in the input poses can push
+/// the arcs of a very short straight move to `ε / length`, so the tolerance is generous.
+const EPS: f64 = 1e-7;
+
+/// Segments shorter than this (units of ρ) are set to exactly zero, so that rounding noise
+/// does not show up as a tiny segment in the other gear. This moves the end of a path by at
+/// most `CLEAN` ρ per segment and shortens it by as much.
+pub(crate) const CLEAN: f64 = 1e-12;
+
+/// Relative tolerance of the geometric feasibility tests (two circles touch, a distance
+/// reaches 2 or 4). These must stay at rounding level: accepting circles that are `δ` apart
+/// as touching leaves a gap that the true optimum closes with `O(√δ)` of extra length.
+const FEAS: f64 = 1e-14;
+
+/// The most segments a Reeds-Shepp word has.
+pub(crate) const MAX_SEGMENTS: usize = 5;
+
+/// Wraps an angle into `(-π, π]`; exact for the small multiples of π that occur here.
+#[inline(always)]
+pub(crate) fn wrap(a: f64) -> f64 {
+    if a > PI {
+        if a - TAU > PI { crate::normalize_angle(a) } else { a - TAU }
+    } else if a <= -PI {
+        if a + TAU <= -PI { crate::normalize_angle(a) } else { a + TAU }
+    } else {
+        a
+    }
+}
+
+/// Wraps an angle into `[0, 2π)`, mapping values within [`CLEAN`] below `2π` to zero: a turn of
+/// `2π - 1e-16` is a rounding error of no turn at all, not a full circle.
+#[inline(always)]
+fn wrap_pos(a: f64) -> f64 {
+    let w = wrap(a);
+    let p = if w < 0.0 { w + TAU } else { w };
+    if p >= TAU - CLEAN { 0.0 } else { p }
+}
+
+/// One candidate: the word's letters and its signed normalised segment lengths.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Candidate {
+    /// Letters of the word, `L`, `S` or `R`, one per segment.
+    pub word: &'static str,
+    /// Signed segment lengths in units of ρ; only the first `word.len()` are used.
+    pub lens: [f64; MAX_SEGMENTS],
+    /// Sum of the absolute segment lengths, in units of ρ.
+    pub len: f64,
+}
+
+/// Receives the candidates of a search.
+pub(crate) trait Sink {
+    /// Candidates this long or longer will be dropped: the formulas may skip them.
+    fn bound(&self) -> f64;
+    /// Offers one feasible candidate (after its near-zero lengths were set to zero).
+    fn take(&mut self, cand: Candidate);
+}
+
+/// Cleans the signed lengths (near-zero becomes exactly `+0.0`) and offers the candidate.
+#[inline(always)]
+fn offer<S: Sink>(sink: &mut S, word: &'static str, mut lens: [f64; MAX_SEGMENTS]) {
+    let mut len = 0.0;
+    for l in &mut lens {
+        if l.abs() <= CLEAN {
+            *l = 0.0;
+        }
+        len += l.abs();
+    }
+    if len < sink.bound() {
+        sink.take(Candidate { word, lens, len });
+    }
+}
+
+/// Keeps the shortest candidate (the first one on ties).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Best {
+    /// The shortest candidate so far, if any.
+    pub best: Option<Candidate>,
+    len: f64,
+}
+
+impl Best {
+    pub(crate) fn new() -> Best {
+        Best { best: None, len: f64::INFINITY }
+    }
+}
+
+impl Sink for Best {
+    #[inline(always)]
+    fn bound(&self) -> f64 {
+        self.len
+    }
+    #[inline(always)]
+    fn take(&mut self, cand: Candidate) {
+        if cand.len < self.len {
+            self.len = cand.len;
+            self.best = Some(cand);
+        }
+    }
+}
+
+/// Keeps only the shortest length, for the length-only query.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Shortest(pub f64);
+
+impl Sink for Shortest {
+    #[inline(always)]
+    fn bound(&self) -> f64 {
+        self.0
+    }
+    #[inline(always)]
+    fn take(&mut self, cand: Candidate) {
+        if cand.len < self.0 {
+            self.0 = cand.len;
+        }
+    }
+}
+
+/// Keeps every candidate.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct All(pub Vec<Candidate>);
+
+impl Sink for All {
+    fn bound(&self) -> f64 {
+        f64::INFINITY
+    }
+    fn take(&mut self, cand: Candidate) {
+        self.0.push(cand);
+    }
+}
+
+/// The goal in the start's frame and units of ρ, with the sine and cosine of its heading.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Goal {
+    pub x: f64,
+    pub y: f64,
+    pub phi: f64,
+    pub s: f64,
+    pub c: f64,
+    /// `1 - cos φ`, computed without cancellation: the circle centres of a near-straight
+    /// move then stay exact, so its arcs come out at rounding level instead of `ε / length`.
+    pub omc: f64,
+}
+
+impl Goal {
+    pub(crate) fn new(x: f64, y: f64, phi: f64) -> Goal {
+        let phi = wrap(phi);
+        let (s, c) = phi.sin_cos();
+        let omc = if c > 0.0 { s * s / (1.0 + c) } else { 1.0 - c };
+        Goal { x, y, phi, s, c, omc }
+    }
+
+    /// `y - 1 + cos φ`: the offset between the left circles of start and goal.
+    #[inline(always)]
+    fn eta_same(&self) -> f64 {
+        self.y - self.omc
+    }
+
+    /// `y - 1 - cos φ`: the offset between the start's left circle and the goal's right one.
+    #[inline(always)]
+    fn eta_opposite(&self) -> f64 {
+        (self.y - 2.0) + self.omc
+    }
+    /// Time-flip: every gear reversed.
+    #[inline(always)]
+    fn flip(self) -> Goal {
+        Goal { x: -self.x, phi: -self.phi, s: -self.s, ..self }
+    }
+    /// Reflection: left and right swapped.
+    #[inline(always)]
+    fn reflect(self) -> Goal {
+        Goal { y: -self.y, phi: -self.phi, s: -self.s, ..self }
+    }
+    /// Time-flip and reflection together.
+    #[inline(always)]
+    fn flip_reflect(self) -> Goal {
+        Goal { x: -self.x, y: -self.y, ..self }
+    }
+    /// The problem read backwards (the word reversed).
+    #[inline(always)]
+    fn backwards(self) -> Goal {
+        Goal { x: self.x * self.c + self.y * self.s, y: self.x * self.s - self.y * self.c, ..self }
+    }
+}
+
+fn neg<const N: usize>(a: [f64; N]) -> [f64; N] {
+    a.map(|v| -v)
+}
+
+// ---------------------------------------------------------------------------------------
+// Base formulas. Each returns the word's free parameters, or `None` when the word is
+// infeasible or cannot beat `bound` (a lower bound on its length reaches it).
+// ---------------------------------------------------------------------------------------
+
+/// Formula 8.1, `L+ S+ L+`: returns `(t, u, v)`.
+#[inline(always)]
+fn lsl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
+    let xi = g.x - g.s;
+    let eta = g.eta_same();
+    let u = (xi * xi + eta * eta).sqrt();
+    // The straight part alone is a lower bound; eta < 0 puts the first arc below zero.
+    if u >= bound || eta < -EPS * u {
+        return None;
+    }
+    let t = eta.atan2(xi);
+    if t < -EPS {
+        return None;
+    }
+    let v = wrap(g.phi - t);
+    if v < -EPS {
+        return None;
+    }
+    Some((t, u, v))
+}
+
+/// Formula 8.2, `L+ S+ R+`: returns `(t, u, v)`.
+#[inline(always)]
+fn lsr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
+    let xi = g.x + g.s;
+    let eta = g.eta_opposite();
+    let d = xi * xi + eta * eta - 4.0;
+    if d < -FEAS * (8.0 + d) {
+        return None;
+    }
+    let u = d.max(0.0).sqrt();
+    if u >= bound {
+        return None;
+    }
+    let t = wrap(eta.atan2(xi) + 2.0f64.atan2(u));
+    if t < -EPS {
+        return None;
+    }
+    let v = wrap(t - g.phi);
+    if v < -EPS {
+        return None;
+    }
+    Some((t, u, v))
+}
+
+/// Formula 8.3/8.4, `L+ R- L`: returns `(t, u, v)` with `u ≤ 0` and `v` of either sign.
+#[inline(always)]
+fn lrl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
+    let xi = g.x - g.s;
+    let eta = g.eta_same();
+    let u1 = (xi * xi + eta * eta).sqrt();
+    // |u| = 2 asin(u1 / 4) ≥ u1 / 2.
+    if u1 > 4.0 * (1.0 + FEAS) || 0.5 * u1 >= bound {
+        return None;
+    }
+    let u = -2.0 * (0.25 * u1).min(1.0).asin();
+    let t = wrap(eta.atan2(xi) + 0.5 * u + PI);
+    if t < -EPS {
+        return None;
+    }
+    let v = wrap(g.phi - t + u);
+    Some((t, u, v))
+}
+
+/// The shared step of formulas 8.7 and 8.8: the outer arcs `(τ, ω)` of a `C C C C` word
+/// whose inner arcs are `u` and `v`.
+#[inline(always)]
+fn tau_omega(u: f64, v: f64, xi: f64, eta: f64, phi: f64) -> (f64, f64) {
+    let delta = wrap(u - v);
+    let (su, cu) = u.sin_cos();
+    let (sd, cd) = delta.sin_cos();
+    let a = su - sd;
+    let b = cu - cd - 1.0;
+    let t1 = (eta * a - xi * b).atan2(xi * a + eta * b);
+    let t2 = 2.0 * (cd - v.cos() - cu) + 3.0;
+    let tau = if t2 < 0.0 { wrap(t1 + PI) } else { wrap(t1) };
+    let omega = wrap(tau - u + v - phi);
+    (tau, omega)
+}
+
+/// Formula 8.7, `L+ R+ L- R-` (the middle arcs equal): returns `(t, u, v)`.
+#[inline(always)]
+fn lrlr_up(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
+    let xi = g.x + g.s;
+    let eta = g.eta_opposite();
+    let rho = 0.25 * (2.0 + (xi * xi + eta * eta).sqrt());
+    if rho > 1.0 + FEAS {
+        return None;
+    }
+    let u = rho.min(1.0).acos();
+    if 2.0 * u >= bound {
+        return None;
+    }
+    let (t, v) = tau_omega(u, -u, xi, eta, g.phi);
+    if t < -EPS || v > EPS {
+        return None;
+    }
+    Some((t, u, v))
+}
+
+/// Formula 8.8, `L+ R- L- R+` (the middle arcs equal): returns `(t, u, v)`, `u ≤ 0`.
+#[inline(always)]
+fn lrlr_um(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
+    let xi = g.x + g.s;
+    let eta = g.eta_opposite();
+    let rho = (20.0 - xi * xi - eta * eta) / 16.0;
+    if !(-FEAS * 2.0..=1.0 + FEAS).contains(&rho) {
+        return None;
+    }
+    let u = -rho.clamp(0.0, 1.0).acos();
+    if u < -FRAC_PI_2 - EPS || -2.0 * u >= bound {
+        return None;
+    }
+    let (t, v) = tau_omega(u, u, xi, eta, g.phi);
+    if t < -EPS || v < -EPS {
+        return None;
+    }
+    Some((t, u, v))
+}
+
+/// Formula 8.9, `L+ R-(π/2) S- L-`: returns `(t, u, v)`.
+#[inline(always)]
+fn lrsl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
+    let xi = g.x - g.s;
+    let eta = g.eta_same();
+    let rho2 = xi * xi + eta * eta;
+    if rho2 < 4.0 * (1.0 - FEAS) {
+        return None;
+    }
+    let r = (rho2 - 4.0).max(0.0).sqrt();
+    let u = 2.0 - r;
+    if u > EPS || FRAC_PI_2 - u >= bound {
+        return None;
+    }
+    let t = wrap(eta.atan2(xi) + r.atan2(-2.0));
+    if t < -EPS {
+        return None;
+    }
+    let v = wrap(g.phi - FRAC_PI_2 - t);
+    if v > EPS {
+        return None;
+    }
+    Some((t, u, v))
+}
+
+/// Formula 8.10, `L+ R-(π/2) S- R-`: returns `(t, u, v)`.
+#[inline(always)]
+fn lrsr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
+    let xi = g.x + g.s;
+    let eta = g.eta_opposite();
+    let rho = (xi * xi + eta * eta).sqrt();
+    if rho < 2.0 * (1.0 - FEAS) {
+        return None;
+    }
+    let u = 2.0 - rho;
+    if u > EPS || FRAC_PI_2 - u >= bound {
+        return None;
+    }
+    let t = xi.atan2(-eta);
+    if t < -EPS {
+        return None;
+    }
+    let v = wrap(t + FRAC_PI_2 - g.phi);
+    if v > EPS {
+        return None;
+    }
+    Some((t, u, v))
+}
+
+/// Formula 8.11, `L+ R-(π/2) S- L-(π/2) R+`: returns `(t, u, v)`.
+#[inline(always)]
+fn lrslr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
+    let xi = g.x + g.s;
+    let eta = g.eta_opposite();
+    let rho2 = xi * xi + eta * eta;
+    if rho2 < 4.0 * (1.0 - FEAS) {
+        return None;
+    }
+    let u = 4.0 - (rho2 - 4.0).max(0.0).sqrt();
+    if u > EPS || PI - u >= bound {
+        return None;
+    }
+    let t = wrap(((4.0 - u) * xi - 2.0 * eta).atan2(-2.0 * xi + (u - 4.0) * eta));
+    if t < -EPS {
+        return None;
+    }
+    let v = wrap(t - g.phi);
+    if v < -EPS {
+        return None;
+    }
+    Some((t, u, v))
+}
+
+// ---------------------------------------------------------------------------------------
+// Families: each base formula under the symmetries.
+// ---------------------------------------------------------------------------------------
+
+/// A base formula: the goal and the current bound in, the word's free parameters out.
+type Formula = fn(Goal, f64) -> Option<(f64, f64, f64)>;
+
+/// Evaluates a base formula on the four images of `g` under time-flip and reflection and
+/// offers each solution, mapped back through `map` to signed lengths of the word.
+#[inline(always)]
+fn four<S: Sink>(
+    sink: &mut S,
+    g: Goal,
+    words: [&'static str; 2],
+    formula: Formula,
+    map: impl Fn(f64, f64, f64) -> [f64; MAX_SEGMENTS],
+) {
+    if let Some((t, u, v)) = formula(g, sink.bound()) {
+        offer(sink, words[0], map(t, u, v));
+    }
+    if let Some((t, u, v)) = formula(g.flip(), sink.bound()) {
+        offer(sink, words[0], neg(map(t, u, v)));
+    }
+    if let Some((t, u, v)) = formula(g.reflect(), sink.bound()) {
+        offer(sink, words[1], map(t, u, v));
+    }
+    if let Some((t, u, v)) = formula(g.flip_reflect(), sink.bound()) {
+        offer(sink, words[1], neg(map(t, u, v)));
+    }
+}
+
+/// Searches all 48 Reeds-Shepp words for the normalised goal `g`.
+#[inline(always)]
+pub(crate) fn reeds_shepp<S: Sink>(g: Goal, sink: &mut S) {
+    let b = g.backwards();
+    // C S C first: for most pairs it holds the answer, and its bound prunes the rest.
+    four(sink, g, ["LSL", "RSR"], lsl, |t, u, v| [t, u, v, 0.0, 0.0]);
+    four(sink, g, ["LSR", "RSL"], lsr, |t, u, v| [t, u, v, 0.0, 0.0]);
+    // C|C|C, C|C C and (read backwards) C C|C.
+    four(sink, g, ["LRL", "RLR"], lrl, |t, u, v| [t, u, v, 0.0, 0.0]);
+    four(sink, b, ["LRL", "RLR"], lrl, |t, u, v| [v, u, t, 0.0, 0.0]);
+    // C|C(π/2) S C and (read backwards) C S C(π/2)|C.
+    let h = FRAC_PI_2;
+    four(sink, g, ["LRSL", "RLSR"], lrsl, |t, u, v| [t, -h, u, v, 0.0]);
+    four(sink, g, ["LRSR", "RLSL"], lrsr, |t, u, v| [t, -h, u, v, 0.0]);
+    four(sink, b, ["LSRL", "RSLR"], lrsl, |t, u, v| [v, u, -h, t, 0.0]);
+    four(sink, b, ["RSRL", "LSLR"], lrsr, |t, u, v| [v, u, -h, t, 0.0]);
+    // C Cu|Cu C and C|Cu Cu|C.
+    four(sink, g, ["LRLR", "RLRL"], lrlr_up, |t, u, v| [t, u, -u, v, 0.0]);
+    four(sink, g, ["LRLR", "RLRL"], lrlr_um, |t, u, v| [t, u, u, v, 0.0]);
+    // C|C(π/2) S C(π/2)|C.
+    four(sink, g, ["LRSLR", "RLSRL"], lrslr, |t, u, v| [t, -h, u, -h, v]);
+}
+
+// ---------------------------------------------------------------------------------------
+// Dubins: forward-only words from the same circle geometry, arcs in [0, 2π).
+// ---------------------------------------------------------------------------------------
+
+/// Forward `L S L`.
+#[inline(always)]
+fn dubins_lsl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
+    let xi = g.x - g.s;
+    let eta = g.eta_same();
+    let u = (xi * xi + eta * eta).sqrt();
+    if u >= bound {
+        return None;
+    }
+    let t = wrap_pos(eta.atan2(xi));
+    let v = wrap_pos(g.phi - t);
+    Some((t, u, v))
+}
+
+/// Forward `L S R`.
+#[inline(always)]
+fn dubins_lsr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
+    let xi = g.x + g.s;
+    let eta = g.eta_opposite();
+    let d = xi * xi + eta * eta - 4.0;
+    if d < -FEAS * (8.0 + d) {
+        return None;
+    }
+    let u = d.max(0.0).sqrt();
+    if u >= bound {
+        return None;
+    }
+    let t = wrap_pos(eta.atan2(xi) + 2.0f64.atan2(u));
+    let v = wrap_pos(t - g.phi);
+    Some((t, u, v))
+}
+
+/// Forward `L R L` with the middle arc longer than π (the one that can be optimal) and with
+/// it shorter (kept because it is also a valid forward path).
+#[inline(always)]
+fn dubins_lrl(g: Goal, bound: f64, long: bool) -> Option<(f64, f64, f64)> {
+    let xi = g.x - g.s;
+    let eta = g.eta_same();
+    let u1 = (xi * xi + eta * eta).sqrt();
+    if u1 > 4.0 * (1.0 + FEAS) {
+        return None;
+    }
+    let gamma = 2.0 * (0.25 * u1).min(1.0).asin();
+    let theta = eta.atan2(xi);
+    let (t, u) = if long {
+        (wrap_pos(theta + PI - 0.5 * gamma), TAU - gamma)
+    } else {
+        (wrap_pos(theta + 0.5 * gamma), gamma)
+    };
+    if u >= bound {
+        return None;
+    }
+    let v = wrap_pos(g.phi - t + u);
+    Some((t, u, v))
+}
+
+/// Searches the Dubins words for the normalised goal `g`.
+#[inline(always)]
+pub(crate) fn dubins<S: Sink>(g: Goal, sink: &mut S) {
+    let r = g.reflect();
+    let three = |t, u, v| [t, u, v, 0.0, 0.0];
+    let lrl_long: Formula = |g, b| dubins_lrl(g, b, true);
+    let lrl_short: Formula = |g, b| dubins_lrl(g, b, false);
+    let forms: [(Formula, [&'static str; 2]); 4] = [
+        (dubins_lsl, ["LSL", "RSR"]),
+        (dubins_lsr, ["LSR", "RSL"]),
+        (lrl_long, ["LRL", "RLR"]),
+        (lrl_short, ["LRL", "RLR"]),
+    ];
+    for (f, words) in forms {
+        if let Some((t, u, v)) = f(g, sink.bound()) {
+            offer(sink, words[0], three(t, u, v));
+        }
+        if let Some((t, u, v)) = f(r, sink.bound()) {
+            offer(sink, words[1], three(t, u, v));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_stays_in_half_open_interval() {
+        for a in [0.0, PI, -PI, 3.0 * PI, -3.0 * PI, 7.5, -7.5, 1e3] {
+            let w = wrap(a);
+            assert!(w > -PI && w <= PI, "{a} -> {w}");
+            assert!(((a - w) / TAU - ((a - w) / TAU).round()).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn wrap_pos_treats_near_full_turn_as_zero() {
+        assert_eq!(wrap_pos(-1e-16), 0.0);
+        assert!((wrap_pos(-1.0) - (TAU - 1.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn identical_poses_have_zero_length() {
+        let mut s = Shortest(f64::INFINITY);
+        reeds_shepp(Goal::new(0.0, 0.0, 0.0), &mut s);
+        assert_eq!(s.0, 0.0);
+    }
+}

@@ -1,0 +1,5 @@
+//! Integration tests of rs-curves: the reference table and the property tests.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod properties;
+mod reference;

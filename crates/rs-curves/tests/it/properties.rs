@@ -1,0 +1,1 @@
+//! Property tests (proptest) of the Reeds-Shepp and Dubins queries.
