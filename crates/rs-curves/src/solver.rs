@@ -476,7 +476,16 @@ fn dubins_lsl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
     if u >= bound {
         return None;
     }
-    let t = wrap_pos(eta.atan2(xi));
+    // A centre-to-centre vector that points behind the start by a rounding error (or is
+    // empty) means "straight ahead": a forward-only path cannot take the tiny reverse arc
+    // and would otherwise add a whole loop. Measured laterally (`eta`), not as an angle,
+    // because the angle of a short vector amplifies rounding by `1 / u`; clamping moves
+    // the end by at most `CLEAN` ρ.
+    let t = if u <= CLEAN || (xi > 0.0 && eta < 0.0 && eta >= -CLEAN) {
+        0.0
+    } else {
+        wrap_pos(eta.atan2(xi))
+    };
     let v = wrap_pos(g.phi - t);
     Some((t, u, v))
 }
@@ -499,26 +508,22 @@ fn dubins_lsr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
     Some((t, u, v))
 }
 
-/// Forward `L R L` with the middle arc longer than π (the one that can be optimal) and with
-/// it shorter (kept because it is also a valid forward path).
+/// Forward `L R L` with the middle arc longer than π (Dubins showed that a shorter middle arc
+/// is never optimal).
 #[inline(always)]
-fn dubins_lrl(g: Goal, bound: f64, long: bool) -> Option<(f64, f64, f64)> {
+fn dubins_lrl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
     let xi = g.x - g.s;
     let eta = g.eta_same();
     let u1 = (xi * xi + eta * eta).sqrt();
     if u1 > 4.0 * (1.0 + FEAS) {
         return None;
     }
-    let gamma = 2.0 * (0.25 * u1).min(1.0).asin();
-    let theta = eta.atan2(xi);
-    let (t, u) = if long {
-        (wrap_pos(theta + PI - 0.5 * gamma), TAU - gamma)
-    } else {
-        (wrap_pos(theta + 0.5 * gamma), gamma)
-    };
+    // The middle circle touches both end circles; its arc is the long way round.
+    let u = TAU - 2.0 * (0.25 * u1).min(1.0).asin();
     if u >= bound {
         return None;
     }
+    let t = wrap_pos(eta.atan2(xi) + PI - 0.5 * (TAU - u));
     let v = wrap_pos(g.phi - t + u);
     Some((t, u, v))
 }
@@ -528,14 +533,8 @@ fn dubins_lrl(g: Goal, bound: f64, long: bool) -> Option<(f64, f64, f64)> {
 pub(crate) fn dubins<S: Sink>(g: Goal, sink: &mut S) {
     let r = g.reflect();
     let three = |t, u, v| [t, u, v, 0.0, 0.0];
-    let lrl_long: Formula = |g, b| dubins_lrl(g, b, true);
-    let lrl_short: Formula = |g, b| dubins_lrl(g, b, false);
-    let forms: [(Formula, [&'static str; 2]); 4] = [
-        (dubins_lsl, ["LSL", "RSR"]),
-        (dubins_lsr, ["LSR", "RSL"]),
-        (lrl_long, ["LRL", "RLR"]),
-        (lrl_short, ["LRL", "RLR"]),
-    ];
+    let forms: [(Formula, [&'static str; 2]); 3] =
+        [(dubins_lsl, ["LSL", "RSR"]), (dubins_lsr, ["LSR", "RSL"]), (dubins_lrl, ["LRL", "RLR"])];
     for (f, words) in forms {
         if let Some((t, u, v)) = f(g, sink.bound()) {
             offer(sink, words[0], three(t, u, v));

@@ -1,1 +1,294 @@
 //! Property tests (proptest) of the Reeds-Shepp and Dubins queries.
+
+use std::f64::consts::PI;
+
+use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+use rs_curves::{
+    Dubins, Gear, Pose, ReedsShepp, RsError, RsPath, Segment, SegmentKind, normalize_angle,
+};
+
+/// Cases per property: thousands each, the whole file still runs in a few seconds.
+const CASES: u32 = 4096;
+
+/// A fixed seed keeps runs reproducible; set `PROPTEST_RNG_SEED` to explore other cases, and
+/// `PROPTEST_CASES` for more of them.
+fn config() -> ProptestConfig {
+    let seed = std::env::var("PROPTEST_RNG_SEED").ok().and_then(|s| s.parse().ok());
+    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok());
+    ProptestConfig {
+        cases: cases.unwrap_or(CASES),
+        rng_seed: RngSeed::Fixed(seed.unwrap_or(0x2e5_c0de)),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
+/// A turning radius between 0.05 and 20 (log-uniform-ish).
+fn rho() -> impl Strategy<Value = f64> {
+    (-3.0f64..3.0).prop_map(f64::exp)
+}
+
+/// A pose in the ±10ρ box with any heading.
+fn pose(rho: f64) -> impl Strategy<Value = Pose> {
+    (-10.0 * rho..10.0 * rho, -10.0 * rho..10.0 * rho, -PI..PI)
+        .prop_map(|(x, y, t)| Pose::new(x, y, t))
+}
+
+/// A radius and two poses in its box.
+fn pair() -> impl Strategy<Value = (f64, Pose, Pose)> {
+    rho().prop_flat_map(|r| (Just(r), pose(r), pose(r)))
+}
+
+/// A radius and three poses in its box.
+fn triple() -> impl Strategy<Value = (f64, Pose, Pose, Pose)> {
+    rho().prop_flat_map(|r| (Just(r), pose(r), pose(r), pose(r)))
+}
+
+/// A heading that is often one of the awkward values.
+fn heading() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        Just(PI),
+        Just(-PI),
+        Just(0.0),
+        Just(PI / 2.0),
+        Just(-PI / 2.0),
+        Just(PI - 1e-15),
+        -PI..PI,
+    ]
+}
+
+/// A coordinate that is often huge, tiny or zero.
+fn coordinate() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(0.0), Just(1e6), Just(-1e6), -1e6..1e6, -10.0..10.0, -1e-9..1e-9]
+}
+
+/// An offset that is often exactly zero or at the edge of resolution.
+fn offset() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(0.0), Just(1e-12), Just(-1e-12), -1e-12..1e-12, -1e-3..1e-3, -3.0..3.0]
+}
+
+/// Awkward pairs: identical poses, θ = ±π, offsets of 1e-12, coordinates of 1e6.
+fn awkward_pair() -> impl Strategy<Value = (f64, Pose, Pose)> {
+    (
+        prop_oneof![Just(1.0), Just(1e-3), Just(1e3), rho()],
+        coordinate(),
+        coordinate(),
+        heading(),
+        offset(),
+        offset(),
+        prop_oneof![Just(0.0), Just(1e-12), Just(2.0 * PI), offset(), heading()],
+    )
+        .prop_map(|(r, x, y, t, dx, dy, dt)| {
+            let a = Pose { x, y, theta: t };
+            let b = Pose { x: x + dx, y: y + dy, theta: t + dt };
+            (r, a, b)
+        })
+}
+
+/// One to five random segments; `forward` keeps every length positive.
+fn segments(rho: f64, forward: bool) -> impl Strategy<Value = Vec<Segment>> {
+    let kind =
+        prop_oneof![Just(SegmentKind::Left), Just(SegmentKind::Straight), Just(SegmentKind::Right)];
+    let lo = if forward { 0.0 } else { -3.0 * rho };
+    prop::collection::vec(
+        (kind, lo..3.0 * rho).prop_map(|(kind, length)| Segment { kind, length }),
+        1..=5,
+    )
+}
+
+/// Position and heading error of driving `path` from `a`, against `b`.
+fn end_error(path: &RsPath, a: &Pose, b: &Pose) -> (f64, f64) {
+    let e = path.end(a);
+    (e.distance(b), normalize_angle(e.theta - b.theta).abs())
+}
+
+/// The end-pose tolerance: 1e-9 scaled by ρ and the path length, plus the rounding of the
+/// coordinates themselves (1e6 carries 1e-10 of them).
+fn end_tolerance(path: &RsPath, a: &Pose, b: &Pose) -> (f64, f64) {
+    let magnitude = a.x.abs().max(a.y.abs()).max(b.x.abs()).max(b.y.abs());
+    let pos = 1e-9 * (path.rho() + path.length()) + 1e-14 * magnitude;
+    let head = 1e-9 * (1.0 + path.length() / path.rho()) + 1e-14 * magnitude / path.rho();
+    (pos, head)
+}
+
+fn check_reaches(path: &RsPath, a: &Pose, b: &Pose) -> Result<(), TestCaseError> {
+    let (dp, dh) = end_error(path, a, b);
+    let (tp, th) = end_tolerance(path, a, b);
+    prop_assert!(dp <= tp && dh <= th, "{path} from {a:?} ends {dp:e} / {dh:e} rad from {b:?}");
+    Ok(())
+}
+
+/// Tolerance on a length of size `d` for radius `rho`.
+fn tol(rho: f64, d: f64) -> f64 {
+    1e-9 * (rho + d)
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn shortest_path_reaches_the_goal_and_matches_distance((r, a, b) in pair()) {
+        let rs = ReedsShepp::new(r).unwrap();
+        let p = rs.shortest_path(&a, &b).unwrap();
+        check_reaches(&p, &a, &b)?;
+        prop_assert_eq!(p.length(), rs.distance(&a, &b).unwrap());
+        let sum: f64 = p.segments().iter().map(|s| s.length.abs()).sum();
+        prop_assert!((sum - p.length()).abs() <= 1e-12 * (r + p.length()));
+        prop_assert!(p.segments().len() <= 5 && p.word().len() == p.segments().len());
+    }
+
+    #[test]
+    fn distance_is_symmetric((r, a, b) in pair()) {
+        let rs = ReedsShepp::new(r).unwrap();
+        let ab = rs.distance(&a, &b).unwrap();
+        let ba = rs.distance(&b, &a).unwrap();
+        prop_assert!((ab - ba).abs() <= tol(r, ab), "{ab} vs {ba}");
+        // The reversed path is a path from b back to a, of the same length.
+        let back = rs.shortest_path(&a, &b).unwrap().reversed();
+        check_reaches(&back, &b, &a)?;
+    }
+
+    #[test]
+    fn distance_is_invariant_under_rigid_motions(
+        (r, a, b) in pair(),
+        (tx, ty, rot) in (-50.0f64..50.0, -50.0f64..50.0, -PI..PI),
+    ) {
+        let rs = ReedsShepp::new(r).unwrap();
+        let (s, c) = rot.sin_cos();
+        let move_pose = |p: &Pose| {
+            Pose::new(c * p.x - s * p.y + tx * r, s * p.x + c * p.y + ty * r, p.theta + rot)
+        };
+        let d0 = rs.distance(&a, &b).unwrap();
+        let d1 = rs.distance(&move_pose(&a), &move_pose(&b)).unwrap();
+        prop_assert!((d0 - d1).abs() <= tol(r, d0), "{d0} vs {d1}");
+    }
+
+    #[test]
+    fn distance_is_at_least_euclidean((r, a, b) in pair()) {
+        let rs = ReedsShepp::new(r).unwrap();
+        let d = rs.distance(&a, &b).unwrap();
+        prop_assert!(d >= a.distance(&b) - 1e-12 * (r + d));
+        // And Dubins, a restriction to forward gear, is never shorter.
+        let du = Dubins::new(r).unwrap().distance(&a, &b).unwrap();
+        prop_assert!(du >= d - tol(r, d), "dubins {du} < reeds-shepp {d}");
+    }
+
+    #[test]
+    fn no_driven_path_is_shorter_than_the_distance(
+        (r, a, segs) in rho().prop_flat_map(|r| (Just(r), pose(r), segments(r, false))),
+    ) {
+        // Any sequence of arcs and straights that reaches b bounds d(a, b) from above.
+        let driven = RsPath::from_segments(r, &segs).unwrap();
+        let b = driven.end(&a);
+        let d = ReedsShepp::new(r).unwrap().distance(&a, &b).unwrap();
+        prop_assert!(d <= driven.length() + tol(r, d), "{d} > driven {driven}");
+    }
+
+    #[test]
+    fn no_forward_path_is_shorter_than_the_dubins_distance(
+        (r, a, segs) in rho().prop_flat_map(|r| (Just(r), pose(r), segments(r, true))),
+    ) {
+        let driven = RsPath::from_segments(r, &segs).unwrap();
+        let b = driven.end(&a);
+        let d = Dubins::new(r).unwrap().distance(&a, &b).unwrap();
+        prop_assert!(d <= driven.length() + tol(r, d), "{d} > driven {driven}");
+    }
+
+    #[test]
+    fn triangle_inequality((r, a, b, c) in triple()) {
+        let rs = ReedsShepp::new(r).unwrap();
+        let ab = rs.distance(&a, &b).unwrap();
+        let bc = rs.distance(&b, &c).unwrap();
+        let ac = rs.distance(&a, &c).unwrap();
+        prop_assert!(ac <= ab + bc + tol(r, ac), "{ac} > {ab} + {bc}");
+    }
+
+    #[test]
+    fn awkward_inputs_give_finite_answers_that_reach_the_goal((r, a, b) in awkward_pair()) {
+        let rs = ReedsShepp::new(r).unwrap();
+        let d = rs.distance(&a, &b).unwrap();
+        prop_assert!(d.is_finite() && d >= 0.0);
+        let p = rs.shortest_path(&a, &b).unwrap();
+        prop_assert!(p.segments().iter().all(|s| s.length.is_finite()));
+        check_reaches(&p, &a, &b)?;
+        if a == b {
+            prop_assert_eq!(d, 0.0);
+        }
+        let du = Dubins::new(r).unwrap().shortest_path(&a, &b).unwrap();
+        check_reaches(&du, &a, &b)?;
+    }
+
+    #[test]
+    fn candidates_are_sorted_valid_and_start_with_the_shortest((r, a, b) in pair()) {
+        let rs = ReedsShepp::new(r).unwrap();
+        let all = rs.candidates(&a, &b).unwrap();
+        let best = rs.shortest_path(&a, &b).unwrap();
+        prop_assert!(!all.is_empty());
+        prop_assert_eq!(all[0].length(), best.length());
+        for w in all.windows(2) {
+            prop_assert!(w[0].length() <= w[1].length());
+        }
+        for p in &all {
+            check_reaches(p, &a, &b)?;
+        }
+    }
+
+    #[test]
+    fn dubins_paths_drive_forward_and_reach_the_goal((r, a, b) in pair()) {
+        let d = Dubins::new(r).unwrap();
+        let p = d.shortest_path(&a, &b).unwrap();
+        check_reaches(&p, &a, &b)?;
+        prop_assert!(p.segments().iter().all(|s| s.gear() == Gear::Forward), "{p}");
+        prop_assert_eq!(p.length(), d.distance(&a, &b).unwrap());
+        for c in d.candidates(&a, &b).unwrap() {
+            check_reaches(&c, &a, &b)?;
+            prop_assert!(c.length() >= p.length());
+        }
+    }
+
+    #[test]
+    fn samples_follow_the_path((r, a, b) in pair(), step_frac in 0.01f64..0.5) {
+        let p = ReedsShepp::new(r).unwrap().shortest_path(&a, &b).unwrap();
+        let step = step_frac * r;
+        let samples = p.sample(&a, step);
+        prop_assert_eq!(samples[0].pose, a);
+        prop_assert_eq!(samples.last().unwrap().s, p.length());
+        prop_assert_eq!(samples.last().unwrap().pose, p.end(&a));
+        for w in samples.windows(2) {
+            prop_assert!(w[1].s > w[0].s && w[1].s - w[0].s <= step * (1.0 + 1e-12));
+        }
+        for s in &samples {
+            let q = p.pose_at(&a, s.s);
+            prop_assert!(q.distance(&s.pose) <= 1e-9 * (r + p.length()));
+            prop_assert!(s.curvature.abs() <= 1.0 / r * (1.0 + 1e-12));
+        }
+    }
+
+    #[test]
+    fn non_finite_input_is_an_error(
+        (r, a, b) in pair(),
+        which in 0usize..6,
+        bad in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)],
+    ) {
+        let rs = ReedsShepp::new(r).unwrap();
+        let mut v = [a.x, a.y, a.theta, b.x, b.y, b.theta];
+        v[which] = bad;
+        let a = Pose { x: v[0], y: v[1], theta: v[2] };
+        let b = Pose { x: v[3], y: v[4], theta: v[5] };
+        let is_pose_error = |e: RsError| matches!(e, RsError::NonFinitePose { .. });
+        prop_assert!(rs.distance(&a, &b).is_err_and(is_pose_error));
+        prop_assert!(rs.shortest_path(&a, &b).is_err_and(is_pose_error));
+        prop_assert!(rs.candidates(&a, &b).is_err_and(is_pose_error));
+        prop_assert!(Dubins::new(r).unwrap().distance(&a, &b).is_err_and(is_pose_error));
+    }
+
+    #[test]
+    fn bad_radius_is_an_error(
+        r in prop_oneof![Just(0.0), Just(-0.0), -1e9f64..0.0, Just(f64::NAN), Just(f64::INFINITY)],
+    ) {
+        let rs_bad = matches!(ReedsShepp::new(r), Err(RsError::InvalidRadius { .. }));
+        let dubins_bad = matches!(Dubins::new(r), Err(RsError::InvalidRadius { .. }));
+        prop_assert!(rs_bad && dubins_bad, "rho = {r} was accepted");
+    }
+}
