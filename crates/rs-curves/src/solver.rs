@@ -481,7 +481,7 @@ fn dubins_lsl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
     // and would otherwise add a whole loop. Measured laterally (`eta`), not as an angle,
     // because the angle of a short vector amplifies rounding by `1 / u`; clamping moves
     // the end by at most `CLEAN` ρ.
-    let t = if u <= CLEAN || (xi > 0.0 && eta < 0.0 && eta >= -CLEAN) {
+    let t = if u <= CLEAN || (xi > 0.0 && (-CLEAN..0.0).contains(&eta)) {
         0.0
     } else {
         wrap_pos(eta.atan2(xi))
