@@ -1,7 +1,13 @@
 //! `cargo xtask`: the c2g command line. One module per subcommand; algorithms live in the
 //! library crates, this binary only parses arguments, wires crates together and prints.
 
+// `gen` is a reserved word in edition 2024; the file keeps the subcommand's name.
+#[path = "gen.rs"]
+mod generate;
+mod merge;
+mod profile;
 mod rs;
+mod verify;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -20,6 +26,12 @@ struct Cli {
 enum Cmd {
     /// Reeds-Shepp lengths and paths for a CSV of pose pairs, or an in-process timing.
     Rs(rs::Args),
+    /// Generate a profile's datasets (adaptive and uniform, training and held out).
+    Gen(generate::Args),
+    /// Check datasets: counts, checksums, schema, values and the triplet invariants.
+    Verify(verify::Args),
+    /// Join the slice manifests of `gen --shard K/N` runs.
+    Merge(merge::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -27,6 +39,9 @@ fn main() -> anyhow::Result<()> {
     init_tracing(cli.quiet);
     match cli.cmd {
         Cmd::Rs(args) => rs::run(args),
+        Cmd::Gen(args) => generate::run(args, cli.quiet),
+        Cmd::Verify(args) => verify::run(args, cli.quiet),
+        Cmd::Merge(args) => merge::run(args),
     }
 }
 

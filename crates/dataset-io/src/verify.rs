@@ -81,7 +81,7 @@ impl fmt::Display for VerifyReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "{}: OK ({} {:?}/{:?}): {} shards, {} workspaces ({} without pairs), {} pairs, {:.1} MB, checksums match",
+            "{}: OK ({} {:?}/{:?}): {} shards, {} workspaces ({} without pairs), {} pairs, {:.2} MB, checksums match",
             self.dir.display(),
             self.profile,
             self.kind,
