@@ -1,1 +1,21 @@
-//! world (being built).
+//! The space a car-like robot moves in; the crate documentation is its README below.
+#![doc = include_str!("../README.md")]
+
+mod bounds;
+mod checker;
+mod error;
+mod footprint;
+mod generator;
+mod geom;
+mod obstacle;
+mod result;
+mod workspace;
+
+pub use bounds::Bounds;
+pub use checker::CollisionChecker;
+pub use error::WorldError;
+pub use footprint::Footprint;
+pub use generator::{GeneratorConfig, ObstacleMix};
+pub use obstacle::Obstacle;
+pub use result::PlanResult;
+pub use workspace::{Problem, Workspace};

@@ -1,0 +1,139 @@
+//! The error type of this crate.
+
+use std::path::PathBuf;
+
+/// What can go wrong when describing, loading or generating a workspace or problem.
+///
+/// Every variant names the offending field with a dotted path such as
+/// `workspace.obstacles[2].radius`, and carries the value that was rejected.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum WorldError {
+    /// A number is NaN, infinite, or outside its allowed range.
+    #[error("`{field}` = {value} is invalid: it must be {expected}")]
+    InvalidValue {
+        /// Dotted path of the field, e.g. `workspace.obstacles[0].radius`.
+        field: String,
+        /// The value that was given.
+        value: f64,
+        /// What the value must be, e.g. `finite and > 0`.
+        expected: &'static str,
+    },
+    /// A lower limit is not below its upper limit (inverted bounds or ranges).
+    #[error("`{field}`: the minimum {min} must be less than the maximum {max}")]
+    InvertedRange {
+        /// Dotted path of the field, e.g. `workspace.bounds.x`.
+        field: String,
+        /// The lower value given.
+        min: f64,
+        /// The upper value given.
+        max: f64,
+    },
+    /// A polygon with fewer than three points.
+    #[error("`{field}`: a polygon needs at least 3 points, got {count}")]
+    TooFewPoints {
+        /// Dotted path of the polygon's `points`.
+        field: String,
+        /// How many points were given.
+        count: usize,
+    },
+    /// A polygon that is not convex, repeats a point, or winds more than once.
+    #[error(
+        "`{field}`: the polygon is not convex at point {index} = [{}, {}] ({reason}); give the vertices of a convex polygon in order",
+        point[0],
+        point[1]
+    )]
+    NonConvexPolygon {
+        /// Dotted path of the polygon's `points`.
+        field: String,
+        /// Index of the offending vertex.
+        index: usize,
+        /// The offending vertex.
+        point: [f64; 2],
+        /// What is wrong there.
+        reason: &'static str,
+    },
+    /// A box given neither as `min`/`max` nor as `center`/`size`, or as both.
+    #[error(
+        "`{field}`: {problem}; a box is either `min` and `max`, or `center` and `size` (with an optional `angle`)"
+    )]
+    BoxForm {
+        /// Dotted path of the obstacle.
+        field: String,
+        /// What was wrong with the given keys.
+        problem: &'static str,
+    },
+    /// The text could not be parsed (syntax, a missing field, an unknown field, a wrong type).
+    #[error("could not parse {format}: {message}")]
+    Parse {
+        /// `JSON` or `RON`.
+        format: &'static str,
+        /// The parser's message, with the line and column where it has them.
+        message: String,
+    },
+    /// A file could not be read or written.
+    #[error("could not access `{}`: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// A generator configuration that cannot produce any workspace.
+    #[error("generator `{field}`: {reason}")]
+    ImpossibleGenerator {
+        /// Dotted path of the offending setting.
+        field: String,
+        /// Why no workspace can satisfy it.
+        reason: String,
+    },
+    /// The generator could not place an obstacle within its attempt budget.
+    #[error(
+        "generator could not place obstacle {index} of {count} after {tries} tries; lower `count`, `size` or `gap`, or raise `max_tries`"
+    )]
+    PlacementFailed {
+        /// Zero-based index of the obstacle that did not fit.
+        index: usize,
+        /// How many obstacles were asked for.
+        count: usize,
+        /// How many placements were tried for it.
+        tries: u32,
+    },
+}
+
+impl WorldError {
+    /// Checks that `value` is finite.
+    pub(crate) fn finite(field: impl FnOnce() -> String, value: f64) -> Result<f64, WorldError> {
+        if value.is_finite() {
+            Ok(value)
+        } else {
+            Err(WorldError::InvalidValue { field: field(), value, expected: "finite" })
+        }
+    }
+
+    /// Checks that `value` is finite and strictly positive.
+    pub(crate) fn positive(field: impl FnOnce() -> String, value: f64) -> Result<f64, WorldError> {
+        if value.is_finite() && value > 0.0 {
+            Ok(value)
+        } else {
+            Err(WorldError::InvalidValue { field: field(), value, expected: "finite and > 0" })
+        }
+    }
+
+    /// Checks that `value` is finite and not negative.
+    pub(crate) fn non_negative(
+        field: impl FnOnce() -> String,
+        value: f64,
+    ) -> Result<f64, WorldError> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(value)
+        } else {
+            Err(WorldError::InvalidValue { field: field(), value, expected: "finite and >= 0" })
+        }
+    }
+}
+
+/// Joins a field path prefix and a field name with a dot (no dot when the prefix is empty).
+pub(crate) fn join(prefix: &str, field: &str) -> String {
+    if prefix.is_empty() { field.to_owned() } else { format!("{prefix}.{field}") }
+}
