@@ -11,8 +11,11 @@
 //!
 //! The formulas report their candidates to a [`Sink`]. A sink exposes an upper bound (the
 //! best length found so far), and each formula skips its expensive trigonometry when a cheap
-//! lower bound on its word's length already reaches that bound. A sink that keeps every
-//! candidate returns an infinite bound and so sees every feasible word.
+//! lower bound on its word's length already reaches that bound: the straight and fixed arcs
+//! plus the heading change the free arcs must still make. A sink that keeps every candidate
+//! returns an infinite bound and so sees every feasible word. A sink that wants only the
+//! length says so, and the formulas then skip the arc angles they do not need for it (the
+//! `C S C` words get their length without any `atan2`).
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
@@ -68,31 +71,31 @@ pub(crate) struct Candidate {
     pub word: &'static str,
     /// Signed segment lengths in units of ρ; only the first `word.len()` are used.
     pub lens: [f64; MAX_SEGMENTS],
-    /// Sum of the absolute segment lengths, in units of ρ.
+    /// Length in units of ρ: the sum of the absolute segment lengths before near-zero ones
+    /// were cleaned (so it equals what the length-only search returns, bit for bit).
     pub len: f64,
 }
 
 /// Receives the candidates of a search.
 pub(crate) trait Sink {
+    /// Whether the sink needs the segment lengths (else only the total length).
+    const PARAMS: bool;
     /// Candidates this long or longer will be dropped: the formulas may skip them.
     fn bound(&self) -> f64;
-    /// Offers one feasible candidate (after its near-zero lengths were set to zero).
-    fn take(&mut self, cand: Candidate);
+    /// Takes one feasible candidate shorter than the bound; `lens` holds meaningful values
+    /// only when [`Sink::PARAMS`] is true.
+    fn take(&mut self, len: f64, word: &'static str, lens: [f64; MAX_SEGMENTS]);
 }
 
-/// Cleans the signed lengths (near-zero becomes exactly `+0.0`) and offers the candidate.
+/// Sets near-zero lengths to exactly `+0.0`.
 #[inline(always)]
-fn offer<S: Sink>(sink: &mut S, word: &'static str, mut lens: [f64; MAX_SEGMENTS]) {
-    let mut len = 0.0;
+fn clean(mut lens: [f64; MAX_SEGMENTS]) -> [f64; MAX_SEGMENTS] {
     for l in &mut lens {
         if l.abs() <= CLEAN {
             *l = 0.0;
         }
-        len += l.abs();
     }
-    if len < sink.bound() {
-        sink.take(Candidate { word, lens, len });
-    }
+    lens
 }
 
 /// Keeps the shortest candidate (the first one on ties).
@@ -110,15 +113,16 @@ impl Best {
 }
 
 impl Sink for Best {
+    const PARAMS: bool = true;
     #[inline(always)]
     fn bound(&self) -> f64 {
         self.len
     }
     #[inline(always)]
-    fn take(&mut self, cand: Candidate) {
-        if cand.len < self.len {
-            self.len = cand.len;
-            self.best = Some(cand);
+    fn take(&mut self, len: f64, word: &'static str, lens: [f64; MAX_SEGMENTS]) {
+        if len < self.len {
+            self.len = len;
+            self.best = Some(Candidate { word, lens: clean(lens), len });
         }
     }
 }
@@ -128,14 +132,15 @@ impl Sink for Best {
 pub(crate) struct Shortest(pub f64);
 
 impl Sink for Shortest {
+    const PARAMS: bool = false;
     #[inline(always)]
     fn bound(&self) -> f64 {
         self.0
     }
     #[inline(always)]
-    fn take(&mut self, cand: Candidate) {
-        if cand.len < self.0 {
-            self.0 = cand.len;
+    fn take(&mut self, len: f64, _word: &'static str, _lens: [f64; MAX_SEGMENTS]) {
+        if len < self.0 {
+            self.0 = len;
         }
     }
 }
@@ -145,11 +150,12 @@ impl Sink for Shortest {
 pub(crate) struct All(pub Vec<Candidate>);
 
 impl Sink for All {
+    const PARAMS: bool = true;
     fn bound(&self) -> f64 {
         f64::INFINITY
     }
-    fn take(&mut self, cand: Candidate) {
-        self.0.push(cand);
+    fn take(&mut self, len: f64, word: &'static str, lens: [f64; MAX_SEGMENTS]) {
+        self.0.push(Candidate { word, lens: clean(lens), len });
     }
 }
 
@@ -174,17 +180,18 @@ impl Goal {
         Goal { x, y, phi, s, c, omc }
     }
 
-    /// `y - 1 + cos φ`: the offset between the left circles of start and goal.
+    /// The vector between the start's left circle and the goal's left circle.
     #[inline(always)]
-    fn eta_same(&self) -> f64 {
-        self.y - self.omc
+    fn same(&self) -> (f64, f64) {
+        (self.x - self.s, self.y - self.omc)
     }
 
-    /// `y - 1 - cos φ`: the offset between the start's left circle and the goal's right one.
+    /// The vector between the start's left circle and the goal's right circle.
     #[inline(always)]
-    fn eta_opposite(&self) -> f64 {
-        (self.y - 2.0) + self.omc
+    fn opposite(&self) -> (f64, f64) {
+        (self.x + self.s, (self.y - 2.0) + self.omc)
     }
+
     /// Time-flip: every gear reversed.
     #[inline(always)]
     fn flip(self) -> Goal {
@@ -207,24 +214,58 @@ impl Goal {
     }
 }
 
-fn neg<const N: usize>(a: [f64; N]) -> [f64; N] {
-    a.map(|v| -v)
+/// A solution of a base formula: its length and free parameters (the parameters only when
+/// they were asked for).
+#[derive(Debug, Clone, Copy)]
+struct Sol {
+    len: f64,
+    t: f64,
+    u: f64,
+    v: f64,
+}
+
+impl Sol {
+    /// A solution from its parameters; `fixed` is the length of the word's fixed arcs.
+    #[inline(always)]
+    fn of(t: f64, u: f64, v: f64, fixed: f64) -> Sol {
+        Sol { len: t.abs() + u.abs() + v.abs() + fixed, t, u, v }
+    }
 }
 
 // ---------------------------------------------------------------------------------------
 // Base formulas. Each returns the word's free parameters, or `None` when the word is
-// infeasible or cannot beat `bound` (a lower bound on its length reaches it).
+// infeasible or cannot beat `bound`. With `params` false only `len` is meaningful.
+//
+// The lower bounds: the free arcs of a word must together turn the car through the heading
+// change the fixed arcs leave, modulo 2π, so their lengths sum to at least |wrap(that)|.
 // ---------------------------------------------------------------------------------------
 
-/// Formula 8.1, `L+ S+ L+`: returns `(t, u, v)`.
+/// Formula 8.1, `L+ S+ L+`.
 #[inline(always)]
-fn lsl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
-    let xi = g.x - g.s;
-    let eta = g.eta_same();
+fn lsl(g: Goal, bound: f64, params: bool) -> Option<Sol> {
+    let (xi, eta) = g.same();
     let u = (xi * xi + eta * eta).sqrt();
-    // The straight part alone is a lower bound; eta < 0 puts the first arc below zero.
-    if u >= bound || eta < -EPS * u {
+    if u + g.phi.abs() >= bound {
         return None;
+    }
+    // t is the direction of (xi, eta); sin v = sin(φ - t) = cross / u. Both arcs must lie in
+    // [0, π]. Clear cases are decided by signs alone, without atan2.
+    let margin = EPS * u;
+    let cross = xi * g.s - eta * g.c;
+    if eta < -margin || cross < -margin {
+        return None;
+    }
+    if eta > margin && cross > margin {
+        // t, v ∈ (0, π) and t + v ≡ φ, so t + v is φ or φ + 2π.
+        let len = u + if g.phi > 0.0 { g.phi } else { g.phi + TAU };
+        if len >= bound {
+            return None;
+        }
+        if !params {
+            return Some(Sol { len, t: 0.0, u, v: 0.0 });
+        }
+        let t = eta.atan2(xi);
+        return Some(Sol { len, t, u, v: wrap(g.phi - t) });
     }
     let t = eta.atan2(xi);
     if t < -EPS {
@@ -234,23 +275,29 @@ fn lsl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
     if v < -EPS {
         return None;
     }
-    Some((t, u, v))
+    Some(Sol::of(t, u, v, 0.0))
 }
 
-/// Formula 8.2, `L+ S+ R+`: returns `(t, u, v)`.
+/// Formula 8.2, `L+ S+ R+`.
 #[inline(always)]
-fn lsr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
-    let xi = g.x + g.s;
-    let eta = g.eta_opposite();
+fn lsr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.opposite();
     let d = xi * xi + eta * eta - 4.0;
     if d < -FEAS * (8.0 + d) {
         return None;
     }
     let u = d.max(0.0).sqrt();
-    if u >= bound {
+    if u + g.phi.abs() >= bound {
         return None;
     }
-    let t = wrap(eta.atan2(xi) + 2.0f64.atan2(u));
+    // t = atan2(eta, xi) + atan2(2, u): rotate (xi, eta) by the second angle, then one atan2.
+    let st = eta * u + 2.0 * xi;
+    if st < -EPS * (u * u + 4.0) {
+        // sin t < -EPS (st is sin t times u1² = u² + 4): t < -EPS or t near -π.
+        return None;
+    }
+    let ct = xi * u - 2.0 * eta;
+    let t = st.atan2(ct);
     if t < -EPS {
         return None;
     }
@@ -258,26 +305,29 @@ fn lsr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
     if v < -EPS {
         return None;
     }
-    Some((t, u, v))
+    Some(Sol::of(t, u, v, 0.0))
 }
 
-/// Formula 8.3/8.4, `L+ R- L`: returns `(t, u, v)` with `u ≤ 0` and `v` of either sign.
+/// Formula 8.3/8.4, `L+ R- L`: `u ≤ 0`, `v` of either sign.
 #[inline(always)]
-fn lrl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
-    let xi = g.x - g.s;
-    let eta = g.eta_same();
+fn lrl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.same();
     let u1 = (xi * xi + eta * eta).sqrt();
     // |u| = 2 asin(u1 / 4) ≥ u1 / 2.
     if u1 > 4.0 * (1.0 + FEAS) || 0.5 * u1 >= bound {
         return None;
     }
     let u = -2.0 * (0.25 * u1).min(1.0).asin();
+    // The heading changes by t - u + v ≡ φ.
+    if wrap(g.phi + u).abs() - u >= bound {
+        return None;
+    }
     let t = wrap(eta.atan2(xi) + 0.5 * u + PI);
     if t < -EPS {
         return None;
     }
     let v = wrap(g.phi - t + u);
-    Some((t, u, v))
+    Some(Sol::of(t, u, v, 0.0))
 }
 
 /// The shared step of formulas 8.7 and 8.8: the outer arcs `(τ, ω)` of a `C C C C` word
@@ -296,61 +346,67 @@ fn tau_omega(u: f64, v: f64, xi: f64, eta: f64, phi: f64) -> (f64, f64) {
     (tau, omega)
 }
 
-/// Formula 8.7, `L+ R+ L- R-` (the middle arcs equal): returns `(t, u, v)`.
+/// Formula 8.7, `L+ R+ L- R-` (the middle arcs equal).
 #[inline(always)]
-fn lrlr_up(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
-    let xi = g.x + g.s;
-    let eta = g.eta_opposite();
+fn lrlr_up(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.opposite();
     let rho = 0.25 * (2.0 + (xi * xi + eta * eta).sqrt());
     if rho > 1.0 + FEAS {
         return None;
     }
     let u = rho.min(1.0).acos();
-    if 2.0 * u >= bound {
+    // The heading changes by t - 2u - v ≡ φ.
+    if 2.0 * u + wrap(g.phi + 2.0 * u).abs() >= bound {
         return None;
     }
     let (t, v) = tau_omega(u, -u, xi, eta, g.phi);
     if t < -EPS || v > EPS {
         return None;
     }
-    Some((t, u, v))
+    Some(Sol::of(t, u, v, u))
 }
 
-/// Formula 8.8, `L+ R- L- R+` (the middle arcs equal): returns `(t, u, v)`, `u ≤ 0`.
+/// Formula 8.8, `L+ R- L- R+` (the middle arcs equal), `u ≤ 0`.
 #[inline(always)]
-fn lrlr_um(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
-    let xi = g.x + g.s;
-    let eta = g.eta_opposite();
+fn lrlr_um(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.opposite();
     let rho = (20.0 - xi * xi - eta * eta) / 16.0;
     if !(-FEAS * 2.0..=1.0 + FEAS).contains(&rho) {
         return None;
     }
     let u = -rho.clamp(0.0, 1.0).acos();
-    if u < -FRAC_PI_2 - EPS || -2.0 * u >= bound {
+    // The heading changes by t - v ≡ φ.
+    if u < -FRAC_PI_2 - EPS || -2.0 * u + g.phi.abs() >= bound {
         return None;
     }
     let (t, v) = tau_omega(u, u, xi, eta, g.phi);
     if t < -EPS || v < -EPS {
         return None;
     }
-    Some((t, u, v))
+    Some(Sol::of(t, u, v, -u))
 }
 
-/// Formula 8.9, `L+ R-(π/2) S- L-`: returns `(t, u, v)`.
+/// Formula 8.9, `L+ R-(π/2) S- L-`.
 #[inline(always)]
-fn lrsl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
-    let xi = g.x - g.s;
-    let eta = g.eta_same();
+fn lrsl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.same();
     let rho2 = xi * xi + eta * eta;
     if rho2 < 4.0 * (1.0 - FEAS) {
         return None;
     }
     let r = (rho2 - 4.0).max(0.0).sqrt();
     let u = 2.0 - r;
-    if u > EPS || FRAC_PI_2 - u >= bound {
+    // The heading changes by t + π/2 + v ≡ φ.
+    if u > EPS || FRAC_PI_2 - u + wrap(g.phi - FRAC_PI_2).abs() >= bound {
         return None;
     }
-    let t = wrap(eta.atan2(xi) + r.atan2(-2.0));
+    // t = atan2(eta, xi) + atan2(r, -2): rotate (xi, eta) by the second angle, then one atan2.
+    let st = r * xi - 2.0 * eta;
+    if st < -EPS * rho2 {
+        // sin t < -EPS (st is sin t times rho²): t < -EPS or t near -π.
+        return None;
+    }
+    let t = st.atan2(-2.0 * xi - r * eta);
     if t < -EPS {
         return None;
     }
@@ -358,21 +414,40 @@ fn lrsl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
     if v > EPS {
         return None;
     }
-    Some((t, u, v))
+    Some(Sol::of(t, u, v, FRAC_PI_2))
 }
 
-/// Formula 8.10, `L+ R-(π/2) S- R-`: returns `(t, u, v)`.
+/// Formula 8.10, `L+ R-(π/2) S- R-`.
 #[inline(always)]
-fn lrsr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
-    let xi = g.x + g.s;
-    let eta = g.eta_opposite();
+fn lrsr(g: Goal, bound: f64, params: bool) -> Option<Sol> {
+    let (xi, eta) = g.opposite();
     let rho = (xi * xi + eta * eta).sqrt();
     if rho < 2.0 * (1.0 - FEAS) {
         return None;
     }
     let u = 2.0 - rho;
-    if u > EPS || FRAC_PI_2 - u >= bound {
+    // The heading changes by t + π/2 - v ≡ φ.
+    let turn = wrap(g.phi - FRAC_PI_2);
+    if u > EPS || FRAC_PI_2 - u + turn.abs() >= bound {
         return None;
+    }
+    // t is the direction of (-eta, xi), so t ∈ [0, π] ⟺ xi ≥ 0; and sin v = cos(t - φ).
+    // Clear cases are decided by signs alone: then t - v ∈ (0, 2π) is φ - π/2 mod 2π.
+    let margin = EPS * rho;
+    let sin_v = xi * g.s - eta * g.c;
+    if xi < -margin || sin_v > margin {
+        return None;
+    }
+    if xi > margin && sin_v < -margin {
+        let len = FRAC_PI_2 - u + if turn > 0.0 { turn } else { turn + TAU };
+        if len >= bound {
+            return None;
+        }
+        if !params {
+            return Some(Sol { len, t: 0.0, u, v: 0.0 });
+        }
+        let t = xi.atan2(-eta);
+        return Some(Sol { len, t, u, v: wrap(t + FRAC_PI_2 - g.phi) });
     }
     let t = xi.atan2(-eta);
     if t < -EPS {
@@ -382,20 +457,20 @@ fn lrsr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
     if v > EPS {
         return None;
     }
-    Some((t, u, v))
+    Some(Sol::of(t, u, v, FRAC_PI_2))
 }
 
-/// Formula 8.11, `L+ R-(π/2) S- L-(π/2) R+`: returns `(t, u, v)`.
+/// Formula 8.11, `L+ R-(π/2) S- L-(π/2) R+`.
 #[inline(always)]
-fn lrslr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
-    let xi = g.x + g.s;
-    let eta = g.eta_opposite();
+fn lrslr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.opposite();
     let rho2 = xi * xi + eta * eta;
     if rho2 < 4.0 * (1.0 - FEAS) {
         return None;
     }
     let u = 4.0 - (rho2 - 4.0).max(0.0).sqrt();
-    if u > EPS || PI - u >= bound {
+    // The heading changes by t - v ≡ φ.
+    if u > EPS || PI - u + g.phi.abs() >= bound {
         return None;
     }
     let t = wrap(((4.0 - u) * xi - 2.0 * eta).atan2(-2.0 * xi + (u - 4.0) * eta));
@@ -406,38 +481,60 @@ fn lrslr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
     if v < -EPS {
         return None;
     }
-    Some((t, u, v))
+    Some(Sol::of(t, u, v, PI))
 }
 
 // ---------------------------------------------------------------------------------------
 // Families: each base formula under the symmetries.
 // ---------------------------------------------------------------------------------------
 
-/// A base formula: the goal and the current bound in, the word's free parameters out.
-type Formula = fn(Goal, f64) -> Option<(f64, f64, f64)>;
+fn neg<const N: usize>(a: [f64; N]) -> [f64; N] {
+    a.map(|v| -v)
+}
 
-/// Evaluates a base formula on the four images of `g` under time-flip and reflection and
-/// offers each solution, mapped back through `map` to signed lengths of the word.
+/// Offers one solution, mapped to the word's signed segment lengths.
 #[inline(always)]
-fn four<S: Sink>(
+fn take<S: Sink>(
     sink: &mut S,
-    g: Goal,
-    words: [&'static str; 2],
-    formula: Formula,
-    map: impl Fn(f64, f64, f64) -> [f64; MAX_SEGMENTS],
+    sol: Option<Sol>,
+    word: &'static str,
+    negate: bool,
+    map: &impl Fn(f64, f64, f64) -> [f64; MAX_SEGMENTS],
 ) {
-    if let Some((t, u, v)) = formula(g, sink.bound()) {
-        offer(sink, words[0], map(t, u, v));
+    if let Some(sol) = sol
+        && sol.len < sink.bound()
+    {
+        let lens = if S::PARAMS {
+            let l = map(sol.t, sol.u, sol.v);
+            if negate { neg(l) } else { l }
+        } else {
+            [0.0; MAX_SEGMENTS]
+        };
+        sink.take(sol.len, word, lens);
     }
-    if let Some((t, u, v)) = formula(g.flip(), sink.bound()) {
-        offer(sink, words[0], neg(map(t, u, v)));
-    }
-    if let Some((t, u, v)) = formula(g.reflect(), sink.bound()) {
-        offer(sink, words[1], map(t, u, v));
-    }
-    if let Some((t, u, v)) = formula(g.flip_reflect(), sink.bound()) {
-        offer(sink, words[1], neg(map(t, u, v)));
-    }
+}
+
+/// Whether a sink wants segment lengths (the type's constant, read through a value).
+#[inline(always)]
+fn params_of<S: Sink>(_: &S) -> bool {
+    S::PARAMS
+}
+
+/// Evaluates a base formula on the four images of a goal under time-flip and reflection and
+/// offers each solution, mapped back to signed lengths of the word. A macro rather than a
+/// function taking the formula, so that every formula is inlined into the search.
+macro_rules! four {
+    ($sink:expr, $g:expr, [$w0:expr, $w1:expr], $formula:ident,
+     |$t:ident, $u:ident, $v:ident| $map:expr) => {{
+        let sink = &mut *$sink;
+        let g: Goal = $g;
+        let map = |$t: f64, $u: f64, $v: f64| -> [f64; MAX_SEGMENTS] { $map };
+        let p = params_of(sink);
+        take(sink, $formula(g, sink.bound(), p), $w0, false, &map);
+        take(sink, $formula(g.flip(), sink.bound(), p), $w0, true, &map);
+        take(sink, $formula(g.reflect(), sink.bound(), p), $w1, false, &map);
+        take(sink, $formula(g.flip_reflect(), sink.bound(), p), $w1, true, &map);
+    }};
 }
 
 /// Searches all 48 Reeds-Shepp words for the normalised goal `g`.
@@ -445,22 +542,22 @@ fn four<S: Sink>(
 pub(crate) fn reeds_shepp<S: Sink>(g: Goal, sink: &mut S) {
     let b = g.backwards();
     // C S C first: for most pairs it holds the answer, and its bound prunes the rest.
-    four(sink, g, ["LSL", "RSR"], lsl, |t, u, v| [t, u, v, 0.0, 0.0]);
-    four(sink, g, ["LSR", "RSL"], lsr, |t, u, v| [t, u, v, 0.0, 0.0]);
-    // C|C|C, C|C C and (read backwards) C C|C.
-    four(sink, g, ["LRL", "RLR"], lrl, |t, u, v| [t, u, v, 0.0, 0.0]);
-    four(sink, b, ["LRL", "RLR"], lrl, |t, u, v| [v, u, t, 0.0, 0.0]);
+    four!(sink, g, ["LSL", "RSR"], lsl, |t, u, v| [t, u, v, 0.0, 0.0]);
+    four!(sink, g, ["LSR", "RSL"], lsr, |t, u, v| [t, u, v, 0.0, 0.0]);
     // C|C(π/2) S C and (read backwards) C S C(π/2)|C.
     let h = FRAC_PI_2;
-    four(sink, g, ["LRSL", "RLSR"], lrsl, |t, u, v| [t, -h, u, v, 0.0]);
-    four(sink, g, ["LRSR", "RLSL"], lrsr, |t, u, v| [t, -h, u, v, 0.0]);
-    four(sink, b, ["LSRL", "RSLR"], lrsl, |t, u, v| [v, u, -h, t, 0.0]);
-    four(sink, b, ["RSRL", "LSLR"], lrsr, |t, u, v| [v, u, -h, t, 0.0]);
-    // C Cu|Cu C and C|Cu Cu|C.
-    four(sink, g, ["LRLR", "RLRL"], lrlr_up, |t, u, v| [t, u, -u, v, 0.0]);
-    four(sink, g, ["LRLR", "RLRL"], lrlr_um, |t, u, v| [t, u, u, v, 0.0]);
+    four!(sink, g, ["LRSR", "RLSL"], lrsr, |t, u, v| [t, -h, u, v, 0.0]);
+    four!(sink, b, ["RSRL", "LSLR"], lrsr, |t, u, v| [v, u, -h, t, 0.0]);
+    four!(sink, g, ["LRSL", "RLSR"], lrsl, |t, u, v| [t, -h, u, v, 0.0]);
+    four!(sink, b, ["LSRL", "RSLR"], lrsl, |t, u, v| [v, u, -h, t, 0.0]);
     // C|C(π/2) S C(π/2)|C.
-    four(sink, g, ["LRSLR", "RLSRL"], lrslr, |t, u, v| [t, -h, u, -h, v]);
+    four!(sink, g, ["LRSLR", "RLSRL"], lrslr, |t, u, v| [t, -h, u, -h, v]);
+    // C|C|C, C|C C and (read backwards) C C|C.
+    four!(sink, g, ["LRL", "RLR"], lrl, |t, u, v| [t, u, v, 0.0, 0.0]);
+    four!(sink, b, ["LRL", "RLR"], lrl, |t, u, v| [v, u, t, 0.0, 0.0]);
+    // C Cu|Cu C and C|Cu Cu|C.
+    four!(sink, g, ["LRLR", "RLRL"], lrlr_up, |t, u, v| [t, u, -u, v, 0.0]);
+    four!(sink, g, ["LRLR", "RLRL"], lrlr_um, |t, u, v| [t, u, u, v, 0.0]);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -469,9 +566,8 @@ pub(crate) fn reeds_shepp<S: Sink>(g: Goal, sink: &mut S) {
 
 /// Forward `L S L`.
 #[inline(always)]
-fn dubins_lsl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
-    let xi = g.x - g.s;
-    let eta = g.eta_same();
+fn dubins_lsl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.same();
     let u = (xi * xi + eta * eta).sqrt();
     if u >= bound {
         return None;
@@ -487,14 +583,13 @@ fn dubins_lsl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
         wrap_pos(eta.atan2(xi))
     };
     let v = wrap_pos(g.phi - t);
-    Some((t, u, v))
+    Some(Sol::of(t, u, v, 0.0))
 }
 
 /// Forward `L S R`.
 #[inline(always)]
-fn dubins_lsr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
-    let xi = g.x + g.s;
-    let eta = g.eta_opposite();
+fn dubins_lsr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.opposite();
     let d = xi * xi + eta * eta - 4.0;
     if d < -FEAS * (8.0 + d) {
         return None;
@@ -503,17 +598,16 @@ fn dubins_lsr(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
     if u >= bound {
         return None;
     }
-    let t = wrap_pos(eta.atan2(xi) + 2.0f64.atan2(u));
+    let t = wrap_pos((eta * u + 2.0 * xi).atan2(xi * u - 2.0 * eta));
     let v = wrap_pos(t - g.phi);
-    Some((t, u, v))
+    Some(Sol::of(t, u, v, 0.0))
 }
 
 /// Forward `L R L` with the middle arc longer than π (Dubins showed that a shorter middle arc
 /// is never optimal).
 #[inline(always)]
-fn dubins_lrl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
-    let xi = g.x - g.s;
-    let eta = g.eta_same();
+fn dubins_lrl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.same();
     let u1 = (xi * xi + eta * eta).sqrt();
     if u1 > 4.0 * (1.0 + FEAS) {
         return None;
@@ -525,7 +619,7 @@ fn dubins_lrl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
     }
     let t = wrap_pos(eta.atan2(xi) + PI - 0.5 * (TAU - u));
     let v = wrap_pos(g.phi - t + u);
-    Some((t, u, v))
+    Some(Sol::of(t, u, v, 0.0))
 }
 
 /// Searches the Dubins words for the normalised goal `g`.
@@ -533,16 +627,13 @@ fn dubins_lrl(g: Goal, bound: f64) -> Option<(f64, f64, f64)> {
 pub(crate) fn dubins<S: Sink>(g: Goal, sink: &mut S) {
     let r = g.reflect();
     let three = |t, u, v| [t, u, v, 0.0, 0.0];
-    let forms: [(Formula, [&'static str; 2]); 3] =
-        [(dubins_lsl, ["LSL", "RSR"]), (dubins_lsr, ["LSR", "RSL"]), (dubins_lrl, ["LRL", "RLR"])];
-    for (f, words) in forms {
-        if let Some((t, u, v)) = f(g, sink.bound()) {
-            offer(sink, words[0], three(t, u, v));
-        }
-        if let Some((t, u, v)) = f(r, sink.bound()) {
-            offer(sink, words[1], three(t, u, v));
-        }
-    }
+    let p = S::PARAMS;
+    take(sink, dubins_lsl(g, sink.bound(), p), "LSL", false, &three);
+    take(sink, dubins_lsl(r, sink.bound(), p), "RSR", false, &three);
+    take(sink, dubins_lsr(g, sink.bound(), p), "LSR", false, &three);
+    take(sink, dubins_lsr(r, sink.bound(), p), "RSL", false, &three);
+    take(sink, dubins_lrl(g, sink.bound(), p), "LRL", false, &three);
+    take(sink, dubins_lrl(r, sink.bound(), p), "RLR", false, &three);
 }
 
 #[cfg(test)]

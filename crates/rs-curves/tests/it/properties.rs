@@ -225,7 +225,8 @@ proptest! {
         let all = rs.candidates(&a, &b).unwrap();
         let best = rs.shortest_path(&a, &b).unwrap();
         prop_assert!(!all.is_empty());
-        prop_assert_eq!(all[0].length(), best.length());
+        // The pruned search may stop at a tie an ulp or so above the unpruned minimum.
+        prop_assert!((all[0].length() - best.length()).abs() <= 1e-12 * (r + best.length()));
         for w in all.windows(2) {
             prop_assert!(w[0].length() <= w[1].length());
         }
