@@ -15,7 +15,7 @@ const PAIRS: usize = 4096;
 
 fn pairs(rho: f64) -> Vec<(Pose, Pose)> {
     let mut rng = ChaCha8Rng::seed_from_u64(0x5eed_2021);
-    let mut pose = |rng: &mut ChaCha8Rng| {
+    let pose = |rng: &mut ChaCha8Rng| {
         Pose::new(
             rng.random_range(-10.0..10.0) * rho,
             rng.random_range(-10.0..10.0) * rho,
