@@ -1,4 +1,7 @@
 //! Collision-check speed: a pose among 20 obstacles, an arc, and Reeds-Shepp paths on boxes5.
+//!
+//! Run: `cargo bench -p world --bench collision`. Wall-clock times: on a shared, loaded
+//! machine they include time spent waiting for a core.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};

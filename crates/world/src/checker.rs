@@ -48,6 +48,8 @@ struct Grid {
     items: Vec<u32>,
     /// The lowest cell `(ix, iy)` each shape is listed in, to visit it once per query.
     first: Vec<(usize, usize)>,
+    /// Each shape's (grown) bounding box, to skip far candidates before any exact test.
+    boxes: Vec<Aabb>,
 }
 
 /// Cells per axis at most.
@@ -75,6 +77,7 @@ impl Grid {
             start: Vec::new(),
             items: Vec::new(),
             first: Vec::with_capacity(boxes.len()),
+            boxes: boxes.to_vec(),
         };
         let mut cells: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
         for (k, b) in boxes.iter().enumerate() {
@@ -122,13 +125,20 @@ impl Grid {
     fn any(&self, b: &Aabb, mut hit: impl FnMut(usize) -> bool) -> bool {
         let (x0, x1, y0, y1) = self.range(b);
         if x0 == x1 && y0 == y1 {
-            return self.cell(x0, y0).iter().any(|k| hit(*k as usize));
+            return self
+                .cell(x0, y0)
+                .iter()
+                .any(|&k| self.boxes[k as usize].overlaps(b) && hit(k as usize));
         }
         for iy in y0..=y1 {
             for ix in x0..=x1 {
                 for &k in self.cell(ix, iy) {
                     let (fx, fy) = self.first[k as usize];
-                    if fx.max(x0) == ix && fy.max(y0) == iy && hit(k as usize) {
+                    if fx.max(x0) == ix
+                        && fy.max(y0) == iy
+                        && self.boxes[k as usize].overlaps(b)
+                        && hit(k as usize)
+                    {
                         return true;
                     }
                 }
@@ -305,8 +315,8 @@ impl CollisionChecker {
                 }
                 let cell = self.grid.cell(self.grid.ix(p.x), self.grid.iy(p.y));
                 !cell.iter().any(|&k| match &self.shapes[k as usize] {
-                    Shape::Poly(poly) => poly.as_ref().distance(p) <= rr,
-                    Shape::Circle { c, r } => c.distance(p) <= r + rr,
+                    Shape::Poly(poly) => poly.as_ref().within(p, rr),
+                    Shape::Circle { c, r } => c.distance_squared(p) <= (r + rr) * (r + rr),
                 })
             }
             Robot::Rect(fp) => {
@@ -321,7 +331,7 @@ impl CollisionChecker {
                 let q = quad.as_ref();
                 !self.grid.any(&q.aabb, |k| match &self.shapes[k] {
                     Shape::Poly(poly) => q.overlaps(&poly.as_ref()),
-                    Shape::Circle { c, r } => q.distance(*c) <= *r,
+                    Shape::Circle { c, r } => q.within(*c, *r),
                 })
             }
         }

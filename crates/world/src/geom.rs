@@ -121,12 +121,20 @@ impl PolyRef<'_> {
         (0..k).map(move |i| (self.v[i], self.v[if i + 1 == k { 0 } else { i + 1 }]))
     }
 
-    /// Distance from `p` to the closed polygon (zero inside).
-    pub fn distance(&self, p: DVec2) -> f64 {
-        if self.contains(p) {
-            return 0.0;
+    /// Whether `p` lies within distance `r` (≥ 0) of the closed polygon.
+    #[inline]
+    pub fn within(&self, p: DVec2, r: f64) -> bool {
+        if !self.aabb.inflate(r).overlaps(&Aabb::point(p)) {
+            return false;
         }
-        self.edges().map(|(a, b)| point_segment_distance(p, a, b)).fold(f64::INFINITY, f64::min)
+        let r2 = r * r;
+        self.contains(p)
+            || self.edges().any(|(a, b)| {
+                let d = b - a;
+                let dd = d.dot(d);
+                let t = if dd > 0.0 { ((p - a).dot(d) / dd).clamp(0.0, 1.0) } else { 0.0 };
+                (a + d * t).distance_squared(p) <= r2
+            })
     }
 
     /// Whether the two closed convex polygons share a point (separating-axis test).
