@@ -17,7 +17,7 @@
 //! length says so, and the formulas then skip the arc angles they do not need for it (the
 //! `C S C` words get their length without any `atan2`).
 
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
 
 /// Tolerance, in units of ρ, of the sign tests on segment lengths.
 ///
@@ -62,6 +62,55 @@ fn wrap_pos(a: f64) -> f64 {
     let w = wrap(a);
     let p = if w < 0.0 { w + TAU } else { w };
     if p >= TAU - CLEAN { 0.0 } else { p }
+}
+
+/// `tan(π/8)`: the octant boundary of the argument reduction in [`atan2`].
+const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
+
+/// Coefficients of `P(w)` in `atan(r) ≈ r + r·w·P(w)`, `w = r²`, `|r| ≤ tan(π/8)`, highest
+/// degree first: a Chebyshev fit of degree 10, absolute error below 3.2e-17 in `P` (so below
+/// 1e-17 relative in `atan`).
+const ATAN_P: [f64; 11] = [
+    -0.019_176_887_119_062_26,
+    0.039_231_658_295_587_19,
+    -0.050_854_497_379_402_6,
+    0.058_581_489_128_022_1,
+    -0.066_645_114_473_819_48,
+    0.076_921_831_908_260_87,
+    -0.090_909_045_781_239_03,
+    0.111_111_110_152_563_61,
+    -0.142_857_142_846_665_42,
+    0.199_999_999_999_955_2,
+    -0.333_333_333_333_333_3,
+];
+
+/// `atan2(y, x)` within about 2 ulp of the correctly rounded value (the same conventions for
+/// signed zeros), with one division and no table: the hot path of the word search calls it
+/// a few times per pair, and the system `atan2` costs several times as much.
+///
+/// The argument is reduced to `|r| ≤ tan(π/8)` with `atan(a) = π/4 + atan((a - 1)/(a + 1))`
+/// or `π/2 - atan(1/a)`, written as one quotient of `|y|` and `|x|`.
+#[inline(always)]
+pub(crate) fn atan2(y: f64, x: f64) -> f64 {
+    let ax = x.abs();
+    let ay = y.abs();
+    let (num, den, base) = if ay <= TAN_PI_8 * ax {
+        (ay, ax, 0.0)
+    } else if ay * TAN_PI_8 >= ax {
+        (-ax, ay, FRAC_PI_2)
+    } else {
+        (ay - ax, ay + ax, FRAC_PI_4)
+    };
+    // Only (0, 0) gives a zero denominator; its angle is 0 (or π for x = -0 below).
+    let r = if den == 0.0 { 0.0 } else { num / den };
+    let w = r * r;
+    let mut p = ATAN_P[0];
+    for c in &ATAN_P[1..] {
+        p = p * w + c;
+    }
+    let a = base + (r + r * w * p);
+    let a = if x.is_sign_negative() { PI - a } else { a };
+    a.copysign(y)
 }
 
 /// One candidate: the word's letters and its signed normalised segment lengths.
@@ -264,10 +313,10 @@ fn lsl(g: Goal, bound: f64, params: bool) -> Option<Sol> {
         if !params {
             return Some(Sol { len, t: 0.0, u, v: 0.0 });
         }
-        let t = eta.atan2(xi);
+        let t = atan2(eta, xi);
         return Some(Sol { len, t, u, v: wrap(g.phi - t) });
     }
-    let t = eta.atan2(xi);
+    let t = atan2(eta, xi);
     if t < -EPS {
         return None;
     }
@@ -297,7 +346,7 @@ fn lsr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
         return None;
     }
     let ct = xi * u - 2.0 * eta;
-    let t = st.atan2(ct);
+    let t = atan2(st, ct);
     if t < -EPS {
         return None;
     }
@@ -322,7 +371,7 @@ fn lrl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
     if wrap(g.phi + u).abs() - u >= bound {
         return None;
     }
-    let t = wrap(eta.atan2(xi) + 0.5 * u + PI);
+    let t = wrap(atan2(eta, xi) + 0.5 * u + PI);
     if t < -EPS {
         return None;
     }
@@ -339,7 +388,7 @@ fn tau_omega(u: f64, v: f64, xi: f64, eta: f64, phi: f64) -> (f64, f64) {
     let (sd, cd) = delta.sin_cos();
     let a = su - sd;
     let b = cu - cd - 1.0;
-    let t1 = (eta * a - xi * b).atan2(xi * a + eta * b);
+    let t1 = atan2(eta * a - xi * b, xi * a + eta * b);
     let t2 = 2.0 * (cd - v.cos() - cu) + 3.0;
     let tau = if t2 < 0.0 { wrap(t1 + PI) } else { wrap(t1) };
     let omega = wrap(tau - u + v - phi);
@@ -406,7 +455,7 @@ fn lrsl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
         // sin t < -EPS (st is sin t times rho²): t < -EPS or t near -π.
         return None;
     }
-    let t = st.atan2(-2.0 * xi - r * eta);
+    let t = atan2(st, -2.0 * xi - r * eta);
     if t < -EPS {
         return None;
     }
@@ -446,10 +495,10 @@ fn lrsr(g: Goal, bound: f64, params: bool) -> Option<Sol> {
         if !params {
             return Some(Sol { len, t: 0.0, u, v: 0.0 });
         }
-        let t = xi.atan2(-eta);
+        let t = atan2(xi, -eta);
         return Some(Sol { len, t, u, v: wrap(t + FRAC_PI_2 - g.phi) });
     }
-    let t = xi.atan2(-eta);
+    let t = atan2(xi, -eta);
     if t < -EPS {
         return None;
     }
@@ -473,7 +522,7 @@ fn lrslr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
     if u > EPS || PI - u + g.phi.abs() >= bound {
         return None;
     }
-    let t = wrap(((4.0 - u) * xi - 2.0 * eta).atan2(-2.0 * xi + (u - 4.0) * eta));
+    let t = wrap(atan2((4.0 - u) * xi - 2.0 * eta, -2.0 * xi + (u - 4.0) * eta));
     if t < -EPS {
         return None;
     }
@@ -580,7 +629,7 @@ fn dubins_lsl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
     let t = if u <= CLEAN || (xi > 0.0 && (-CLEAN..0.0).contains(&eta)) {
         0.0
     } else {
-        wrap_pos(eta.atan2(xi))
+        wrap_pos(atan2(eta, xi))
     };
     let v = wrap_pos(g.phi - t);
     Some(Sol::of(t, u, v, 0.0))
@@ -598,7 +647,7 @@ fn dubins_lsr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
     if u >= bound {
         return None;
     }
-    let t = wrap_pos((eta * u + 2.0 * xi).atan2(xi * u - 2.0 * eta));
+    let t = wrap_pos(atan2(eta * u + 2.0 * xi, xi * u - 2.0 * eta));
     let v = wrap_pos(t - g.phi);
     Some(Sol::of(t, u, v, 0.0))
 }
@@ -617,7 +666,7 @@ fn dubins_lrl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
     if u >= bound {
         return None;
     }
-    let t = wrap_pos(eta.atan2(xi) + PI - 0.5 * (TAU - u));
+    let t = wrap_pos(atan2(eta, xi) + PI - 0.5 * (TAU - u));
     let v = wrap_pos(g.phi - t + u);
     Some(Sol::of(t, u, v, 0.0))
 }
@@ -647,6 +696,33 @@ mod tests {
             assert!(w > -PI && w <= PI, "{a} -> {w}");
             assert!(((a - w) / TAU - ((a - w) / TAU).round()).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn atan2_matches_the_system_one_within_a_few_ulp() {
+        // A deterministic spread of magnitudes and signs (a small linear congruential walk).
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut worst = 0.0f64;
+        for _ in 0..200_000 {
+            let y = (next() - 0.5) * 10f64.powf(next() * 24.0 - 20.0);
+            let x = (next() - 0.5) * 10f64.powf(next() * 24.0 - 20.0);
+            let (mine, sys) = (atan2(y, x), y.atan2(x));
+            let ulp = f64::EPSILON * sys.abs().max(f64::MIN_POSITIVE);
+            worst = worst.max((mine - sys).abs() / ulp);
+        }
+        assert!(worst <= 4.0, "worst error {worst} ulp");
+        for (y, x) in [(0.0, 0.0), (-0.0, 0.0), (0.0, -0.0), (-0.0, -0.0), (1.0, 0.0), (-1.0, -0.0)]
+        {
+            assert_eq!(atan2(y, x).to_bits(), y.atan2(x).to_bits(), "atan2({y}, {x})");
+        }
+        for (y, x) in [(1.0, 1.0), (1.0, -1.0), (-1.0, -1.0), (1e-300, 1.0), (1.0, 1e-300)] {
+            assert!((atan2(y, x) - y.atan2(x)).abs() <= 4.0 * f64::EPSILON, "atan2({y}, {x})");
+        }
+        assert!(atan2(f64::NAN, 1.0).is_nan() && atan2(1.0, f64::NAN).is_nan());
     }
 
     #[test]
