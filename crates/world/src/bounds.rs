@@ -58,6 +58,9 @@ impl Bounds {
                 max: self.ymax,
             });
         }
+        // Spans beyond f64 range would make every width, area and draw infinite.
+        WorldError::finite(|| join(field, "xmax - xmin"), self.width())?;
+        WorldError::finite(|| join(field, "ymax - ymin"), self.height())?;
         Ok(())
     }
 

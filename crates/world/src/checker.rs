@@ -20,7 +20,7 @@
 use glam::DVec2;
 use rand::Rng;
 use rs_curves::{Pose, RsPath, Segment};
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use crate::bounds::Bounds;
 use crate::error::WorldError;
@@ -66,7 +66,8 @@ impl Grid {
             .get(extents.len() / 2)
             .copied()
             .unwrap_or(side)
-            .clamp(side / MAX_CELLS as f64, side);
+            .max(side / MAX_CELLS as f64)
+            .min(side);
         let nx = ((size.x / h).ceil() as usize).clamp(1, MAX_CELLS);
         let ny = ((size.y / h).ceil() as usize).clamp(1, MAX_CELLS);
         let mut grid = Grid {
@@ -403,18 +404,26 @@ impl CollisionChecker {
             let (sn, cs) = turn.sin_cos();
             return self.piece_free(p, u, Motion::Shift(d)).then(|| (end, rotate(u, cs, sn)));
         }
+        // A turn of a full revolution or more visits every pose of one revolution: check
+        // one, then land where the whole turn ends.
+        let sweep = if turn.abs() >= TAU { TAU.copysign(turn) } else { turn };
         // Cut into pieces of at most a quarter turn, each a single arc per moving point.
-        let pieces = (turn.abs() / FRAC_PI_2).ceil().min(1e6) as usize;
-        let phi = turn / pieces as f64;
+        let pieces = (sweep.abs() / FRAC_PI_2).ceil().clamp(1.0, 4.0) as usize;
+        let phi = sweep / pieces as f64;
         let (sn, cs) = phi.sin_cos();
         let centre = p + u.perp() / curvature;
         let motion = Motion::Turn { c: centre, cs, sn, ccw: phi > 0.0 };
+        let (p0, u0) = (p, u);
         for _ in 0..pieces {
             if !self.piece_free(p, u, motion) {
                 return None;
             }
             p = centre + rotate(p - centre, cs, sn);
             u = rotate(u, cs, sn);
+        }
+        if sweep != turn {
+            let (sn, cs) = turn.sin_cos();
+            return Some((centre + rotate(p0 - centre, cs, sn), rotate(u0, cs, sn)));
         }
         Some((p, u))
     }

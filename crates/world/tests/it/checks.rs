@@ -257,6 +257,20 @@ fn long_and_degenerate_motions() {
     // A full circle of radius 1.2 about (1.5, 2.2) crosses box [2, 3] × [2, 6].
     assert!(!c.arc_free(&Pose::new(1.5, 1.0, 0.0), 1.0 / 1.2, 2.0 * PI * 1.2));
     assert!(c.arc_free(&Pose::new(1.5, 1.0, 0.0), 1.0 / 1.2, 0.5));
+    // More than a revolution is one revolution, whatever the count, and ends in the right place.
+    assert!(c.arc_free(&Pose::new(1.0, 1.0, 0.0), 1.0 / 0.8, 1e9));
+    assert!(!c.arc_free(&Pose::new(1.5, 1.0, 0.0), 1.0 / 1.2, 1e9));
+    let full = 2.0 * PI * 0.8;
+    for (tail, free) in [(0.5, true), (4.0, false)] {
+        let short = [
+            Segment { kind: SegmentKind::Left, length: 0.3 },
+            Segment { kind: SegmentKind::Straight, length: tail },
+        ];
+        let long = [Segment { kind: SegmentKind::Left, length: 0.3 + 5.0 * full }, short[1]];
+        let ck = CollisionChecker::new(&ws, 0.8).unwrap();
+        assert_eq!(ck.segments_free(&p, &short), free, "tail {tail}");
+        assert_eq!(ck.segments_free(&p, &long), free, "long, tail {tail}");
+    }
     assert!(!c.arc_free(&p, f64::NAN, 1.0));
     assert!(!c.arc_free(&p, 0.0, f64::INFINITY));
     // A tiny curvature is a straight line to 1e-10.

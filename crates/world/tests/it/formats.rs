@@ -440,3 +440,76 @@ fn plan_result_skips_absent_fields_and_round_trips() {
             .unwrap_err();
     assert!(e.to_string().contains("unknown field `cost`"), "{e}");
 }
+
+/// Byte offsets and lengths of the number literals in a JSON text.
+fn number_tokens(s: &str) -> Vec<(usize, usize)> {
+    let b = s.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        let starts = (b[i].is_ascii_digit() || b[i] == b'-')
+            && (i == 0 || !b[i - 1].is_ascii_alphanumeric());
+        if starts {
+            let j = (i..b.len()).find(|&j| !b"0123456789.eE+-".contains(&b[j])).unwrap_or(b.len());
+            out.push((i, j - i));
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+#[test]
+fn mangled_problem_files_are_errors_or_usable_never_panics() {
+    use rand::{Rng, SeedableRng};
+    use rs_curves::{Pose, RsPath, Segment, SegmentKind};
+    let weird = [
+        "0", "-0", "-1", "1e308", "-1e308", "5e-324", "1e999", "null", "\"x\"", "[]", "{}", "true",
+        "3.5",
+    ];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+    let (mut parsed, mut rejected) = (0, 0);
+    for name in ["boxes5", "mixed_rect"] {
+        let text = std::fs::read_to_string(reference_dir().join(format!("{name}.json"))).unwrap();
+        let tokens = number_tokens(&text);
+        for _ in 0..1500 {
+            let mut s = text.clone();
+            match rng.random_range(0..3) {
+                0 => {
+                    let (at, len) = tokens[rng.random_range(0..tokens.len())];
+                    s.replace_range(at..at + len, weird[rng.random_range(0..weird.len())]);
+                }
+                1 => {
+                    let at = rng.random_range(0..s.len());
+                    s.remove(at);
+                }
+                _ => {
+                    let at = rng.random_range(0..s.len());
+                    let c = s.as_bytes()[rng.random_range(0..s.len())] as char;
+                    s.insert(at, c);
+                }
+            }
+            let Ok(p) = Problem::from_json_str(&s) else {
+                rejected += 1;
+                continue;
+            };
+            parsed += 1;
+            let c = world::CollisionChecker::new(&p.workspace, p.rho).unwrap();
+            let _ = c.pose_free(&p.start);
+            let _ = c.arc_free(&p.start, 1.0 / p.rho, 3.0 * p.rho);
+            let _ = c.arc_free(&p.goal, -1.0 / p.rho, -1e6);
+            let segs = [
+                Segment { kind: SegmentKind::Left, length: 1.0 },
+                Segment { kind: SegmentKind::Straight, length: -2.0 },
+                Segment { kind: SegmentKind::Right, length: 0.5 },
+            ];
+            if let Ok(path) = RsPath::from_segments(p.rho, &segs) {
+                let _ = c.path_free(&Pose::new(p.start.x, p.start.y, p.start.theta), &path);
+            }
+            let _ = c.sample_free(&mut rng, 10);
+            assert_eq!(p.workspace.point_cloud(8, &mut rng).len(), 8);
+        }
+    }
+    assert!(parsed > 300 && rejected > 300, "parsed {parsed} rejected {rejected}");
+}

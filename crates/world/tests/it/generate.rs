@@ -213,3 +213,40 @@ fn an_open_workspace_still_has_a_cloud_on_its_bounds() {
     let ws = GeneratorConfig::cluttered().generate(0).unwrap();
     assert!(CollisionChecker::new(&ws, 1.0).is_ok());
 }
+
+#[test]
+fn random_generator_settings_are_errors_or_workspaces_never_panics() {
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    let odd = [f64::NAN, f64::INFINITY, -1.0, 0.0, 1e-9, 12.0, 1e300];
+    // Mostly plausible values, an odd one in one field of four.
+    let pick = |rng: &mut ChaCha8Rng| {
+        if rng.random_range(0..4) == 0 {
+            odd[rng.random_range(0..odd.len())]
+        } else {
+            rng.random_range(1.0..3.0)
+        }
+    };
+    let (mut ok, mut err) = (0, 0);
+    for seed in 0..400 {
+        let cfg = GeneratorConfig {
+            count: [rng.random_range(0..4), rng.random_range(0..6)],
+            size: [0.5 * pick(&mut rng), pick(&mut rng)],
+            aspect: pick(&mut rng),
+            gap: pick(&mut rng) - 1.0,
+            margin: pick(&mut rng) - 1.0,
+            mix: ObstacleMix { boxes: pick(&mut rng), ..ObstacleMix::default() },
+            max_tries: 20,
+            ..GeneratorConfig::open()
+        };
+        match cfg.generate(seed) {
+            Ok(ws) => {
+                ok += 1;
+                ws.validate().unwrap();
+                assert!(CollisionChecker::new(&ws, 1.0).is_ok());
+            }
+            Err(_) => err += 1,
+        }
+    }
+    assert!(ok > 20 && err > 20, "ok {ok} err {err}");
+}
