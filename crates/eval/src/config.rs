@@ -1,6 +1,7 @@
 //! The `eval` section of a run profile: suite sizes, baseline budgets, figure settings.
 
 use serde::{Deserialize, Serialize};
+use tree_sampler::{Budget, RrtConfig, RrtStarConfig};
 
 use crate::EvalError;
 
@@ -25,12 +26,12 @@ pub struct EvalConfig {
     pub hard_problems: usize,
     /// Minimum start-goal distance of random problems, in units of ρ. Default 2.0.
     pub min_separation_rho: f64,
-    /// Goal bias of the RRT baseline (the paper: 3 %). Default 0.03.
-    pub rrt_goal_bias: f64,
-    /// Wall-clock budget of the RRT baseline (it stops at its first solution). Default 2.0 s.
-    pub rrt_time_limit_s: f64,
-    /// Wall-clock budget of the RRT* baseline; its best path at the deadline counts. Default 1.0 s.
-    pub rrtstar_time_limit_s: f64,
+    /// The RRT baseline: tree-sampler's defaults (3 % goal bias, as in the paper, stop at
+    /// the first solution) with a 2 s budget.
+    pub rrt: RrtConfig,
+    /// The RRT* baseline: tree-sampler's defaults with a 1 s budget; its best path at the
+    /// deadline counts.
+    pub rrt_star: RrtStarConfig,
     /// Run the RRT and RRT* baselines in the free-space suite too. Default true.
     pub baselines_in_free_space: bool,
     /// Run the c2g planner with the network floored by the RS distance as a variant. Default true.
@@ -58,9 +59,8 @@ impl Default for EvalConfig {
             problems_per_workspace: 2,
             hard_problems: 8,
             min_separation_rho: 2.0,
-            rrt_goal_bias: 0.03,
-            rrt_time_limit_s: 2.0,
-            rrtstar_time_limit_s: 1.0,
+            rrt: RrtConfig { budget: Budget::seconds(2.0), ..RrtConfig::default() },
+            rrt_star: RrtStarConfig { budget: Budget::seconds(1.0), ..RrtStarConfig::default() },
             baselines_in_free_space: true,
             floored_variant: true,
             uniform_on_all_suites: true,
@@ -84,17 +84,8 @@ impl EvalConfig {
         let bad = |field: &'static str, value: String, reason: &'static str| {
             Err(EvalError::InvalidConfig { field, value, reason })
         };
-        if !(0.0..1.0).contains(&self.rrt_goal_bias) {
-            return bad("rrt_goal_bias", self.rrt_goal_bias.to_string(), "must lie in [0, 1)");
-        }
-        for (field, v) in [
-            ("rrt_time_limit_s", self.rrt_time_limit_s),
-            ("rrtstar_time_limit_s", self.rrtstar_time_limit_s),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(field, v.to_string(), "must be finite and > 0");
-            }
-        }
+        self.rrt.validate().map_err(|e| EvalError::upstream("eval.rrt", e))?;
+        self.rrt_star.validate().map_err(|e| EvalError::upstream("eval.rrt_star", e))?;
         if !(self.min_separation_rho.is_finite() && self.min_separation_rho >= 0.0) {
             return bad(
                 "min_separation_rho",

@@ -6,7 +6,14 @@ mod config;
 mod error;
 mod figures;
 mod metrics;
+mod models;
+mod output;
+mod planners;
+mod report;
+mod runner;
+mod scenes;
 mod seeds;
+mod suite;
 
 pub use config::EvalConfig;
 pub use error::EvalError;
@@ -16,4 +23,22 @@ pub use figures::{
     write_trajectories,
 };
 pub use metrics::{Outcome, PlannerSummary, mean, quantile, summarize};
+pub use models::{HofModel, NetworkCost};
+pub use output::{
+    EvalOutput, MachineInfo, ModelInfo, RESULTS_FILE, evaluate, read_eval, slug, write_eval,
+};
+pub use planners::{CostModel, Lineup, NamedModel, PlannerKind, TrainedOn, run_one};
+pub use report::{
+    Headline, REPORT_FILE, ReportContext, ReportSummary, SUMMARY_FILE, StageTiming, headlines,
+    seconds, write_report,
+};
+pub use runner::{RunRecord, SuiteSummary, reference_label, run_suites, summarize_suites};
+pub use scenes::{
+    FigureEntry, FigureInputs, cross_section, draw_figures, figures_dir, footprint_outline,
+    main_c2g_label, rect, shapes_of, uniform_c2g_label,
+};
 pub use seeds::{derive_seed, rng_for};
+pub use suite::{
+    Suite, SuiteContext, SuiteKind, SuiteProblem, build_suites, five_obstacle_workspace,
+    open_workspace,
+};

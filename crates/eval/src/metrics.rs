@@ -32,8 +32,8 @@ pub struct PlannerSummary {
     pub successes: usize,
     /// `successes / runs` (0 when there were no runs).
     pub success_rate: f64,
-    /// Mean length over the solved problems (`NaN` when none).
-    pub mean_length: f64,
+    /// Mean length over the solved problems (`None` when none).
+    pub mean_length: Option<f64>,
     /// The label of the reference planner, if any.
     pub reference: Option<String>,
     /// Problems solved by both this planner and the reference.
@@ -42,16 +42,19 @@ pub struct PlannerSummary {
     pub length_ratio: Option<f64>,
     /// Median over the compared problems of length / reference length.
     pub length_ratio_median: Option<f64>,
+    /// Mean length over the problems this planner and RRT both solved divided by RRT's mean
+    /// there (the paper's "46 % shorter than RRT" is 0.54); filled in by the suite summary.
+    pub length_vs_rrt: Option<f64>,
     /// Mean over the solved problems of length / free-space RS distance (≥ 1 for a valid path).
     pub lower_bound_ratio: Option<f64>,
-    /// Median planning time over all runs, seconds.
-    pub time_median_s: f64,
+    /// Median planning time over all runs, seconds (`None` without runs).
+    pub time_median_s: Option<f64>,
     /// 90th percentile of the planning time over all runs, seconds.
-    pub time_p90_s: f64,
+    pub time_p90_s: Option<f64>,
     /// Mean planning time over all runs, seconds.
-    pub time_mean_s: f64,
-    /// Mean number of gear switches over the solved problems (`NaN` when none).
-    pub gear_switches_mean: f64,
+    pub time_mean_s: Option<f64>,
+    /// Mean number of gear switches over the solved problems (`None` when none).
+    pub gear_switches_mean: Option<f64>,
 }
 
 /// The `q`-quantile (0 ≤ q ≤ 1) of `values` with linear interpolation between order
@@ -80,6 +83,12 @@ pub fn mean(values: &[f64]) -> f64 {
     if values.is_empty() { f64::NAN } else { values.iter().sum::<f64>() / values.len() as f64 }
 }
 
+/// `Some(x)` for a finite `x`, else `None` (JSON has no NaN).
+#[must_use]
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
 /// Summarises one planner's outcomes over a suite.
 ///
 /// `runs[i]` is the outcome on problem `i`; `reference`, when given, is `(label, outcomes)`
@@ -94,7 +103,7 @@ pub fn summarize(
 ) -> PlannerSummary {
     let solved: Vec<&Outcome> = runs.iter().filter(|o| o.success).collect();
     let lengths: Vec<f64> = solved.iter().map(|o| o.length).collect();
-    let times: Vec<f64> = runs.iter().map(|o| o.time_s).collect();
+    let times: Vec<f64> = runs.iter().map(|o| o.time_s).filter(|t| t.is_finite()).collect();
     let gears: Vec<f64> = solved.iter().map(|o| f64::from(o.gear_switches)).collect();
 
     let (mut ours, mut theirs, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
@@ -122,21 +131,23 @@ pub fn summarize(
         runs: runs.len(),
         successes: solved.len(),
         success_rate: if runs.is_empty() { 0.0 } else { solved.len() as f64 / runs.len() as f64 },
-        mean_length: mean(&lengths),
+        mean_length: finite(mean(&lengths)),
         reference: reference.map(|(label, _)| label.to_string()),
         compared: ours.len(),
         length_ratio,
         length_ratio_median,
+        length_vs_rrt: None,
         lower_bound_ratio: (!lb.is_empty()).then(|| mean(&lb)),
-        time_median_s: quantile(&times, 0.5),
-        time_p90_s: quantile(&times, 0.9),
-        time_mean_s: mean(&times),
-        gear_switches_mean: mean(&gears),
+        time_median_s: finite(quantile(&times, 0.5)),
+        time_p90_s: finite(quantile(&times, 0.9)),
+        time_mean_s: finite(mean(&times)),
+        gear_switches_mean: finite(mean(&gears)),
     }
 }
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
     use super::*;
 
     fn ok(length: f64, time_s: f64) -> Outcome {
@@ -167,15 +178,15 @@ mod tests {
         assert!((s.length_ratio.unwrap() - 33.0 / 30.0).abs() < 1e-12);
         assert!((s.length_ratio_median.unwrap() - 1.1).abs() < 1e-12);
         assert!((s.lower_bound_ratio.unwrap() - (1.1 + 1.1 + 1.0) / 3.0).abs() < 1e-12);
-        assert!((s.time_median_s - 0.25).abs() < 1e-12);
-        assert!((s.gear_switches_mean - 1.0).abs() < 1e-12);
+        assert!((s.time_median_s.unwrap() - 0.25).abs() < 1e-12);
+        assert!((s.gear_switches_mean.unwrap() - 1.0).abs() < 1e-12);
     }
 
     #[test]
     fn empty_and_unsolved_suites_give_nan_not_panic() {
         let s = summarize("x", &[], None, &[]);
         assert_eq!(s.success_rate, 0.0);
-        assert!(s.mean_length.is_nan() && s.time_median_s.is_nan());
+        assert!(s.mean_length.is_none() && s.time_median_s.is_none());
         let s = summarize("x", &[fail(1.0)], Some(("r", &[fail(1.0)])), &[3.0]);
         assert_eq!(s.length_ratio, None);
         assert_eq!(s.lower_bound_ratio, None);

@@ -2,12 +2,6 @@
 
 use eval::*;
 
-fn out_dir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("eval-it-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn check(files: &FigureFiles) {
     for p in [&files.svg, &files.png] {
         let len = std::fs::metadata(p).unwrap().len();
@@ -26,7 +20,8 @@ fn boxes() -> Vec<Shape> {
 
 #[test]
 fn all_figure_kinds_render() {
-    let dir = out_dir("figs");
+    let tmp = crate::tmp("figs");
+    let dir = tmp.0.clone();
     let n = 40;
     let panel = |gx: f64, gy: f64| HeatPanel {
         title: format!("goal ({gx}, {gy}, 0)"),
@@ -104,5 +99,4 @@ fn all_figure_kinds_render() {
         };
         check(&write_bars(&bars, &dir, &format!("bars-{log_y}")).unwrap());
     }
-    eprintln!("figures in {}", dir.display());
 }

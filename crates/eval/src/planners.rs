@@ -1,0 +1,303 @@
+//! The planners under test and how one run of one planner on one problem is made: the
+//! optimal Reeds-Shepp curve, RRT, RRT*, and the c2g planner over a cost-to-go (the exact
+//! RS oracle, or a trained network, plain or floored by RS).
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use planner::{CostToGo, Floored, Planner, PlannerConfig, RsCost, plan_result};
+use rs_curves::{Pose, ReedsShepp};
+use serde::{Deserialize, Serialize};
+use tree_sampler::{PlanOutcome, Rrt, RrtStar};
+use world::{CollisionChecker, PlanResult, Problem, Workspace};
+
+use crate::suite::SuiteKind;
+use crate::{EvalConfig, EvalError};
+
+/// Spacing of the waypoints of RS and RRT/RRT* paths, in units of ρ (as the c2g planner's
+/// default samples).
+const WAYPOINT_STEP_RHO: f64 = 0.05;
+
+/// A trained cost-to-go model: for one workspace it generates the cost-to-go the c2g
+/// planner follows (the paper's function-generating network run once per workspace).
+pub trait CostModel: Send + Sync {
+    /// Generates the cost-to-go of `workspace` for turning radius `rho`.
+    fn instantiate(
+        &self,
+        workspace: &Workspace,
+        rho: f64,
+    ) -> Result<Box<dyn CostToGo + Send>, EvalError>;
+}
+
+/// Which dataset a network was trained on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrainedOn {
+    /// The paper's adaptive sampling.
+    Adaptive,
+    /// Uniform sampling (the paper's baseline).
+    Uniform,
+}
+
+impl TrainedOn {
+    /// `adaptive` or `uniform`.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TrainedOn::Adaptive => "adaptive",
+            TrainedOn::Uniform => "uniform",
+        }
+    }
+}
+
+/// A model with the name it is reported under.
+#[derive(Clone)]
+pub struct NamedModel {
+    /// Label used in planner names, e.g. `adaptive`, `uniform`, `adaptive-lb`.
+    pub label: String,
+    /// The dataset it was trained on.
+    pub trained_on: TrainedOn,
+    /// Whether it is the lower-bound head variant (cost = RS × (1 + softplus)).
+    pub lower_bound_head: bool,
+    /// The model.
+    pub model: Arc<dyn CostModel>,
+}
+
+impl std::fmt::Debug for NamedModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NamedModel")
+            .field("label", &self.label)
+            .field("trained_on", &self.trained_on)
+            .field("lower_bound_head", &self.lower_bound_head)
+            .finish_non_exhaustive()
+    }
+}
+
+/// One planner of the comparison.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum PlannerKind {
+    /// The optimal obstacle-free Reeds-Shepp curve, successful when it is collision-free.
+    ReedsShepp,
+    /// RRT with RS steering (first solution).
+    Rrt,
+    /// RRT* with RS steering (best path at the time budget).
+    RrtStar,
+    /// The c2g planner following the exact RS distance (the free-space oracle).
+    C2gOracle,
+    /// The c2g planner following model `model` (an index into [`Lineup::models`]).
+    C2g {
+        /// Index of the model.
+        model: usize,
+        /// Whether the prediction is floored by the RS distance.
+        floored: bool,
+    },
+}
+
+/// Everything needed to run the comparison.
+#[derive(Debug, Clone)]
+pub struct Lineup {
+    /// The trained models (may be empty: then only the model-free planners run).
+    pub models: Vec<NamedModel>,
+    /// Settings of the c2g planner.
+    pub planner: PlannerConfig,
+}
+
+impl Lineup {
+    /// The label of a planner in tables and files: `RS`, `RRT`, `RRT*`, `c2g-oracle`,
+    /// `c2g-<model>`, `c2g-<model>+floor`.
+    #[must_use]
+    pub fn label(&self, kind: &PlannerKind) -> String {
+        match kind {
+            PlannerKind::ReedsShepp => "RS".into(),
+            PlannerKind::Rrt => "RRT".into(),
+            PlannerKind::RrtStar => "RRT*".into(),
+            PlannerKind::C2gOracle => "c2g-oracle".into(),
+            PlannerKind::C2g { model, floored } => {
+                let name = self.models.get(*model).map_or("?", |m| m.label.as_str());
+                if *floored { format!("c2g-{name}+floor") } else { format!("c2g-{name}") }
+            }
+        }
+    }
+
+    /// The planners run on a suite of `kind`, in table order.
+    #[must_use]
+    pub fn planners_for(&self, kind: SuiteKind, cfg: &EvalConfig) -> Vec<PlannerKind> {
+        let mut out = Vec::new();
+        for (i, m) in self.models.iter().enumerate() {
+            let main = m.trained_on == TrainedOn::Adaptive && !m.lower_bound_head;
+            if !main && !kind.is_hard() && !cfg.uniform_on_all_suites {
+                continue;
+            }
+            out.push(PlannerKind::C2g { model: i, floored: false });
+            if cfg.floored_variant && !m.lower_bound_head {
+                out.push(PlannerKind::C2g { model: i, floored: true });
+            }
+        }
+        out.push(PlannerKind::C2gOracle);
+        out.push(PlannerKind::ReedsShepp);
+        let baselines =
+            !kind.is_hard() && (kind != SuiteKind::FreeSpace || cfg.baselines_in_free_space);
+        if baselines {
+            out.push(PlannerKind::Rrt);
+            out.push(PlannerKind::RrtStar);
+        }
+        out
+    }
+}
+
+/// A failed run's record.
+fn failure(problem: &Problem, label: &str, time_s: f64, reason: String) -> PlanResult {
+    PlanResult {
+        problem: problem.name.clone(),
+        planner: label.to_string(),
+        success: false,
+        length: None,
+        planning_time_s: time_s,
+        iterations: 0,
+        waypoints: Vec::new(),
+        failure: Some(reason),
+        gear_switches: None,
+    }
+}
+
+fn pose3(p: &Pose) -> [f64; 3] {
+    [p.x, p.y, p.theta]
+}
+
+/// Runs one planner on one problem on the calling thread and returns its record and the
+/// seconds spent generating a network's cost-to-go for the workspace (0 for the others,
+/// reported apart: the paper times the trajectory, and the function is generated once per
+/// workspace). The record's time is this thread's wall-clock time around the planning
+/// call. `seed` drives RRT and RRT*.
+///
+/// Errors are reserved for broken setups (an invalid ρ, a model that cannot be
+/// instantiated); a planner that fails to find a path gives a record with `success: false`
+/// and the reason.
+pub fn run_one(
+    kind: &PlannerKind,
+    lineup: &Lineup,
+    cfg: &EvalConfig,
+    problem: &Problem,
+    checker: &CollisionChecker,
+    seed: u64,
+) -> Result<(PlanResult, f64), EvalError> {
+    let label = lineup.label(kind);
+    let rho = problem.rho;
+    let (start, goal) = (problem.start, problem.goal);
+    match kind {
+        PlannerKind::ReedsShepp => {
+            let t0 = Instant::now();
+            let rs = ReedsShepp::new(rho).map_err(|e| EvalError::upstream("rs-curves", e))?;
+            let path =
+                rs.shortest_path(&start, &goal).map_err(|e| EvalError::upstream("rs-curves", e))?;
+            let free = checker.path_free(&start, &path);
+            let time_s = t0.elapsed().as_secs_f64();
+            if !free {
+                return Ok((
+                    failure(problem, &label, time_s, "the optimal RS curve collides".into()),
+                    0.0,
+                ));
+            }
+            let waypoints = path
+                .sample(&start, WAYPOINT_STEP_RHO * rho)
+                .iter()
+                .map(|s| pose3(&s.pose))
+                .collect();
+            let record = PlanResult {
+                problem: problem.name.clone(),
+                planner: label,
+                success: true,
+                length: Some(path.length()),
+                planning_time_s: time_s,
+                iterations: 1,
+                waypoints,
+                failure: None,
+                gear_switches: Some(path.gear_switches() as u32),
+            };
+            Ok((record, 0.0))
+        }
+        PlannerKind::Rrt => {
+            let t0 = Instant::now();
+            let out = Rrt::new(cfg.rrt, checker).and_then(|p| p.plan(&start, &goal, seed));
+            Ok((tree_record(problem, &label, out, t0.elapsed().as_secs_f64(), rho), 0.0))
+        }
+        PlannerKind::RrtStar => {
+            let t0 = Instant::now();
+            let out = RrtStar::new(cfg.rrt_star, checker).and_then(|p| p.plan(&start, &goal, seed));
+            Ok((tree_record(problem, &label, out, t0.elapsed().as_secs_f64(), rho), 0.0))
+        }
+        PlannerKind::C2gOracle => {
+            let mut cost = RsCost::new(rho).map_err(|e| EvalError::upstream("planner", e))?;
+            Ok((c2g_record(problem, &label, lineup, checker, &mut cost), 0.0))
+        }
+        PlannerKind::C2g { model, floored } => {
+            let m = lineup.models.get(*model).ok_or_else(|| EvalError::Upstream {
+                stage: "eval",
+                message: format!("planner {label} names model {model}, which the lineup lacks"),
+            })?;
+            let t0 = Instant::now();
+            let inner = m.model.instantiate(&problem.workspace, rho)?;
+            let setup_s = t0.elapsed().as_secs_f64();
+            let record = if *floored {
+                let mut cost =
+                    Floored::new(inner, rho).map_err(|e| EvalError::upstream("planner", e))?;
+                c2g_record(problem, &label, lineup, checker, &mut cost)
+            } else {
+                let mut cost = inner;
+                c2g_record(problem, &label, lineup, checker, &mut cost)
+            };
+            Ok((record, setup_s))
+        }
+    }
+}
+
+/// Plans with the c2g planner over `cost` and times it.
+fn c2g_record<C: CostToGo + ?Sized>(
+    problem: &Problem,
+    label: &str,
+    lineup: &Lineup,
+    checker: &CollisionChecker,
+    cost: &mut C,
+) -> PlanResult {
+    let t0 = Instant::now();
+    let mut planner = match Planner::new(lineup.planner.clone(), problem.rho) {
+        Ok(p) => p,
+        Err(e) => return failure(problem, label, t0.elapsed().as_secs_f64(), e.to_string()),
+    };
+    let outcome = planner.plan(checker, cost, &problem.start, &problem.goal);
+    let time_s = t0.elapsed().as_secs_f64();
+    let mut record = plan_result(problem, label, &outcome, time_s);
+    record.planning_time_s = time_s;
+    record
+}
+
+/// The record of an RRT or RRT* run.
+fn tree_record(
+    problem: &Problem,
+    label: &str,
+    outcome: Result<PlanOutcome, tree_sampler::TreeError>,
+    time_s: f64,
+    rho: f64,
+) -> PlanResult {
+    let out = match outcome {
+        Ok(o) => o,
+        Err(e) => return failure(problem, label, time_s, e.to_string()),
+    };
+    let Some(sol) = &out.solution else {
+        let mut r = failure(problem, label, time_s, "no solution within the budget".into());
+        r.iterations = out.iterations;
+        return r;
+    };
+    PlanResult {
+        problem: problem.name.clone(),
+        planner: label.to_string(),
+        success: true,
+        length: Some(sol.length),
+        planning_time_s: time_s,
+        iterations: out.iterations,
+        waypoints: sol.waypoints(WAYPOINT_STEP_RHO * rho).iter().map(pose3).collect(),
+        failure: None,
+        gear_switches: Some(sol.gear_switches() as u32),
+    }
+}

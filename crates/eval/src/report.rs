@@ -1,0 +1,456 @@
+//! The Markdown report: the paper's tables with its numbers alongside, the acceptance
+//! checks, every figure, the profile, seeds, machine and timings; and `summary.json`, the
+//! headline numbers in machine-readable form.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::EvalError;
+use crate::metrics::PlannerSummary;
+use crate::output::EvalOutput;
+use crate::runner::SuiteSummary;
+use crate::scenes::{FigureEntry, main_c2g_label, uniform_c2g_label};
+use crate::suite::SuiteKind;
+
+/// The report's file name.
+pub const REPORT_FILE: &str = "report.md";
+/// The headline numbers' file name.
+pub const SUMMARY_FILE: &str = "summary.json";
+
+/// How long one pipeline stage took.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageTiming {
+    /// The stage (`gen`, `train adaptive`, `eval`, ...).
+    pub stage: String,
+    /// Wall-clock seconds (of the run that produced the output, when skipped now).
+    pub seconds: f64,
+    /// Whether this pipeline run skipped it because its output was up to date.
+    pub skipped: bool,
+}
+
+/// Everything the report shows besides the evaluation output.
+#[derive(Debug, Clone, Default)]
+pub struct ReportContext {
+    /// The profile's RON text.
+    pub profile_text: String,
+    /// Where the profile came from.
+    pub profile_origin: String,
+    /// The profile's master seed.
+    pub profile_seed: u64,
+    /// Stage timings of the pipeline, in order.
+    pub stages: Vec<StageTiming>,
+    /// Free-form lines (training losses, dataset sizes, ...), each a Markdown bullet.
+    pub notes: Vec<String>,
+    /// The figures, in order, with paths relative to the report folder where possible.
+    pub figures: Vec<FigureEntry>,
+}
+
+/// One number of the paper next to ours.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Headline {
+    /// What is compared.
+    pub what: String,
+    /// Our measured value (`None` when the run did not produce it).
+    pub ours: Option<f64>,
+    /// The paper's value.
+    pub paper: Option<f64>,
+    /// The acceptance bound, if there is one, in words.
+    pub target: String,
+    /// Whether the acceptance bound holds (`None` when it has none or no value).
+    pub pass: Option<bool>,
+}
+
+/// The machine-readable summary written next to the report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReportSummary {
+    /// The profile.
+    pub profile: String,
+    /// The headline comparisons.
+    pub headlines: Vec<Headline>,
+    /// Every suite's table.
+    pub suites: Vec<SuiteSummary>,
+}
+
+/// The paper's numbers (§VI) for a suite and planner family: (success, length ratio, time s).
+fn paper_numbers(kind: SuiteKind, planner: &str) -> (Option<f64>, Option<f64>, Option<f64>) {
+    let c2g = planner.starts_with("c2g") && planner != "c2g-oracle";
+    match (kind, planner) {
+        (SuiteKind::FreeSpace, _) if c2g => (Some(1.0), Some(1.001), None),
+        // "50 % less than RRT": RRT ≈ 1.001 / 0.5.
+        (SuiteKind::FreeSpace, "RRT") => (None, Some(2.002), None),
+        (SuiteKind::FiveObstacles, _) if c2g => (Some(1.0), None, Some(0.029)),
+        (SuiteKind::FiveObstacles, "RRT") => (None, None, Some(3.32)),
+        (SuiteKind::FiveObstacles, "RRT*") => (None, Some(1.0), Some(11.4)),
+        (SuiteKind::Cluttered, _) if c2g => (Some(0.985), Some(1.011), Some(0.045)),
+        // "46 % shorter than RRT": RRT ≈ 1.011 / 0.54.
+        (SuiteKind::Cluttered, "RRT") => (None, Some(1.011 / 0.54), None),
+        (SuiteKind::Cluttered, "RRT*") => (None, Some(1.0), None),
+        _ => (None, None, None),
+    }
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.1} %", 100.0 * x)
+}
+
+fn ratio(x: Option<f64>) -> String {
+    x.map_or_else(|| "–".into(), |v| format!("{v:.3}"))
+}
+
+/// A time in adaptive units: `12.3 ms`, `1.02 s`.
+#[must_use]
+pub fn seconds(x: Option<f64>) -> String {
+    match x {
+        None => "–".into(),
+        Some(v) if v < 1e-3 => format!("{:.0} µs", v * 1e6),
+        Some(v) if v < 1.0 => format!("{:.1} ms", v * 1e3),
+        Some(v) => format!("{v:.2} s"),
+    }
+}
+
+fn paper_cell(x: Option<f64>, f: fn(Option<f64>) -> String) -> String {
+    x.map_or_else(String::new, |v| f(Some(v)))
+}
+
+/// The table of one suite, laid out like the paper's comparison: one row per planner.
+fn suite_table(s: &SuiteSummary, md: &mut String) {
+    let _ = writeln!(
+        md,
+        "| planner | success | paper | length / {r} | paper | median ratio | length / RRT | length / RS bound | time median | time p90 | paper time | gear switches |",
+        r = s.reference
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for p in &s.planners {
+        let (ps, pl, pt) = paper_numbers(s.kind, &p.planner);
+        let _ = writeln!(
+            md,
+            "| {} | {} ({}/{}) | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            p.planner,
+            pct(p.success_rate),
+            p.successes,
+            p.runs,
+            ps.map_or_else(String::new, pct),
+            ratio(p.length_ratio),
+            paper_cell(pl, ratio),
+            ratio(p.length_ratio_median),
+            ratio(p.length_vs_rrt),
+            ratio(p.lower_bound_ratio),
+            seconds(p.time_median_s),
+            seconds(p.time_p90_s),
+            paper_cell(pt, seconds),
+            p.gear_switches_mean.map_or_else(|| "–".into(), |g| format!("{g:.2}")),
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n{} problems; {} solved by no planner. Length ratios are over the problems that both the \
+         planner and the reference solved (mean length / mean reference length); times are over all runs.",
+        s.problems, s.unsolved_by_all
+    );
+    if !s.setup_mean_s.is_empty() {
+        let parts: Vec<String> =
+            s.setup_mean_s.iter().map(|(l, t)| format!("{l} {}", seconds(Some(*t)))).collect();
+        let _ = writeln!(
+            md,
+            "Generating the network's cost-to-go for a workspace (once per workspace, not in the times above): {}.",
+            parts.join(", ")
+        );
+    }
+}
+
+fn find<'a>(out: &'a EvalOutput, kind: SuiteKind, planner: &str) -> Option<&'a PlannerSummary> {
+    out.summaries.iter().find(|s| s.kind == kind)?.planners.iter().find(|p| p.planner == planner)
+}
+
+/// The headline comparisons of the issue's acceptance list.
+#[must_use]
+pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
+    let main = main_c2g_label(out);
+    let mut h = Vec::new();
+    let mut add =
+        |what: String, ours: Option<f64>, paper: Option<f64>, target: &str, pass: Option<bool>| {
+            h.push(Headline { what, ours, paper, target: target.to_string(), pass });
+        };
+    if let Some(p) = find(out, SuiteKind::FreeSpace, &main) {
+        add(
+            format!("free space: {main} success rate"),
+            Some(p.success_rate),
+            Some(1.0),
+            "= 100 %",
+            Some(p.success_rate >= 1.0),
+        );
+        add(
+            format!("free space: {main} length / optimal RS"),
+            p.length_ratio,
+            Some(1.001),
+            "≤ 1.01",
+            p.length_ratio.map(|r| r <= 1.01),
+        );
+    }
+    for (kind, paper_success, paper_time) in
+        [(SuiteKind::FiveObstacles, 1.0, 0.029), (SuiteKind::Cluttered, 0.985, 0.045)]
+    {
+        let name = kind.as_str().replace('_', " ");
+        if let Some(p) = find(out, kind, &main) {
+            add(
+                format!("{name}: {main} success rate"),
+                Some(p.success_rate),
+                Some(paper_success),
+                "",
+                None,
+            );
+            add(
+                format!("{name}: {main} length / RRT*"),
+                p.length_ratio,
+                (kind == SuiteKind::Cluttered).then_some(1.011),
+                "",
+                None,
+            );
+            add(
+                format!("{name}: {main} median time (s)"),
+                p.time_median_s,
+                Some(paper_time),
+                "",
+                None,
+            );
+            add(
+                format!("{name}: {main} length / RRT − 1"),
+                p.length_vs_rrt.map(|r| r - 1.0),
+                (kind == SuiteKind::Cluttered).then_some(-0.46),
+                "",
+                None,
+            );
+        }
+        if let Some(p) = find(out, kind, "RRT") {
+            add(
+                format!("{name}: RRT median time (s)"),
+                p.time_median_s,
+                (kind == SuiteKind::FiveObstacles).then_some(3.32),
+                "",
+                None,
+            );
+        }
+        if let Some(p) = find(out, kind, "RRT*") {
+            add(
+                format!("{name}: RRT* time budget (s)"),
+                p.time_median_s,
+                (kind == SuiteKind::FiveObstacles).then_some(11.4),
+                "",
+                None,
+            );
+        }
+    }
+    if let Some(uni) = uniform_c2g_label(out) {
+        for kind in [SuiteKind::HardReversed, SuiteKind::HardParallel] {
+            let name = kind.as_str().replace('_', " ");
+            let (Some(a), Some(u)) = (find(out, kind, &main), find(out, kind, &uni)) else {
+                continue;
+            };
+            add(format!("{name}: {main} successes"), Some(a.successes as f64), None, "", None);
+            add(format!("{name}: {uni} successes"), Some(u.successes as f64), None, "", None);
+            add(
+                format!("{name}: adaptive succeeds at least as often as uniform"),
+                Some((a.successes as f64) - (u.successes as f64)),
+                None,
+                "≥ 0",
+                Some(a.successes >= u.successes),
+            );
+        }
+    }
+    h
+}
+
+fn rel(path: &Path, base: &Path) -> String {
+    path.strip_prefix(base).unwrap_or(path).display().to_string()
+}
+
+/// Writes `report.md` and `summary.json` into `dir` and returns their paths.
+pub fn write_report(
+    out: &EvalOutput,
+    ctx: &ReportContext,
+    dir: &Path,
+) -> Result<(PathBuf, PathBuf), EvalError> {
+    std::fs::create_dir_all(dir).map_err(|e| EvalError::io(dir, e))?;
+    let heads = headlines(out);
+    let mut md = String::new();
+    let _ = writeln!(md, "# c2g evaluation report — profile `{}`\n", out.profile);
+    let _ = writeln!(
+        md,
+        "Reproduces §VI of Huh, Lee and Isler, *Learning Continuous Cost-to-Go Functions for \
+         Non-holonomic Systems* (IROS 2021): the c2g planner against the optimal Reeds-Shepp (RS) curve, \
+         RRT and RRT*, on start/goal pairs and workspaces never seen in training. The paper's numbers \
+         are shown next to ours; the paper timed its planner on a GPU and its baselines through OMPL's \
+         Python bindings, we time everything on the CPU below.\n"
+    );
+    let _ = writeln!(md, "## Headline numbers\n");
+    let _ = writeln!(md, "| what | ours | paper | target | holds |");
+    let _ = writeln!(md, "|---|---|---|---|---|");
+    for h in &heads {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} |",
+            h.what,
+            h.ours.map_or_else(|| "–".into(), |v| format!("{v:.4}")),
+            h.paper.map_or_else(String::new, |v| format!("{v}")),
+            h.target,
+            match h.pass {
+                Some(true) => "yes",
+                Some(false) => "**no**",
+                None => "",
+            }
+        );
+    }
+    let _ = writeln!(md);
+
+    let numbered = [
+        (SuiteKind::FreeSpace, "Table I", "the paper's Figs. 8 and 11a"),
+        (SuiteKind::FiveObstacles, "Table II", "Figs. 9 and 12a"),
+        (SuiteKind::Cluttered, "Table III", "Figs. 10, 11b and 12b"),
+        (SuiteKind::HardReversed, "Table IV a", "Fig. 13, bottom left"),
+        (SuiteKind::HardParallel, "Table IV b", "Fig. 13, bottom right"),
+    ];
+    for (kind, table, paper) in numbered {
+        let Some(s) = out.summaries.iter().find(|s| s.kind == kind) else { continue };
+        let _ = writeln!(md, "## {table} — {} ({paper})\n", kind.title());
+        suite_table(s, &mut md);
+        let _ = writeln!(md);
+    }
+
+    let _ = writeln!(md, "## Planner variants across suites\n");
+    let mut labels: Vec<&str> = Vec::new();
+    for s in &out.summaries {
+        for p in &s.planners {
+            if p.planner.starts_with("c2g") && !labels.contains(&p.planner.as_str()) {
+                labels.push(&p.planner);
+            }
+        }
+    }
+    let _ = write!(md, "| variant |");
+    for s in &out.summaries {
+        let _ = write!(md, " {} success | length / ref |", s.kind.as_str());
+    }
+    let _ = writeln!(md);
+    let _ = writeln!(md, "|---|{}", "---|---|".repeat(out.summaries.len()));
+    for l in labels {
+        let _ = write!(md, "| {l} |");
+        for s in &out.summaries {
+            match s.planners.iter().find(|p| p.planner == l) {
+                Some(p) => {
+                    let _ = write!(md, " {} | {} |", pct(p.success_rate), ratio(p.length_ratio));
+                }
+                None => {
+                    let _ = write!(md, " – | – |");
+                }
+            }
+        }
+        let _ = writeln!(md);
+    }
+    let _ = writeln!(
+        md,
+        "\n`c2g-oracle` follows the exact obstacle-free RS distance (a check of the planner, not a \
+         learned model); `+floor` raises the network's prediction to at least the RS distance; `-lb` \
+         models have the lower-bound head, RS × (1 + softplus).\n"
+    );
+
+    let _ = writeln!(md, "## Figures\n");
+    for f in &ctx.figures {
+        let png = rel(&f.files.png, dir);
+        let svg = rel(&f.files.svg, dir);
+        let _ =
+            writeln!(md, "### {}\n\n![{}]({png})\n\n{} ([SVG]({svg}))\n", f.id, f.id, f.caption);
+    }
+
+    let _ = writeln!(md, "## Setup\n");
+    let c = &out.config;
+    let _ = writeln!(
+        md,
+        "- Suites: {} free-space problems, {} on boxes5, {} cluttered workspaces × {} problems, {} of each hard kind; start/goal at least {} ρ apart.",
+        c.free_problems,
+        c.five_obstacle_problems,
+        c.cluttered_workspaces,
+        c.problems_per_workspace,
+        c.hard_problems,
+        c.min_separation_rho
+    );
+    let _ = writeln!(
+        md,
+        "- RRT: goal bias {}, max extension {} m, budget {:?}; RRT*: goal bias {}, budget {:?}.",
+        c.rrt.goal_bias, c.rrt.max_extension, c.rrt.budget, c.rrt_star.goal_bias, c.rrt_star.budget
+    );
+    let _ = writeln!(md, "- ρ = {} m; models: {}.", out.rho, {
+        let v: Vec<String> = out
+            .models
+            .iter()
+            .map(|m| {
+                format!(
+                    "`{}` ({:?}{})",
+                    m.label,
+                    m.trained_on,
+                    if m.lower_bound_head { ", lower-bound head" } else { "" }
+                )
+            })
+            .collect();
+        if v.is_empty() { "none (only model-free planners ran)".to_string() } else { v.join(", ") }
+    });
+    let _ = writeln!(
+        md,
+        "- Seeds: profile seed {}, eval seed {}; each problem's seed is SplitMix64(eval seed, suite, index), each run's seed SplitMix64(eval seed, `run/<suite>/<planner>`, problem index); cluttered workspaces skip every generator seed the training and validation sets used.",
+        ctx.profile_seed, c.seed
+    );
+    let _ = writeln!(
+        md,
+        "- Machine: {} ({} logical cores, {}); {} worker threads, each run timed on its own thread; the runs took {:.1} s of wall time.",
+        out.machine.cpu, out.machine.cores, out.machine.os, out.threads, out.wall_s
+    );
+    for n in &ctx.notes {
+        let _ = writeln!(md, "- {n}");
+    }
+    if !ctx.stages.is_empty() {
+        let _ =
+            writeln!(md, "\n### Pipeline timings\n\n| stage | seconds | this run |\n|---|---|---|");
+        let mut total = 0.0;
+        for s in &ctx.stages {
+            total += s.seconds;
+            let _ = writeln!(
+                md,
+                "| {} | {:.1} | {} |",
+                s.stage,
+                s.seconds,
+                if s.skipped { "up to date, skipped" } else { "ran" }
+            );
+        }
+        let _ = writeln!(md, "| total | {total:.1} | |");
+    }
+    let _ = writeln!(
+        md,
+        "\n### Profile (`{}`)\n\n```ron\n{}\n```",
+        ctx.profile_origin,
+        ctx.profile_text.trim_end()
+    );
+    let _ = writeln!(
+        md,
+        "\n### c2g planner settings\n\n```ron\n{}\n```",
+        ron::ser::to_string_pretty(&out.planner, ron::ser::PrettyConfig::default())
+            .unwrap_or_default()
+    );
+    let _ = writeln!(
+        md,
+        "\nEvery problem is in `eval/problems/<suite>/` and every run's result in `eval/results/<suite>/` \
+         (JSON, the schema of `shared/reference/problems/README.md`), so an external planner can be run on the same problems."
+    );
+
+    let report = dir.join(REPORT_FILE);
+    std::fs::write(&report, md).map_err(|e| EvalError::io(&report, e))?;
+    let summary = ReportSummary {
+        profile: out.profile.clone(),
+        headlines: heads,
+        suites: out.summaries.clone(),
+    };
+    let sp = dir.join(SUMMARY_FILE);
+    let text = serde_json::to_string_pretty(&summary)
+        .map_err(|e| EvalError::Json { path: sp.clone(), source: e })?;
+    std::fs::write(&sp, text).map_err(|e| EvalError::io(&sp, e))?;
+    Ok((report, sp))
+}

@@ -1,0 +1,253 @@
+//! Runs every planner of the lineup on every problem of every suite, spread over cores with
+//! rayon (each run on one thread, timed there), and reduces the records to summaries.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use world::{CollisionChecker, PlanResult};
+
+use crate::metrics::{Outcome, PlannerSummary, summarize};
+use crate::planners::{Lineup, PlannerKind, run_one};
+use crate::seeds::derive_seed;
+use crate::suite::{Suite, SuiteKind};
+use crate::{EvalConfig, EvalError};
+
+/// One planner's run on one problem.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// The suite.
+    pub suite: SuiteKind,
+    /// Index of the problem in its suite.
+    pub problem: usize,
+    /// The planner's label.
+    pub planner: String,
+    /// The planner.
+    pub kind: PlannerKind,
+    /// The seed the run got (used by RRT and RRT*).
+    pub seed: u64,
+    /// Seconds spent generating the network's cost-to-go for the workspace (c2g with a
+    /// model only), not part of `result.planning_time_s`.
+    pub setup_s: f64,
+    /// The result record, in the shared JSON schema.
+    pub result: PlanResult,
+}
+
+impl RunRecord {
+    /// The numbers the metrics need.
+    #[must_use]
+    pub fn outcome(&self) -> Outcome {
+        Outcome {
+            success: self.result.success,
+            length: self.result.length.unwrap_or(f64::NAN),
+            time_s: self.result.planning_time_s,
+            gear_switches: self.result.gear_switches.unwrap_or(0),
+        }
+    }
+}
+
+/// The metrics of every planner on one suite.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SuiteSummary {
+    /// The suite.
+    pub kind: SuiteKind,
+    /// Its number of problems.
+    pub problems: usize,
+    /// What lengths are normalised by: `RS optimum` or `RRT*`.
+    pub reference: String,
+    /// Problems that no planner solved (in clutter some start/goal pairs may be
+    /// disconnected).
+    pub unsolved_by_all: usize,
+    /// One summary per planner, in lineup order.
+    pub planners: Vec<PlannerSummary>,
+    /// Mean seconds to generate a network's cost-to-go for one workspace, per c2g planner
+    /// label that uses a model.
+    pub setup_mean_s: Vec<(String, f64)>,
+}
+
+/// Runs the lineup over the suites on `cfg.threads` threads (0: all cores). `progress` is
+/// called with (runs done, runs in all) after each run. Records come back in a fixed order
+/// (suite, problem, planner), whatever the thread count.
+pub fn run_suites(
+    suites: &[Suite],
+    lineup: &Lineup,
+    cfg: &EvalConfig,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<RunRecord>, EvalError> {
+    cfg.validate()?;
+    // One collision checker per distinct workspace, shared read-only by the runs.
+    let mut checkers: HashMap<String, Arc<CollisionChecker>> = HashMap::new();
+    for s in suites {
+        for p in &s.problems {
+            let ws = &p.problem.workspace;
+            if !checkers.contains_key(&ws.name) {
+                let ck = CollisionChecker::new(ws, p.problem.rho)
+                    .map_err(|e| EvalError::upstream("world", e))?;
+                checkers.insert(ws.name.clone(), Arc::new(ck));
+            }
+        }
+    }
+    struct Job<'a> {
+        order: (usize, usize, usize),
+        suite: &'a Suite,
+        problem: usize,
+        kind: PlannerKind,
+    }
+    let mut jobs = Vec::new();
+    for (si, s) in suites.iter().enumerate() {
+        let kinds = lineup.planners_for(s.kind, cfg);
+        for pi in 0..s.problems.len() {
+            for (ki, kind) in kinds.iter().enumerate() {
+                jobs.push(Job { order: (si, pi, ki), suite: s, problem: pi, kind: kind.clone() });
+            }
+        }
+    }
+    // Longest first, so that the two cores finish together.
+    let weight = |k: &PlannerKind| match k {
+        PlannerKind::RrtStar => 0,
+        PlannerKind::Rrt => 1,
+        _ => 2,
+    };
+    jobs.sort_by_key(|j| (weight(&j.kind), j.order));
+    let total = jobs.len();
+    let done = AtomicUsize::new(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(cfg.threads)
+        .build()
+        .map_err(|e| EvalError::upstream("rayon", e))?;
+    let mut out: Vec<((usize, usize, usize), RunRecord)> = pool.install(|| {
+        jobs.par_iter()
+            .map(|job| {
+                let sp =
+                    job.suite.problems.get(job.problem).ok_or_else(|| EvalError::Upstream {
+                        stage: "eval",
+                        message: format!("problem {} missing", job.problem),
+                    })?;
+                let label = lineup.label(&job.kind);
+                let checker = checkers.get(&sp.problem.workspace.name).ok_or_else(|| {
+                    EvalError::Upstream {
+                        stage: "eval",
+                        message: format!("no checker for workspace {}", sp.problem.workspace.name),
+                    }
+                })?;
+                let tag = format!("run/{}/{}", job.suite.kind.as_str(), label);
+                let seed = derive_seed(cfg.seed, &tag, job.problem as u64);
+                let (result, setup_s) =
+                    run_one(&job.kind, lineup, cfg, &sp.problem, checker, seed)?;
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                progress(n, total);
+                Ok((
+                    job.order,
+                    RunRecord {
+                        suite: job.suite.kind,
+                        problem: job.problem,
+                        planner: label,
+                        kind: job.kind.clone(),
+                        seed,
+                        setup_s,
+                        result,
+                    },
+                ))
+            })
+            .collect::<Result<Vec<_>, EvalError>>()
+    })?;
+    out.sort_by_key(|(order, _)| *order);
+    Ok(out.into_iter().map(|(_, r)| r).collect())
+}
+
+/// The reference of a suite's length ratios: the optimal RS curve in obstacle-free suites,
+/// RRT* in clutter.
+#[must_use]
+pub fn reference_label(kind: SuiteKind) -> &'static str {
+    if kind.obstacle_free() { "RS optimum" } else { "RRT*" }
+}
+
+/// Reduces the records of each suite to per-planner summaries.
+#[must_use]
+pub fn summarize_suites(suites: &[Suite], records: &[RunRecord]) -> Vec<SuiteSummary> {
+    suites
+        .iter()
+        .map(|s| {
+            let n = s.problems.len();
+            let lower: Vec<f64> = s.problems.iter().map(|p| p.rs_length).collect();
+            let mut labels: Vec<String> = Vec::new();
+            for r in records.iter().filter(|r| r.suite == s.kind) {
+                if !labels.contains(&r.planner) {
+                    labels.push(r.planner.clone());
+                }
+            }
+            let outcomes_of = |label: &str| -> Vec<Outcome> {
+                let mut v = vec![
+                    Outcome {
+                        success: false,
+                        length: f64::NAN,
+                        time_s: f64::NAN,
+                        gear_switches: 0
+                    };
+                    n
+                ];
+                for r in records.iter().filter(|r| r.suite == s.kind && r.planner == label) {
+                    if let Some(slot) = v.get_mut(r.problem) {
+                        *slot = r.outcome();
+                    }
+                }
+                v
+            };
+            let reference: Vec<Outcome> = if s.kind.obstacle_free() {
+                lower
+                    .iter()
+                    .map(|l| Outcome { success: true, length: *l, time_s: 0.0, gear_switches: 0 })
+                    .collect()
+            } else {
+                outcomes_of("RRT*")
+            };
+            let ref_label = reference_label(s.kind);
+            let has_ref = s.kind.obstacle_free() || labels.iter().any(|l| l == "RRT*");
+            let rrt = labels.iter().any(|l| l == "RRT").then(|| outcomes_of("RRT"));
+            let planners: Vec<PlannerSummary> = labels
+                .iter()
+                .map(|l| {
+                    let runs = outcomes_of(l);
+                    let reference = has_ref.then_some((ref_label, reference.as_slice()));
+                    let mut p = summarize(l, &runs, reference, &lower);
+                    if let Some(rrt) = &rrt {
+                        p.length_vs_rrt = summarize(l, &runs, Some(("RRT", rrt)), &[]).length_ratio;
+                    }
+                    p
+                })
+                .collect();
+            let unsolved_by_all = (0..n)
+                .filter(|i| {
+                    !records
+                        .iter()
+                        .any(|r| r.suite == s.kind && r.problem == *i && r.result.success)
+                })
+                .count();
+            let mut setup_mean_s = Vec::new();
+            for l in &labels {
+                let v: Vec<f64> = records
+                    .iter()
+                    .filter(|r| {
+                        r.suite == s.kind
+                            && &r.planner == l
+                            && matches!(r.kind, PlannerKind::C2g { .. })
+                    })
+                    .map(|r| r.setup_s)
+                    .collect();
+                if !v.is_empty() {
+                    setup_mean_s.push((l.clone(), crate::metrics::mean(&v)));
+                }
+            }
+            SuiteSummary {
+                kind: s.kind,
+                problems: n,
+                reference: ref_label.to_string(),
+                unsolved_by_all,
+                planners,
+                setup_mean_s,
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,353 @@
+//! The evaluation suites: free space, the fixed five-obstacle map, fresh cluttered
+//! workspaces, and the two hard cases of the paper's Fig. 10; every problem is generated
+//! deterministically from the eval seed, on workspaces never seen in training.
+
+use std::collections::BTreeSet;
+use std::f64::consts::PI;
+
+use rand::Rng;
+use rs_curves::{Pose, ReedsShepp};
+use serde::{Deserialize, Serialize};
+use world::{Bounds, CollisionChecker, GeneratorConfig, Obstacle, Problem, Workspace};
+
+use crate::seeds::{derive_seed, rng_for};
+use crate::{EvalConfig, EvalError};
+
+/// The five-obstacle map of the reference problems (`shared/reference/problems/boxes5.json`).
+const BOXES5: &str = include_str!("../data/boxes5.json");
+
+/// Draws tried per problem before a suite gives up.
+const MAX_DRAWS: usize = 10_000;
+
+/// Which experiment a suite reproduces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SuiteKind {
+    /// No obstacles: c2g against the optimal RS path (the paper's Fig. 8 and 11a).
+    FreeSpace,
+    /// One fixed map of five boxes, many start/goal pairs (Fig. 9 and 12a).
+    FiveObstacles,
+    /// Fresh random workspaces from the training generator (Fig. 10, 11b, 12b).
+    Cluttered,
+    /// Goal heading reversed (relative angle π) at a short distance (Fig. 13, bottom left).
+    HardReversed,
+    /// Goal parallel to the start and beside it (Fig. 13, bottom right).
+    HardParallel,
+}
+
+impl SuiteKind {
+    /// Every suite, in report order.
+    pub const ALL: [SuiteKind; 5] = [
+        SuiteKind::FreeSpace,
+        SuiteKind::FiveObstacles,
+        SuiteKind::Cluttered,
+        SuiteKind::HardReversed,
+        SuiteKind::HardParallel,
+    ];
+
+    /// The file-name-safe name (`free_space`, ...).
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SuiteKind::FreeSpace => "free_space",
+            SuiteKind::FiveObstacles => "five_obstacles",
+            SuiteKind::Cluttered => "cluttered",
+            SuiteKind::HardReversed => "hard_reversed",
+            SuiteKind::HardParallel => "hard_parallel",
+        }
+    }
+
+    /// A title for tables and figures.
+    #[must_use]
+    pub fn title(self) -> &'static str {
+        match self {
+            SuiteKind::FreeSpace => "Free space",
+            SuiteKind::FiveObstacles => "Five obstacles (boxes5)",
+            SuiteKind::Cluttered => "Cluttered, unseen workspaces",
+            SuiteKind::HardReversed => "Hard: reversed heading, close by",
+            SuiteKind::HardParallel => "Hard: parallel, beside",
+        }
+    }
+
+    /// Whether lengths are normalised by the optimal RS path (free space, hard cases) rather
+    /// than by RRT*.
+    #[must_use]
+    pub fn obstacle_free(self) -> bool {
+        matches!(self, SuiteKind::FreeSpace | SuiteKind::HardReversed | SuiteKind::HardParallel)
+    }
+
+    /// Whether this is one of the two hard cases.
+    #[must_use]
+    pub fn is_hard(self) -> bool {
+        matches!(self, SuiteKind::HardReversed | SuiteKind::HardParallel)
+    }
+}
+
+/// One problem of a suite with its free-space RS distance (a lower bound on any path).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SuiteProblem {
+    /// The problem, in the shared JSON schema.
+    pub problem: Problem,
+    /// The optimal obstacle-free Reeds-Shepp length from start to goal.
+    pub rs_length: f64,
+    /// The seed the workspace was generated from (cluttered suite only).
+    pub workspace_seed: Option<u64>,
+}
+
+/// A named list of problems.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Suite {
+    /// Which experiment.
+    pub kind: SuiteKind,
+    /// The problems, in a fixed order.
+    pub problems: Vec<SuiteProblem>,
+}
+
+/// What the suites need to know of the run: the training workspace distribution and ρ.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SuiteContext {
+    /// The generator the training workspaces came from (its bounds and robot are used in
+    /// every suite; its obstacle settings in the cluttered one).
+    pub generator: GeneratorConfig,
+    /// Minimum turning radius, metres.
+    pub rho: f64,
+    /// Generator seeds of the training and validation workspaces: the cluttered suite never
+    /// uses them.
+    pub excluded_seeds: BTreeSet<u64>,
+}
+
+/// Builds every suite of `cfg` (suites of size 0 are left out).
+pub fn build_suites(cfg: &EvalConfig, ctx: &SuiteContext) -> Result<Vec<Suite>, EvalError> {
+    cfg.validate()?;
+    let rs = ReedsShepp::new(ctx.rho).map_err(|e| EvalError::upstream("rs-curves", e))?;
+    let mut suites = Vec::new();
+    for kind in SuiteKind::ALL {
+        let problems = match kind {
+            SuiteKind::FreeSpace => free_space(cfg, ctx, &rs)?,
+            SuiteKind::FiveObstacles => five_obstacles(cfg, ctx, &rs)?,
+            SuiteKind::Cluttered => cluttered(cfg, ctx, &rs)?,
+            SuiteKind::HardReversed | SuiteKind::HardParallel => hard(cfg, ctx, &rs, kind)?,
+        };
+        if !problems.is_empty() {
+            suites.push(Suite { kind, problems });
+        }
+    }
+    Ok(suites)
+}
+
+/// The obstacle-free workspace with the training bounds and robot.
+#[must_use]
+pub fn open_workspace(ctx: &SuiteContext, name: &str) -> Workspace {
+    let mut ws = Workspace::open(name, ctx.generator.bounds);
+    ws.robot = ctx.generator.robot;
+    ws
+}
+
+/// boxes5, mapped affinely from its `[0, 10]²` onto the training bounds, with the training
+/// robot.
+pub fn five_obstacle_workspace(ctx: &SuiteContext) -> Result<Workspace, EvalError> {
+    let p = Problem::from_json_str(BOXES5).map_err(|e| EvalError::upstream("world", e))?;
+    let src = p.workspace.bounds;
+    let dst = ctx.generator.bounds;
+    let map = |q: [f64; 2]| {
+        [
+            dst.xmin + (q[0] - src.xmin) / src.width() * dst.width(),
+            dst.ymin + (q[1] - src.ymin) / src.height() * dst.height(),
+        ]
+    };
+    let obstacles = p
+        .workspace
+        .obstacles
+        .iter()
+        .map(|o| match o {
+            Obstacle::Aabb { min, max } => Ok(Obstacle::Aabb { min: map(*min), max: map(*max) }),
+            other => Err(EvalError::Suite {
+                suite: "five_obstacles".into(),
+                reason: format!("boxes5 holds a non-box obstacle {other:?}"),
+            }),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Workspace { name: "boxes5".into(), bounds: dst, obstacles, robot: ctx.generator.robot })
+}
+
+fn checker(ws: &Workspace, rho: f64) -> Result<CollisionChecker, EvalError> {
+    CollisionChecker::new(ws, rho).map_err(|e| EvalError::upstream("world", e))
+}
+
+fn rs_length(rs: &ReedsShepp, a: &Pose, b: &Pose) -> Result<f64, EvalError> {
+    rs.distance(a, b).map_err(|e| EvalError::upstream("rs-curves", e))
+}
+
+/// A free start/goal pair at least `min_sep` apart, or an error after [`MAX_DRAWS`].
+fn random_pair(
+    checker: &CollisionChecker,
+    rng: &mut impl Rng,
+    min_sep: f64,
+    suite: SuiteKind,
+) -> Result<(Pose, Pose), EvalError> {
+    for _ in 0..MAX_DRAWS {
+        let (Some(s), Some(g)) = (checker.sample_free(rng, 1000), checker.sample_free(rng, 1000))
+        else {
+            continue;
+        };
+        if s.distance(&g) >= min_sep {
+            return Ok((s, g));
+        }
+    }
+    Err(EvalError::Suite {
+        suite: suite.as_str().into(),
+        reason: format!("no free start/goal pair {min_sep} m apart in {MAX_DRAWS} draws"),
+    })
+}
+
+fn free_space(
+    cfg: &EvalConfig,
+    ctx: &SuiteContext,
+    rs: &ReedsShepp,
+) -> Result<Vec<SuiteProblem>, EvalError> {
+    let ws = open_workspace(ctx, "free");
+    let ck = checker(&ws, ctx.rho)?;
+    (0..cfg.free_problems)
+        .map(|i| {
+            let mut rng = rng_for(cfg.seed, "free_space", i as u64);
+            let (start, goal) =
+                random_pair(&ck, &mut rng, cfg.min_separation_rho * ctx.rho, SuiteKind::FreeSpace)?;
+            let problem = Problem {
+                name: format!("free-{i:03}"),
+                workspace: ws.clone(),
+                start,
+                goal,
+                rho: ctx.rho,
+            };
+            Ok(SuiteProblem {
+                rs_length: rs_length(rs, &start, &goal)?,
+                problem,
+                workspace_seed: None,
+            })
+        })
+        .collect()
+}
+
+fn five_obstacles(
+    cfg: &EvalConfig,
+    ctx: &SuiteContext,
+    rs: &ReedsShepp,
+) -> Result<Vec<SuiteProblem>, EvalError> {
+    if cfg.five_obstacle_problems == 0 {
+        return Ok(Vec::new());
+    }
+    let ws = five_obstacle_workspace(ctx)?;
+    let ck = checker(&ws, ctx.rho)?;
+    (0..cfg.five_obstacle_problems)
+        .map(|i| {
+            let mut rng = rng_for(cfg.seed, "five_obstacles", i as u64);
+            let (start, goal) = random_pair(
+                &ck,
+                &mut rng,
+                cfg.min_separation_rho * ctx.rho,
+                SuiteKind::FiveObstacles,
+            )?;
+            let problem = Problem {
+                name: format!("five-{i:03}"),
+                workspace: ws.clone(),
+                start,
+                goal,
+                rho: ctx.rho,
+            };
+            Ok(SuiteProblem {
+                rs_length: rs_length(rs, &start, &goal)?,
+                problem,
+                workspace_seed: None,
+            })
+        })
+        .collect()
+}
+
+fn cluttered(
+    cfg: &EvalConfig,
+    ctx: &SuiteContext,
+    rs: &ReedsShepp,
+) -> Result<Vec<SuiteProblem>, EvalError> {
+    let mut out = Vec::new();
+    let mut index = 0u64;
+    for w in 0..cfg.cluttered_workspaces {
+        // Skip any seed the training or validation sets used.
+        let seed = loop {
+            let s = derive_seed(cfg.seed, "cluttered_workspace", index);
+            index += 1;
+            if !ctx.excluded_seeds.contains(&s) {
+                break s;
+            }
+        };
+        let mut ws = ctx.generator.generate(seed).map_err(|e| EvalError::upstream("world", e))?;
+        ws.name = format!("eval-cluttered-{w:03}");
+        let ck = checker(&ws, ctx.rho)?;
+        for k in 0..cfg.problems_per_workspace {
+            let mut rng =
+                rng_for(cfg.seed, "cluttered_pair", (w * cfg.problems_per_workspace + k) as u64);
+            let (start, goal) =
+                random_pair(&ck, &mut rng, cfg.min_separation_rho * ctx.rho, SuiteKind::Cluttered)?;
+            out.push(SuiteProblem {
+                rs_length: rs_length(rs, &start, &goal)?,
+                problem: Problem {
+                    name: format!("cluttered-{w:03}-{k}"),
+                    workspace: ws.clone(),
+                    start,
+                    goal,
+                    rho: ctx.rho,
+                },
+                workspace_seed: Some(seed),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The hard cases, in the open workspace: a start drawn in the bounds' central region and a
+/// goal either reversed at 0.5–1.5 ρ in a random direction, or parallel at 1–2 ρ to the side
+/// with up to ±0.5 ρ along the heading.
+fn hard(
+    cfg: &EvalConfig,
+    ctx: &SuiteContext,
+    rs: &ReedsShepp,
+    kind: SuiteKind,
+) -> Result<Vec<SuiteProblem>, EvalError> {
+    let ws = open_workspace(ctx, "free");
+    let ck = checker(&ws, ctx.rho)?;
+    let b: Bounds = ws.bounds;
+    let rho = ctx.rho;
+    (0..cfg.hard_problems)
+        .map(|i| {
+            let mut rng = rng_for(cfg.seed, kind.as_str(), i as u64);
+            for _ in 0..MAX_DRAWS {
+                let x = b.xmin + b.width() * rng.random_range(0.25..0.75);
+                let y = b.ymin + b.height() * rng.random_range(0.25..0.75);
+                let th = rng.random_range(-PI..PI);
+                let start = Pose::new(x, y, th);
+                let goal = if kind == SuiteKind::HardReversed {
+                    let d = rho * rng.random_range(0.5..1.5);
+                    let a = rng.random_range(-PI..PI);
+                    Pose::new(x + d * a.cos(), y + d * a.sin(), th + PI)
+                } else {
+                    let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                    let lateral = side * rho * rng.random_range(1.0..2.0);
+                    let along = rho * rng.random_range(-0.5..0.5);
+                    let (s, c) = th.sin_cos();
+                    Pose::new(x + along * c - lateral * s, y + along * s + lateral * c, th)
+                };
+                if ck.pose_free(&start) && ck.pose_free(&goal) {
+                    let name = format!("{}-{i:03}", kind.as_str().replace('_', "-"));
+                    return Ok(SuiteProblem {
+                        rs_length: rs_length(rs, &start, &goal)?,
+                        problem: Problem { name, workspace: ws.clone(), start, goal, rho },
+                        workspace_seed: None,
+                    });
+                }
+            }
+            Err(EvalError::Suite {
+                suite: kind.as_str().into(),
+                reason: format!("no free problem in {MAX_DRAWS} draws"),
+            })
+        })
+        .collect()
+}

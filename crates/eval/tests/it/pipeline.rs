@@ -1,0 +1,220 @@
+//! Suites → runs → export → figures → report on a small configuration, with the model-free
+//! planners and an untrained network (so that every code path runs in seconds).
+
+use std::collections::BTreeSet;
+use std::sync::Arc;
+
+use eval::*;
+use tree_sampler::Budget;
+use world::GeneratorConfig;
+
+fn small_config() -> EvalConfig {
+    let mut c = EvalConfig {
+        free_problems: 3,
+        five_obstacle_problems: 2,
+        cluttered_workspaces: 2,
+        problems_per_workspace: 1,
+        hard_problems: 2,
+        threads: 2,
+        figure_grid: 16,
+        figure_trajectories: 2,
+        ..EvalConfig::default()
+    };
+    c.rrt.budget = Budget { time_limit_s: Some(2.0), max_iterations: Some(3000) };
+    c.rrt_star.budget = Budget::iterations(300);
+    c
+}
+
+fn context() -> SuiteContext {
+    let mut generator = GeneratorConfig::cluttered();
+    generator.count = [3, 5];
+    SuiteContext { generator, rho: 1.0, excluded_seeds: BTreeSet::new() }
+}
+
+#[test]
+fn suites_are_deterministic_valid_and_sized() {
+    let cfg = small_config();
+    let ctx = context();
+    let a = build_suites(&cfg, &ctx).unwrap();
+    let b = build_suites(&cfg, &ctx).unwrap();
+    assert_eq!(a, b);
+    let sizes: Vec<(SuiteKind, usize)> = a.iter().map(|s| (s.kind, s.problems.len())).collect();
+    assert_eq!(
+        sizes,
+        vec![
+            (SuiteKind::FreeSpace, 3),
+            (SuiteKind::FiveObstacles, 2),
+            (SuiteKind::Cluttered, 2),
+            (SuiteKind::HardReversed, 2),
+            (SuiteKind::HardParallel, 2),
+        ]
+    );
+    for s in &a {
+        for p in &s.problems {
+            p.problem.validate().unwrap();
+            let ck = world::CollisionChecker::new(&p.problem.workspace, p.problem.rho).unwrap();
+            assert!(
+                ck.pose_free(&p.problem.start) && ck.pose_free(&p.problem.goal),
+                "{}",
+                p.problem.name
+            );
+            assert!(p.rs_length >= p.problem.start.distance(&p.problem.goal) - 1e-9);
+            let d = p.problem.start.distance(&p.problem.goal);
+            let dth =
+                rs_curves::normalize_angle(p.problem.goal.theta - p.problem.start.theta).abs();
+            match s.kind {
+                SuiteKind::HardReversed => {
+                    assert!((0.5..1.5).contains(&d) && (dth - std::f64::consts::PI).abs() < 1e-9)
+                }
+                SuiteKind::HardParallel => assert!((1.0..2.3).contains(&d) && dth < 1e-9),
+                _ => assert!(d >= cfg.min_separation_rho),
+            }
+        }
+    }
+    // An excluded seed is never used by the cluttered suite.
+    let used = a[2].problems[0].workspace_seed.unwrap();
+    let ctx2 = SuiteContext { excluded_seeds: BTreeSet::from([used]), ..ctx };
+    let c = build_suites(&cfg, &ctx2).unwrap();
+    assert!(c[2].problems.iter().all(|p| p.workspace_seed != Some(used)));
+}
+
+#[test]
+fn bad_config_is_an_error_naming_the_field() {
+    let cfg = EvalConfig { figure_grid: 1, ..EvalConfig::default() };
+    let e = build_suites(&cfg, &context()).unwrap_err();
+    assert!(e.to_string().contains("figure_grid"), "{e}");
+    let cfg = EvalConfig { figure_goals: vec![[1.5, 0.0, 0.0]], ..EvalConfig::default() };
+    assert!(cfg.validate().unwrap_err().to_string().contains("figure_goals"));
+    let text = "(free_problems: 3, colour: 1)";
+    assert!(ron::from_str::<EvalConfig>(text).unwrap_err().to_string().contains("colour"));
+}
+
+fn untrained_model(dir: &std::path::Path) -> NamedModel {
+    let cfg = hof_net::ModelConfig {
+        width: 16,
+        point_layers: vec![16, 16],
+        global_layers: vec![],
+        pool_layers: vec![],
+        points_per_cloud: 32,
+        ..hof_net::ModelConfig::default()
+    };
+    hof_net::Model::init(&cfg, 3).unwrap().save(dir).unwrap();
+    NamedModel {
+        label: "adaptive".into(),
+        trained_on: TrainedOn::Adaptive,
+        lower_bound_head: false,
+        model: Arc::new(HofModel::load(dir).unwrap()),
+    }
+}
+
+#[test]
+fn a_small_evaluation_runs_exports_and_reports() {
+    let tmp = crate::tmp("eval");
+    let cfg = small_config();
+    let ctx = context();
+    let suites = build_suites(&cfg, &ctx).unwrap();
+    let lineup = Lineup {
+        models: vec![untrained_model(&tmp.0.join("model"))],
+        planner: planner::PlannerConfig::default(),
+    };
+    let (out, full) = evaluate("test", 1.0, suites, &lineup, &cfg, &|_, _| {}).unwrap();
+
+    // The oracle planner is exact in free space; RS is optimal there by definition.
+    let free = out.summaries.iter().find(|s| s.kind == SuiteKind::FreeSpace).unwrap();
+    let oracle = free.planners.iter().find(|p| p.planner == "c2g-oracle").unwrap();
+    assert_eq!(oracle.successes, oracle.runs);
+    assert!(oracle.length_ratio.unwrap() < 1.05, "{oracle:?}");
+    // Every planner ran on every problem of every suite it belongs to.
+    for s in &out.suites {
+        let kinds = lineup.planners_for(s.kind, &cfg);
+        let n = full.iter().filter(|r| r.suite == s.kind).count();
+        assert_eq!(n, kinds.len() * s.problems.len(), "{:?}", s.kind);
+    }
+    // Successful results are collision-free paths from start to goal.
+    for r in full.iter().filter(|r| r.result.success) {
+        let s = out.suites.iter().find(|s| s.kind == r.suite).unwrap();
+        let p = &s.problems[r.problem].problem;
+        let (first, last) =
+            (r.result.waypoints.first().unwrap(), r.result.waypoints.last().unwrap());
+        assert!(
+            (first[0] - p.start.x).hypot(first[1] - p.start.y) < 1e-6,
+            "{} {}",
+            r.planner,
+            p.name
+        );
+        assert!((last[0] - p.goal.x).hypot(last[1] - p.goal.y) < 0.11, "{} {}", r.planner, p.name);
+        assert!(r.result.length.unwrap() >= s.problems[r.problem].rs_length - 1e-6);
+    }
+
+    // Export: one problem file per problem, one result per run, all parseable.
+    let dir = tmp.0.join("eval");
+    let files = write_eval(&out, &full, &dir).unwrap();
+    assert_eq!(
+        files.len(),
+        out.suites.iter().map(|s| s.problems.len()).sum::<usize>() + full.len() + 1
+    );
+    let p0 = &out.suites[0].problems[0].problem;
+    let text =
+        std::fs::read_to_string(dir.join("problems/free_space").join(format!("{}.json", p0.name)))
+            .unwrap();
+    assert_eq!(&world::Problem::from_json_str(&text).unwrap(), p0);
+    let text = std::fs::read_to_string(
+        dir.join("results/free_space").join(format!("{}.rrt_star.json", p0.name)),
+    )
+    .unwrap();
+    world::PlanResult::from_json_str(&text).unwrap();
+    assert_eq!(read_eval(&dir).unwrap(), out);
+
+    // Figures and report.
+    let report_dir = tmp.0.join("report");
+    let hist = vec![
+        ("uniform".to_string(), vec![1.0, 1.5, 2.0, 3.0], vec![10.0, 2.0, 1.0]),
+        ("adaptive".to_string(), vec![1.0, 1.5, 2.0, 3.0], vec![5.0, 4.0, 3.0]),
+    ];
+    let figs = draw_figures(
+        &out,
+        &FigureInputs { models: &lineup.models, histograms: &hist },
+        &figures_dir(&report_dir),
+    )
+    .unwrap();
+    let ids: Vec<&str> = figs.iter().map(|f| f.id.as_str()).collect();
+    for want in [
+        "fig5_ratio_histograms",
+        "fig6_c2g_free",
+        "fig7_c2g_cluttered",
+        "fig8_traj_free",
+        "fig9_traj_five",
+        "fig10_traj_cluttered",
+        "fig11_length",
+        "fig12_time",
+    ] {
+        assert!(ids.contains(&want), "{want} missing from {ids:?}");
+    }
+    let ctx = ReportContext {
+        profile_text: "(name: \"test\")".into(),
+        figures: figs,
+        ..ReportContext::default()
+    };
+    let (md, summary) = write_report(&out, &ctx, &report_dir).unwrap();
+    let md = std::fs::read_to_string(md).unwrap();
+    for needle in [
+        "Table I",
+        "Table II",
+        "Table III",
+        "Table IV a",
+        "fig6_c2g_free.png",
+        "c2g-adaptive",
+        "RRT*",
+    ] {
+        assert!(md.contains(needle), "report lacks {needle}");
+    }
+    assert!(!md.contains("NaN") && !md.contains("inf "), "non-finite number in the report");
+    let summary: ReportSummary =
+        serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
+    assert!(!summary.headlines.is_empty());
+    for s in &summary.suites {
+        for p in &s.planners {
+            assert!(p.success_rate.is_finite() && p.time_median_s.unwrap().is_finite());
+        }
+    }
+}
