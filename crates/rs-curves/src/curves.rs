@@ -1,7 +1,7 @@
 //! `ReedsShepp` and `Dubins`: the public queries over the word search in `solver`.
 
 use crate::solver::{self, All, Best, Goal, Shortest};
-use crate::{Pose, RsError, RsPath};
+use crate::{Pose, RsError, RsPath, normalize_angle};
 
 /// Largest supported distance between the poses, in units of ρ. Beyond it the squares in the
 /// formulas would lose all meaning (and eventually overflow).
@@ -19,14 +19,16 @@ fn normalise(a: &Pose, b: &Pose, rho: f64) -> Result<Goal, RsError> {
     b.check_finite()?;
     let dx = b.x - a.x;
     let dy = b.y - a.y;
-    let (s, c) = a.theta.sin_cos();
+    let theta_a = normalize_angle(a.theta);
+    let (s, c) = theta_a.sin_cos();
     let inv = 1.0 / rho;
     let x = (c * dx + s * dy) * inv;
     let y = (c * dy - s * dx) * inv;
     if !(x.abs() <= MAX_RANGE && y.abs() <= MAX_RANGE) {
         return Err(RsError::OutOfRange { distance: dx.hypot(dy) * inv, max: MAX_RANGE });
     }
-    Ok(Goal::new(x, y, b.theta - a.theta))
+    // Each heading is wrapped first, so that huge (finite) headings cannot overflow.
+    Ok(Goal::new(x, y, normalize_angle(b.theta) - theta_a))
 }
 
 /// Optimal Reeds-Shepp curves (forward and reverse) for one turning radius.

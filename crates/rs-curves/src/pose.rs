@@ -139,17 +139,19 @@ impl Segment {
 /// `curvature` (1/m, left positive; 0 is straight). Negative lengths drive in reverse.
 #[must_use]
 pub fn advance(pose: &Pose, curvature: f64, signed_length: f64) -> Pose {
-    let (s, c) = pose.theta.sin_cos();
+    // A heading is its value in (-π, π]; wrapping first keeps huge headings consistent.
+    let theta = normalize_angle(pose.theta);
+    let (s, c) = theta.sin_cos();
     let dtheta = curvature * signed_length;
     if dtheta.abs() < 1e-9 {
         // Second-order expansion keeps accuracy for tiny turns without dividing by ~0.
         let half = 0.5 * dtheta;
         let x = pose.x + signed_length * (c - half * s);
         let y = pose.y + signed_length * (s + half * c);
-        return Pose::new(x, y, pose.theta + dtheta);
+        return Pose::new(x, y, theta + dtheta);
     }
     let r = 1.0 / curvature;
-    let theta1 = pose.theta + dtheta;
+    let theta1 = theta + dtheta;
     let (s1, c1) = theta1.sin_cos();
     Pose::new(pose.x + r * (s1 - s), pose.y - r * (c1 - c), theta1)
 }

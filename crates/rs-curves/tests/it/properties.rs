@@ -54,6 +54,8 @@ fn heading() -> impl Strategy<Value = f64> {
         Just(PI / 2.0),
         Just(-PI / 2.0),
         Just(PI - 1e-15),
+        Just(1e300),
+        Just(-7.5e15),
         -PI..PI,
     ]
 }
@@ -100,7 +102,9 @@ fn segments(rho: f64, forward: bool) -> impl Strategy<Value = Vec<Segment>> {
 /// Position and heading error of driving `path` from `a`, against `b`.
 fn end_error(path: &RsPath, a: &Pose, b: &Pose) -> (f64, f64) {
     let e = path.end(a);
-    (e.distance(b), normalize_angle(e.theta - b.theta).abs())
+    // Wrap each heading first: a heading of 1e300 minus another is not meaningful.
+    let dh = normalize_angle(normalize_angle(e.theta) - normalize_angle(b.theta));
+    (e.distance(b), dh.abs())
 }
 
 /// The end-pose tolerance: 1e-9 scaled by ρ and the path length, plus the rounding of the
