@@ -5,6 +5,7 @@
 #[path = "gen.rs"]
 mod generate;
 mod merge;
+mod plan;
 mod profile;
 mod rs;
 mod verify;
@@ -32,6 +33,8 @@ enum Cmd {
     Verify(verify::Args),
     /// Join the slice manifests of `gen --shard K/N` runs.
     Merge(merge::Args),
+    /// Solve one problem file with a planner and print its JSON result (or seed medians).
+    Plan(plan::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -42,6 +45,7 @@ fn main() -> anyhow::Result<()> {
         Cmd::Gen(args) => generate::run(args, cli.quiet),
         Cmd::Verify(args) => verify::run(args, cli.quiet),
         Cmd::Merge(args) => merge::run(args),
+        Cmd::Plan(args) => plan::run(args),
     }
 }
 

@@ -1,0 +1,130 @@
+//! `cargo xtask plan`: solves one problem file with one planner and prints its result as one
+//! JSON object (`world::PlanResult`), or, with `--seeds N`, the medians over N seeds.
+
+use anyhow::{Context, Result, bail};
+use std::path::PathBuf;
+use tree_sampler::{
+    AnytimeSummary, Budget, PlanOutcome, Rrt, RrtConfig, RrtStar, RrtStarConfig, SeedFigures,
+};
+use world::{CollisionChecker, PlanResult, Problem};
+
+/// Arguments of `cargo xtask plan`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Problem file: JSON in the schema of `shared/reference/problems/README.md` (RON when
+    /// the name ends in `.ron`).
+    #[arg(long)]
+    pub problem: PathBuf,
+    /// Planner: `rrt` or `rrtstar`.
+    #[arg(long, default_value = "rrtstar")]
+    pub planner: String,
+    /// Wall-clock limit in seconds (default 1 s, or none when `--iterations` is given).
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+    /// Iteration limit; alone it makes a run reproducible bit for bit.
+    #[arg(long)]
+    pub iterations: Option<u64>,
+    /// Random seed (the first seed with `--seeds`).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Spacing of the printed waypoints, metres.
+    #[arg(long, default_value_t = 0.05)]
+    pub step: f64,
+    /// Instead of one result, run seeds `seed..seed + N` and print the medians of
+    /// iterations/s, first-solution time and length, and length at 1 s and at the limit.
+    #[arg(long, value_name = "N")]
+    pub seeds: Option<u64>,
+}
+
+/// Runs `cargo xtask plan`.
+pub fn run(args: Args) -> Result<()> {
+    let problem = Problem::load(&args.problem)
+        .with_context(|| format!("reading problem {}", args.problem.display()))?;
+    match args.planner.as_str() {
+        "rrt" | "rrtstar" => tree_planner(&args, &problem),
+        other => bail!("unknown planner `{other}`: expected rrt or rrtstar"),
+    }
+}
+
+/// RRT or RRT* from tree-sampler: one JSON result, or the seed report.
+fn tree_planner(args: &Args, problem: &Problem) -> Result<()> {
+    let checker = CollisionChecker::new(&problem.workspace, problem.rho)?;
+    let budget = Budget {
+        time_limit_s: args.time_limit.or(if args.iterations.is_some() { None } else { Some(1.0) }),
+        max_iterations: args.iterations,
+    };
+    let plan = |seed: u64| -> Result<PlanOutcome> {
+        let out = if args.planner == "rrt" {
+            let cfg = RrtConfig { budget, ..RrtConfig::default() };
+            Rrt::new(cfg, &checker)?.plan(&problem.start, &problem.goal, seed)?
+        } else {
+            let cfg = RrtStarConfig { budget, ..RrtStarConfig::default() };
+            RrtStar::new(cfg, &checker)?.plan(&problem.start, &problem.goal, seed)?
+        };
+        Ok(out)
+    };
+    let name = if args.planner == "rrt" { "rrt" } else { "rrt_star" };
+
+    if let Some(n) = args.seeds {
+        let mut checkpoints = vec![1.0];
+        if let Some(t) = budget.time_limit_s.filter(|&t| t != 1.0) {
+            checkpoints.push(t);
+        }
+        let mut runs = Vec::new();
+        for seed in args.seed..args.seed + n {
+            let fig = SeedFigures::of(seed, &plan(seed)?, &checkpoints);
+            tracing::info!(
+                seed,
+                iterations = fig.iterations,
+                it_per_s = fig.iterations_per_s.round(),
+                first_s = ?fig.first_solution_s,
+                length_at = ?fig.length_at,
+                "run"
+            );
+            runs.push(fig);
+        }
+        let summary = AnytimeSummary::new(name, &checkpoints, runs);
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+        return Ok(());
+    }
+
+    let out = plan(args.seed)?;
+    if let Some(first) = out.first_solution() {
+        tracing::info!(
+            first_solution_time_s = first.time_s,
+            first_length = first.cost,
+            iterations_per_s = out.iterations_per_s().round(),
+            vertices = out.vertices,
+            "{name}"
+        );
+    }
+    let result = match &out.solution {
+        Some(s) => PlanResult {
+            problem: problem.name.clone(),
+            planner: name.into(),
+            success: true,
+            length: Some(s.length),
+            planning_time_s: out.elapsed_s,
+            iterations: out.iterations,
+            waypoints: s.waypoints(args.step).iter().map(|p| [p.x, p.y, p.theta]).collect(),
+            failure: None,
+            gear_switches: u32::try_from(s.gear_switches()).ok(),
+        },
+        None => PlanResult {
+            problem: problem.name.clone(),
+            planner: name.into(),
+            success: false,
+            length: None,
+            planning_time_s: out.elapsed_s,
+            iterations: out.iterations,
+            waypoints: Vec::new(),
+            failure: Some(format!(
+                "no path within the budget ({} iterations, {:.3} s)",
+                out.iterations, out.elapsed_s
+            )),
+            gear_switches: None,
+        },
+    };
+    println!("{}", result.to_json());
+    Ok(())
+}
