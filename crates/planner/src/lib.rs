@@ -1,1 +1,15 @@
-//! planner (being built).
+//! The c2g planner: drives a Reeds-Shepp car down a cost-to-go, one sampled control at a time.
+//!
+#![doc = include_str!("../README.md")]
+
+mod config;
+mod cost;
+mod error;
+mod planner;
+mod trajectory;
+
+pub use config::PlannerConfig;
+pub use cost::{CostToGo, EuclideanCost, Floored, RsCost};
+pub use error::PlanError;
+pub use planner::{Control, Planner, Step};
+pub use trajectory::{Arc, Finish, Trajectory, TrajectorySample, plan_result};

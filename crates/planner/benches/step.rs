@@ -1,0 +1,2 @@
+//! Benchmarks of the per-step loop (being written).
+fn main() {}

@@ -1,0 +1,145 @@
+//! `PlannerConfig`: the control set, stopping rules, oscillation guard and output density.
+
+use serde::{Deserialize, Serialize};
+
+use crate::PlanError;
+
+/// Settings of the c2g planner. Lengths are in units of the turning radius ρ, so one config
+/// fits every car; every field has a documented default.
+///
+/// The control set has `curvature_levels × (1 + reverse) × step_lengths_rho.len()` members
+/// (K = 9 × 2 × 2 = 36 by default); every step evaluates the cost-to-go of all the
+/// collision-free ones in one batch.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerConfig {
+    /// Number of steering curvatures, evenly spaced over `[-1/ρ, 1/ρ]`; must be odd (so that
+    /// straight driving is one of them) and at least 3 (so that full left and right turns,
+    /// the Reeds-Shepp arcs, are). Default 9.
+    pub curvature_levels: usize,
+    /// Arc lengths of one step, in units of ρ, each in `(0, 10]`. Longer steps first break
+    /// ties toward progress. Default `[0.5, 0.25]`.
+    pub step_lengths_rho: Vec<f64>,
+    /// Whether reverse gear is sampled too (a Reeds-Shepp car; false gives a Dubins car).
+    /// Default true.
+    pub reverse: bool,
+    /// Score a control by `|step length| + c2g(next pose)` (the paper's
+    /// argmin l(q,u) + L*(q')) instead of by `c2g(next pose)` alone. With exact costs the sum
+    /// is what makes mixed step lengths optimal. Default true.
+    pub add_step_length: bool,
+    /// Stop stepping and try the exact Reeds-Shepp finish once the predicted cost-to-go of
+    /// the current pose is below this, in units of ρ. Default 1.0.
+    pub stop_cost_rho: f64,
+    /// Stop once the position is within this distance of the goal's (units of ρ) and the
+    /// heading within `stop_heading_rad`. Default 0.1.
+    pub stop_position_rho: f64,
+    /// Heading tolerance of that stop rule, radians. Default 0.1.
+    pub stop_heading_rad: f64,
+    /// Try the exact Reeds-Shepp finish (analytic expansion, as in Hybrid A*) before every
+    /// `expand_every`-th step, the first included; 0 tries it only when a stop rule fires.
+    /// Default 4.
+    pub expand_every: usize,
+    /// Cap on the number of steps. Default 400.
+    pub max_steps: usize,
+    /// Side of the position cells of the revisit guard, in units of ρ. Default 0.25.
+    pub revisit_cell_rho: f64,
+    /// Heading bins of the revisit guard over a full turn. Default 16.
+    pub revisit_heading_bins: u32,
+    /// Score penalty per earlier visit of a candidate's cell, in units of ρ; it pushes the
+    /// car out of cycles. Default 0.5.
+    pub revisit_penalty_rho: f64,
+    /// Fail with an oscillation once the car enters one cell more often than this.
+    /// Default 3.
+    pub max_revisits: u32,
+    /// Fail as stalled when this many steps in a row bring the cost-to-go no lower than the
+    /// lowest seen so far (a local minimum the revisit penalty does not get out of); 0
+    /// turns the check off. Default 100.
+    pub stall_steps: usize,
+    /// Spacing of the dense trajectory samples, in units of ρ (5 cm at ρ = 1 m).
+    /// Default 0.05.
+    pub sample_step_rho: f64,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig {
+            curvature_levels: 9,
+            step_lengths_rho: vec![0.5, 0.25],
+            reverse: true,
+            add_step_length: true,
+            stop_cost_rho: 1.0,
+            stop_position_rho: 0.1,
+            stop_heading_rad: 0.1,
+            expand_every: 4,
+            max_steps: 400,
+            revisit_cell_rho: 0.25,
+            revisit_heading_bins: 16,
+            revisit_penalty_rho: 0.5,
+            max_revisits: 3,
+            stall_steps: 100,
+            sample_step_rho: 0.05,
+        }
+    }
+}
+
+impl PlannerConfig {
+    /// Number of controls sampled per step (K).
+    #[must_use]
+    pub fn controls_per_step(&self) -> usize {
+        self.curvature_levels * if self.reverse { 2 } else { 1 } * self.step_lengths_rho.len()
+    }
+
+    /// Checks every field, naming the first one out of range.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        fn bad(field: &'static str, value: impl ToString, reason: &'static str) -> PlanError {
+            PlanError::InvalidConfig { field, value: value.to_string(), reason }
+        }
+        if self.curvature_levels < 3 || self.curvature_levels.is_multiple_of(2) {
+            return Err(bad("curvature_levels", self.curvature_levels, "must be odd and >= 3"));
+        }
+        if self.curvature_levels > 1001 {
+            return Err(bad("curvature_levels", self.curvature_levels, "must be <= 1001"));
+        }
+        if self.step_lengths_rho.is_empty() || self.step_lengths_rho.len() > 16 {
+            return Err(bad("step_lengths_rho", "[]", "needs 1 to 16 lengths"));
+        }
+        for &l in &self.step_lengths_rho {
+            if !(l.is_finite() && l > 0.0 && l <= 10.0) {
+                return Err(bad("step_lengths_rho", l, "each length must be in (0, 10]"));
+            }
+        }
+        let positive = [
+            ("stop_cost_rho", self.stop_cost_rho),
+            ("stop_position_rho", self.stop_position_rho),
+            ("stop_heading_rad", self.stop_heading_rad),
+            ("revisit_cell_rho", self.revisit_cell_rho),
+            ("sample_step_rho", self.sample_step_rho),
+        ];
+        for (field, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(field, v, "must be finite and > 0"));
+            }
+        }
+        if !(self.revisit_penalty_rho.is_finite() && self.revisit_penalty_rho >= 0.0) {
+            return Err(bad(
+                "revisit_penalty_rho",
+                self.revisit_penalty_rho,
+                "must be finite and >= 0",
+            ));
+        }
+        if self.max_steps == 0 || self.max_steps > 1_000_000 {
+            return Err(bad("max_steps", self.max_steps, "must be in 1..=1000000"));
+        }
+        if self.revisit_heading_bins == 0 || self.revisit_heading_bins > 3600 {
+            return Err(bad(
+                "revisit_heading_bins",
+                self.revisit_heading_bins,
+                "must be in 1..=3600",
+            ));
+        }
+        if self.max_revisits == 0 {
+            return Err(bad("max_revisits", self.max_revisits, "must be >= 1"));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,196 @@
+//! The `CostToGo` trait and its model-free implementations: the exact Reeds-Shepp distance
+//! (the free-space oracle), the Euclidean distance (an ablation) and `Floored`, any
+//! cost-to-go raised to at least the Reeds-Shepp distance.
+
+use rs_curves::{Pose, ReedsShepp};
+
+use crate::PlanError;
+
+/// A cost-to-go: the predicted length of the shortest collision-free path from each of a
+/// batch of configurations to one goal.
+///
+/// The planner sets the goal once per trajectory and then asks for the costs of the K
+/// candidate poses of every step in one call, so that a network can evaluate them as one
+/// matrix product.
+pub trait CostToGo {
+    /// A short name for reports (`"rs"`, `"network"`, ...).
+    fn name(&self) -> &str;
+
+    /// The turning radius this cost-to-go was built for, or `None` when it has none (the
+    /// Euclidean distance). The planner refuses a cost-to-go built for another ρ.
+    fn rho(&self) -> Option<f64>;
+
+    /// Sets the goal of every following [`CostToGo::costs`] call.
+    fn set_goal(&mut self, goal: &Pose);
+
+    /// Writes the cost-to-go of `configs[i]` into `out[i]`, for every `i` below the shorter
+    /// of the two lengths. A cost that cannot be computed is written as `f64::INFINITY`;
+    /// the planner treats non-finite costs as infeasible. Must not allocate once warmed up.
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]);
+}
+
+impl<T: CostToGo + ?Sized> CostToGo for &mut T {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn rho(&self) -> Option<f64> {
+        (**self).rho()
+    }
+    fn set_goal(&mut self, goal: &Pose) {
+        (**self).set_goal(goal);
+    }
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        (**self).costs(configs, out);
+    }
+}
+
+impl<T: CostToGo + ?Sized> CostToGo for Box<T> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn rho(&self) -> Option<f64> {
+        (**self).rho()
+    }
+    fn set_goal(&mut self, goal: &Pose) {
+        (**self).set_goal(goal);
+    }
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        (**self).costs(configs, out);
+    }
+}
+
+/// The exact Reeds-Shepp distance: the true cost-to-go in free space and a lower bound on
+/// it everywhere else.
+#[derive(Debug, Clone)]
+pub struct RsCost {
+    rs: ReedsShepp,
+    goal: Pose,
+}
+
+impl RsCost {
+    /// The Reeds-Shepp distance for turning radius `rho` (goal at the origin until set).
+    pub fn new(rho: f64) -> Result<RsCost, PlanError> {
+        let rs = ReedsShepp::new(rho).map_err(|_| PlanError::InvalidRadius { rho })?;
+        Ok(RsCost { rs, goal: Pose::new(0.0, 0.0, 0.0) })
+    }
+}
+
+impl CostToGo for RsCost {
+    fn name(&self) -> &str {
+        "rs"
+    }
+    fn rho(&self) -> Option<f64> {
+        Some(self.rs.rho())
+    }
+    fn set_goal(&mut self, goal: &Pose) {
+        self.goal = *goal;
+    }
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        for (q, c) in configs.iter().zip(out.iter_mut()) {
+            *c = self.rs.distance(q, &self.goal).unwrap_or(f64::INFINITY);
+        }
+    }
+}
+
+/// The Euclidean distance between positions, blind to heading and to the car's turning
+/// radius: an ablation that shows what the learned cost-to-go adds.
+#[derive(Debug, Clone)]
+pub struct EuclideanCost {
+    goal: Pose,
+}
+
+impl EuclideanCost {
+    /// The Euclidean distance (goal at the origin until set).
+    #[must_use]
+    pub fn new() -> EuclideanCost {
+        EuclideanCost { goal: Pose::new(0.0, 0.0, 0.0) }
+    }
+}
+
+impl Default for EuclideanCost {
+    fn default() -> Self {
+        EuclideanCost::new()
+    }
+}
+
+impl CostToGo for EuclideanCost {
+    fn name(&self) -> &str {
+        "euclid"
+    }
+    fn rho(&self) -> Option<f64> {
+        None
+    }
+    fn set_goal(&mut self, goal: &Pose) {
+        self.goal = *goal;
+    }
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        for (q, c) in configs.iter().zip(out.iter_mut()) {
+            let d = q.distance(&self.goal);
+            *c = if d.is_finite() { d } else { f64::INFINITY };
+        }
+    }
+}
+
+/// `max(inner, Reeds-Shepp distance)`: the true cost-to-go is never below the free-space
+/// Reeds-Shepp distance, so flooring a learned estimate by it can only make the estimate
+/// better, and near the goal (where obstacles rarely matter) it is nearly exact.
+#[derive(Debug, Clone)]
+pub struct Floored<C> {
+    inner: C,
+    rs: RsCost,
+    scratch: Vec<f64>,
+    name: String,
+}
+
+impl<C: CostToGo> Floored<C> {
+    /// Floors `inner` by the Reeds-Shepp distance of its turning radius, or of `rho` when
+    /// `inner` has none. Fails when `inner` was built for another ρ than `rho`.
+    pub fn new(inner: C, rho: f64) -> Result<Floored<C>, PlanError> {
+        if let Some(r) = inner.rho()
+            && (r - rho).abs() > 1e-9 * rho.abs().max(1.0)
+        {
+            return Err(PlanError::RhoMismatch {
+                cost: inner.name().to_string(),
+                cost_rho: r,
+                planner_rho: rho,
+            });
+        }
+        let name = format!("floored({})", inner.name());
+        Ok(Floored { inner, rs: RsCost::new(rho)?, scratch: Vec::new(), name })
+    }
+
+    /// The cost-to-go being floored.
+    #[must_use]
+    pub fn inner(&self) -> &C {
+        &self.inner
+    }
+}
+
+impl<C: CostToGo> CostToGo for Floored<C> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn rho(&self) -> Option<f64> {
+        self.rs.rho()
+    }
+    fn set_goal(&mut self, goal: &Pose) {
+        self.inner.set_goal(goal);
+        self.rs.set_goal(goal);
+    }
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        let n = configs.len().min(out.len());
+        if self.scratch.len() < n {
+            // Grows once to the largest batch; later calls reuse it.
+            self.scratch.resize(n, 0.0);
+        }
+        let (configs, out) = (&configs[..n], &mut out[..n]);
+        let floor = &mut self.scratch[..n];
+        self.inner.costs(configs, out);
+        self.rs.costs(configs, floor);
+        for (c, &f) in out.iter_mut().zip(floor.iter()) {
+            // A NaN from the inner estimate falls back to the floor; an infinite floor
+            // (an invalid pose) stays infinite.
+            *c = if c.is_nan() { f } else { c.max(f) };
+        }
+    }
+}

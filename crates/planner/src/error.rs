@@ -1,0 +1,159 @@
+//! The error type of this crate: why a plan could not be made, as a typed reason.
+
+use rs_curves::Pose;
+
+/// Why the planner could not produce a trajectory.
+///
+/// Planning failures (no feasible control, oscillation, step cap) are variants like any
+/// other, so that a caller can report the reason (the `failure` field of world's
+/// `PlanResult`) and count failures by kind.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// A field of the planner configuration is out of its valid range.
+    #[error("planner config field `{field}` = {value} is invalid: {reason}")]
+    InvalidConfig {
+        /// The field name as it appears in the serde form of `PlannerConfig`.
+        field: &'static str,
+        /// The offending value, printed.
+        value: String,
+        /// What the valid range is.
+        reason: &'static str,
+    },
+    /// The turning radius must be finite and strictly positive.
+    #[error("turning radius rho = {rho} is invalid: it must be finite and > 0")]
+    InvalidRadius {
+        /// The radius that was given.
+        rho: f64,
+    },
+    /// A coordinate of the start or goal is NaN or infinite.
+    #[error("{which} pose field `{field}` = {value} is not finite")]
+    NonFinitePose {
+        /// `"start"` or `"goal"`.
+        which: &'static str,
+        /// `x`, `y` or `theta`.
+        field: &'static str,
+        /// The value that was given.
+        value: f64,
+    },
+    /// The start or goal pose lies outside the workspace bounds (the whole footprint must
+    /// be inside them).
+    #[error("{which} pose {pose:?} is out of the workspace bounds")]
+    OutOfBounds {
+        /// `"start"` or `"goal"`.
+        which: &'static str,
+        /// The pose.
+        pose: Pose,
+    },
+    /// The start or goal pose collides with an obstacle.
+    #[error("{which} pose {pose:?} is in collision")]
+    InCollision {
+        /// `"start"` or `"goal"`.
+        which: &'static str,
+        /// The pose.
+        pose: Pose,
+    },
+    /// The cost-to-go was built for another turning radius than the planner's: a network
+    /// trained at one ρ predicts wrong costs for a car with another.
+    #[error(
+        "cost-to-go `{cost}` was built for rho = {cost_rho} but the planner drives rho = {planner_rho}; \
+         build the cost-to-go with the problem's rho"
+    )]
+    RhoMismatch {
+        /// The cost-to-go's name.
+        cost: String,
+        /// The turning radius the cost-to-go was built for.
+        cost_rho: f64,
+        /// The planner's turning radius.
+        planner_rho: f64,
+    },
+    /// Every sampled control either collides, leaves the bounds or has a non-finite cost.
+    #[error("no feasible control at step {step} from {pose:?} ({candidates} candidates tried)")]
+    NoFeasibleControl {
+        /// Planner steps taken before this one.
+        step: usize,
+        /// The pose the car was stuck at.
+        pose: Pose,
+        /// How many controls were tried.
+        candidates: usize,
+    },
+    /// The car came back to the same discretised pose too often: the cost-to-go has a local
+    /// minimum or a cycle here.
+    #[error("oscillation at step {step}: pose {pose:?} visited {visits} times (limit {limit})")]
+    Oscillation {
+        /// Planner steps taken.
+        step: usize,
+        /// The pose that was revisited.
+        pose: Pose,
+        /// How often its cell was visited.
+        visits: u32,
+        /// `PlannerConfig::max_revisits`.
+        limit: u32,
+    },
+    /// The cost-to-go stopped falling: `stall_steps` steps in a row found nothing lower
+    /// than the lowest cost seen, so the car is circling a local minimum.
+    #[error(
+        "stalled at step {step} at {pose:?}: {stall_steps} steps without a cost-to-go below \
+         {best_cost:.3}"
+    )]
+    Stalled {
+        /// Planner steps taken.
+        step: usize,
+        /// Where the car is.
+        pose: Pose,
+        /// The lowest cost-to-go seen.
+        best_cost: f64,
+        /// `PlannerConfig::stall_steps`.
+        stall_steps: usize,
+    },
+    /// The step cap was reached before the goal.
+    #[error(
+        "step cap of {max_steps} reached at {pose:?}, {position_error:.3} m and \
+         {heading_error:.3} rad from the goal"
+    )]
+    StepCap {
+        /// `PlannerConfig::max_steps`.
+        max_steps: usize,
+        /// Where the car ended.
+        pose: Pose,
+        /// Distance of the final position from the goal's.
+        position_error: f64,
+        /// Absolute heading difference to the goal, radians.
+        heading_error: f64,
+    },
+    /// Reeds-Shepp curves rejected an input (a bug if it happens after validation).
+    #[error("Reeds-Shepp: {0}")]
+    Rs(#[from] rs_curves::RsError),
+}
+
+impl PlanError {
+    /// Planner steps taken before the failure, where the failure happened while planning.
+    #[must_use]
+    pub fn steps(&self) -> Option<usize> {
+        match self {
+            PlanError::NoFeasibleControl { step, .. }
+            | PlanError::Oscillation { step, .. }
+            | PlanError::Stalled { step, .. } => Some(*step),
+            PlanError::StepCap { max_steps, .. } => Some(*max_steps),
+            _ => None,
+        }
+    }
+
+    /// A short stable name of the failure kind (`"no_feasible_control"`, ...), for counting.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            PlanError::InvalidConfig { .. } => "invalid_config",
+            PlanError::InvalidRadius { .. } => "invalid_radius",
+            PlanError::NonFinitePose { .. } => "non_finite_pose",
+            PlanError::OutOfBounds { .. } => "out_of_bounds",
+            PlanError::InCollision { .. } => "in_collision",
+            PlanError::RhoMismatch { .. } => "rho_mismatch",
+            PlanError::NoFeasibleControl { .. } => "no_feasible_control",
+            PlanError::Oscillation { .. } => "oscillation",
+            PlanError::Stalled { .. } => "stalled",
+            PlanError::StepCap { .. } => "step_cap",
+            PlanError::Rs(_) => "reeds_shepp",
+        }
+    }
+}

@@ -1,0 +1,401 @@
+//! `Planner`: drives the car one sampled control at a time down a cost-to-go, with an exact
+//! Reeds-Shepp finish, a revisit guard against oscillation and a step cap.
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use rs_curves::{Pose, ReedsShepp, RsPath, advance};
+use serde::{Deserialize, Serialize};
+use world::{CollisionChecker, Footprint};
+
+use crate::trajectory::{Arc, Finish, Trajectory, heading_error, rs_arcs};
+use crate::{CostToGo, PlanError, PlannerConfig};
+
+/// One control: drive `length` metres (negative in reverse) at constant `curvature`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Control {
+    /// Signed curvature, 1/m, in `[-1/ρ, 1/ρ]`.
+    pub curvature: f64,
+    /// Signed arc length, m.
+    pub length: f64,
+}
+
+/// What one planner step chose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// The chosen control.
+    pub control: Control,
+    /// The pose it leads to.
+    pub pose: Pose,
+    /// The cost-to-go of that pose.
+    pub cost: f64,
+    /// How many of the K controls were collision-free and inside the bounds.
+    pub feasible: usize,
+}
+
+/// A cell of the revisit guard: discretised x, y and heading.
+type Cell = (i64, i64, i64);
+
+/// The c2g planner. Holds its control set and every per-step buffer, so that stepping
+/// allocates nothing; reuse one `Planner` for many problems with the same ρ.
+#[derive(Debug, Clone)]
+pub struct Planner {
+    config: PlannerConfig,
+    rho: f64,
+    rs: ReedsShepp,
+    controls: Vec<Control>,
+    /// Feasible candidate poses of the current step (compacted).
+    candidates: Vec<Pose>,
+    /// Index into `controls` of each feasible candidate.
+    candidate_controls: Vec<usize>,
+    /// Cost-to-go of each feasible candidate.
+    costs: Vec<f64>,
+    /// Visit counts of the revisit guard.
+    visits: HashMap<Cell, u32>,
+    /// Arcs driven in the current plan.
+    arcs: Vec<Arc>,
+    /// Configurations evaluated in the current plan.
+    evaluations: u64,
+}
+
+impl Planner {
+    /// A planner for a car of turning radius `rho`, after checking `config`.
+    pub fn new(config: PlannerConfig, rho: f64) -> Result<Planner, PlanError> {
+        if !(rho.is_finite() && rho > 0.0) {
+            return Err(PlanError::InvalidRadius { rho });
+        }
+        config.validate()?;
+        let rs = ReedsShepp::new(rho)?;
+        let n = config.curvature_levels;
+        let mut controls = Vec::with_capacity(config.controls_per_step());
+        let mut lengths: Vec<f64> = config.step_lengths_rho.iter().map(|l| l * rho).collect();
+        // Longest steps first: exact ties then go to progress.
+        lengths.sort_by(|a, b| b.total_cmp(a));
+        let gears: &[f64] = if config.reverse { &[1.0, -1.0] } else { &[1.0] };
+        for &len in &lengths {
+            for &gear in gears {
+                for i in 0..n {
+                    // Evenly spaced in [-1/ρ, 1/ρ], with exact endpoints and an exact zero.
+                    let c = (2.0 * i as f64 - (n - 1) as f64) / (n - 1) as f64;
+                    controls.push(Control { curvature: c / rho, length: gear * len });
+                }
+            }
+        }
+        let k = controls.len();
+        Ok(Planner {
+            rho,
+            rs,
+            controls,
+            candidates: Vec::with_capacity(k),
+            candidate_controls: Vec::with_capacity(k),
+            costs: vec![0.0; k],
+            visits: HashMap::with_capacity(config.max_steps + 1),
+            arcs: Vec::with_capacity(config.max_steps + 8),
+            evaluations: 0,
+            config,
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &PlannerConfig {
+        &self.config
+    }
+
+    /// The car's turning radius.
+    #[must_use]
+    pub fn rho(&self) -> f64 {
+        self.rho
+    }
+
+    /// The K controls sampled at every step, longest steps first.
+    #[must_use]
+    pub fn controls(&self) -> &[Control] {
+        &self.controls
+    }
+
+    /// Plans from `start` to `goal` in the workspace of `checker`, following `cost`.
+    ///
+    /// The result is always collision-free under `checker` (every arc and the finish are
+    /// checked exactly). Failures are typed: invalid or blocked start and goal, a cost-to-go
+    /// for another ρ, no feasible control, oscillation, step cap.
+    pub fn plan<C: CostToGo + ?Sized>(
+        &mut self,
+        checker: &CollisionChecker,
+        cost: &mut C,
+        start: &Pose,
+        goal: &Pose,
+    ) -> Result<Trajectory, PlanError> {
+        let t0 = Instant::now();
+        let mut traj = self.plan_inner(checker, cost, start, goal)?;
+        traj.cost_evaluations = self.evaluations;
+        traj.planning_time_s = t0.elapsed().as_secs_f64();
+        Ok(traj)
+    }
+
+    fn plan_inner<C: CostToGo + ?Sized>(
+        &mut self,
+        checker: &CollisionChecker,
+        cost: &mut C,
+        start: &Pose,
+        goal: &Pose,
+    ) -> Result<Trajectory, PlanError> {
+        let start = validate_pose("start", start, checker)?;
+        let goal = validate_pose("goal", goal, checker)?;
+        if let Some(r) = cost.rho()
+            && (r - self.rho).abs() > 1e-9 * self.rho.max(1.0)
+        {
+            return Err(PlanError::RhoMismatch {
+                cost: cost.name().to_string(),
+                cost_rho: r,
+                planner_rho: self.rho,
+            });
+        }
+        self.arcs.clear();
+        self.visits.clear();
+        self.evaluations = 0;
+        let sample_step = self.config.sample_step_rho * self.rho;
+        if start.distance(&goal) <= 1e-9 * self.rho
+            && heading_error(start.theta, goal.theta) <= 1e-9
+        {
+            return Ok(Trajectory::from_arcs(
+                start,
+                goal,
+                self.rho,
+                Vec::new(),
+                sample_step,
+                0,
+                Finish::AtStart,
+            ));
+        }
+        cost.set_goal(&goal);
+        let mut current = start;
+        let mut current_cost = self.cost_of(cost, &current);
+        let (mut best_cost, mut since_best) = (current_cost, 0usize);
+        self.visit(&current);
+        let stop_cost = self.config.stop_cost_rho * self.rho;
+        let stop_position = self.config.stop_position_rho * self.rho;
+        for step in 0..=self.config.max_steps {
+            let position_error = current.distance(&goal);
+            let heading = heading_error(current.theta, goal.theta);
+            let near = position_error < stop_position && heading < self.config.stop_heading_rad;
+            let expand = self.config.expand_every > 0 && step.is_multiple_of(self.config.expand_every);
+            if near || current_cost < stop_cost || expand || step == self.config.max_steps {
+                if let Some(path) = self.free_finish(checker, &current, &goal) {
+                    let finish = Finish::ReedsShepp {
+                        length: path.length(),
+                        word: path.word().to_string(),
+                        after_steps: step,
+                    };
+                    let mut arcs = self.arcs.clone();
+                    rs_arcs(&current, &path, &mut arcs);
+                    return Ok(Trajectory::from_arcs(
+                        start,
+                        goal,
+                        self.rho,
+                        arcs,
+                        sample_step,
+                        step,
+                        finish,
+                    ));
+                }
+                if near {
+                    let finish = Finish::WithinTolerance { position_error, heading_error: heading };
+                    return Ok(Trajectory::from_arcs(
+                        start,
+                        goal,
+                        self.rho,
+                        self.arcs.clone(),
+                        sample_step,
+                        step,
+                        finish,
+                    ));
+                }
+            }
+            if step == self.config.max_steps {
+                return Err(PlanError::StepCap {
+                    max_steps: self.config.max_steps,
+                    pose: current,
+                    position_error,
+                    heading_error: heading,
+                });
+            }
+            let chosen = self.choose(checker, cost, &current, true);
+            let Some(chosen) = chosen else {
+                return Err(PlanError::NoFeasibleControl {
+                    step,
+                    pose: current,
+                    candidates: self.controls.len(),
+                });
+            };
+            self.arcs.push(Arc {
+                start: current,
+                curvature: chosen.control.curvature,
+                length: chosen.control.length,
+            });
+            current = chosen.pose;
+            current_cost = chosen.cost;
+            if current_cost < best_cost - 1e-9 * self.rho || !best_cost.is_finite() {
+                (best_cost, since_best) = (current_cost, 0);
+            } else {
+                since_best += 1;
+                if self.config.stall_steps > 0 && since_best >= self.config.stall_steps {
+                    return Err(PlanError::Stalled {
+                        step: step + 1,
+                        pose: current,
+                        best_cost,
+                        stall_steps: self.config.stall_steps,
+                    });
+                }
+            }
+            let visits = self.visit(&current);
+            if visits > self.config.max_revisits {
+                return Err(PlanError::Oscillation {
+                    step: step + 1,
+                    pose: current,
+                    visits,
+                    limit: self.config.max_revisits,
+                });
+            }
+        }
+        // The loop returns at `step == max_steps` at the latest; this is the same failure.
+        Err(PlanError::StepCap {
+            max_steps: self.config.max_steps,
+            pose: current,
+            position_error: current.distance(&goal),
+            heading_error: heading_error(current.theta, goal.theta),
+        })
+    }
+
+    /// One step from `from` toward the goal last given to `cost.set_goal`: roll all K
+    /// controls through the exact kinematics, drop those whose arc collides or leaves the
+    /// bounds, evaluate the cost-to-go of the rest in one batch and return the best (by
+    /// `|length| + c2g` or by c2g alone, see `PlannerConfig::add_step_length`). `None` when
+    /// no control is feasible. Allocates nothing; revisit penalties are not applied.
+    pub fn step<C: CostToGo + ?Sized>(
+        &mut self,
+        checker: &CollisionChecker,
+        cost: &mut C,
+        from: &Pose,
+    ) -> Option<Step> {
+        self.choose(checker, cost, from, false)
+    }
+
+    fn choose<C: CostToGo + ?Sized>(
+        &mut self,
+        checker: &CollisionChecker,
+        cost: &mut C,
+        from: &Pose,
+        penalise_revisits: bool,
+    ) -> Option<Step> {
+        self.candidates.clear();
+        self.candidate_controls.clear();
+        for (i, u) in self.controls.iter().enumerate() {
+            if checker.arc_free(from, u.curvature, u.length) {
+                self.candidates.push(advance(from, u.curvature, u.length));
+                self.candidate_controls.push(i);
+            }
+        }
+        let n = self.candidates.len();
+        if n == 0 {
+            return None;
+        }
+        cost.costs(&self.candidates, &mut self.costs[..n]);
+        self.evaluations += n as u64;
+        let costs = &self.costs[..n];
+        let penalty = self.config.revisit_penalty_rho * self.rho;
+        let mut best: Option<(f64, usize)> = None;
+        for (j, (&c, q)) in costs.iter().zip(&self.candidates).enumerate() {
+            if !c.is_finite() {
+                continue;
+            }
+            let u = self.controls.get(self.candidate_controls.get(j).copied()?)?;
+            let mut score = c;
+            if self.config.add_step_length {
+                score += u.length.abs();
+            }
+            if penalise_revisits && penalty > 0.0 {
+                let v = self.visits.get(&cell(&self.config, self.rho, q)).copied().unwrap_or(0);
+                score += penalty * f64::from(v);
+            }
+            // Strictly better by more than rounding: ties keep the earlier (longer) control.
+            if best.is_none_or(|(b, _)| score < b - 1e-12 * b.abs().max(1.0)) {
+                best = Some((score, j));
+            }
+        }
+        let (_, j) = best?;
+        let control = *self.controls.get(self.candidate_controls.get(j).copied()?)?;
+        Some(Step {
+            control,
+            pose: *self.candidates.get(j)?,
+            cost: *self.costs.get(j)?,
+            feasible: n,
+        })
+    }
+
+    fn cost_of<C: CostToGo + ?Sized>(&mut self, cost: &mut C, q: &Pose) -> f64 {
+        let mut out = [f64::INFINITY];
+        cost.costs(std::slice::from_ref(q), &mut out);
+        self.evaluations += 1;
+        out[0]
+    }
+
+    fn free_finish(&self, checker: &CollisionChecker, from: &Pose, goal: &Pose) -> Option<RsPath> {
+        let path = self.rs.shortest_path(from, goal).ok()?;
+        checker.path_free(from, &path).then_some(path)
+    }
+
+    /// Counts a visit of the cell of `q` and returns the new count.
+    fn visit(&mut self, q: &Pose) -> u32 {
+        let c = cell(&self.config, self.rho, q);
+        let v = self.visits.entry(c).or_insert(0);
+        *v += 1;
+        *v
+    }
+}
+
+/// The revisit-guard cell of `q`.
+fn cell(config: &PlannerConfig, rho: f64, q: &Pose) -> Cell {
+    let size = config.revisit_cell_rho * rho;
+    let bins = config.revisit_heading_bins;
+    let turn = (q.theta + std::f64::consts::PI) / std::f64::consts::TAU;
+    let h = (turn * f64::from(bins)).floor() as i64;
+    ((q.x / size).floor() as i64, (q.y / size).floor() as i64, h.rem_euclid(i64::from(bins)))
+}
+
+fn validate_pose(
+    which: &'static str,
+    q: &Pose,
+    checker: &CollisionChecker,
+) -> Result<Pose, PlanError> {
+    for (field, value) in [("x", q.x), ("y", q.y), ("theta", q.theta)] {
+        if !value.is_finite() {
+            return Err(PlanError::NonFinitePose { which, field, value });
+        }
+    }
+    let q = Pose::new(q.x, q.y, q.theta);
+    if !checker.pose_free(&q) {
+        if !inside_bounds(checker, &q) {
+            return Err(PlanError::OutOfBounds { which, pose: q });
+        }
+        return Err(PlanError::InCollision { which, pose: q });
+    }
+    Ok(q)
+}
+
+/// Whether the whole footprint at `q` lies inside the closed bounds (obstacles ignored).
+fn inside_bounds(checker: &CollisionChecker, q: &Pose) -> bool {
+    let b = checker.bounds();
+    match *checker.footprint() {
+        Footprint::Point => b.contains([q.x, q.y]),
+        Footprint::Disc { radius } => {
+            q.x - radius >= b.xmin
+                && q.x + radius <= b.xmax
+                && q.y - radius >= b.ymin
+                && q.y + radius <= b.ymax
+        }
+        fp @ Footprint::Rectangle { .. } => {
+            fp.corners(q).is_some_and(|c| c.iter().all(|p| b.contains(*p)))
+        }
+    }
+}

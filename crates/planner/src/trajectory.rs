@@ -1,0 +1,245 @@
+//! `Trajectory`: what the planner drove, as constant-curvature arcs and dense samples, with
+//! its length, gear switches and timing; JSON export and conversion to world's `PlanResult`.
+
+use rs_curves::{Gear, Pose, RsPath, advance, normalize_angle};
+use serde::{Deserialize, Serialize};
+use world::{PlanResult, Problem};
+
+use crate::PlanError;
+
+/// One constant-curvature piece of a trajectory: a planner step or a segment of the
+/// Reeds-Shepp finish.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Arc {
+    /// Pose at the start of the arc.
+    pub start: Pose,
+    /// Signed curvature, 1/m (left positive).
+    pub curvature: f64,
+    /// Signed arc length, m (negative in reverse).
+    pub length: f64,
+}
+
+impl Arc {
+    /// Pose at the end of the arc.
+    #[must_use]
+    pub fn end(&self) -> Pose {
+        advance(&self.start, self.curvature, self.length)
+    }
+
+    /// The gear this arc is driven in.
+    #[must_use]
+    pub fn gear(&self) -> Gear {
+        Gear::of(self.length)
+    }
+}
+
+/// One dense sample of a trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrajectorySample {
+    /// Distance driven from the start (sum of |arc lengths|), m.
+    pub s: f64,
+    /// The car's pose.
+    pub pose: Pose,
+    /// Gear of the arc this sample lies on (of the first arc for the start sample).
+    pub gear: Gear,
+    /// Signed curvature of the arc this sample lies on.
+    pub curvature: f64,
+}
+
+/// How a successful trajectory reached the goal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Finish {
+    /// Start and goal coincide: nothing to drive.
+    AtStart,
+    /// A collision-free exact Reeds-Shepp path from the last planner pose to the goal.
+    ReedsShepp {
+        /// Its length, m.
+        length: f64,
+        /// Its word, e.g. `"LSR"`.
+        word: String,
+        /// Planner steps before it.
+        after_steps: usize,
+    },
+    /// The last planner pose is within the stop tolerances but the Reeds-Shepp finish from
+    /// it collides, so the trajectory ends that close to the goal, not on it.
+    WithinTolerance {
+        /// Distance of the final position from the goal's, m.
+        position_error: f64,
+        /// Absolute heading difference to the goal, radians.
+        heading_error: f64,
+    },
+}
+
+/// A planned trajectory from start to goal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    /// Start pose.
+    pub start: Pose,
+    /// Goal pose.
+    pub goal: Pose,
+    /// Turning radius of the car.
+    pub rho: f64,
+    /// The arcs driven, in order: planner steps, then the Reeds-Shepp finish's segments.
+    pub arcs: Vec<Arc>,
+    /// Dense samples, about `sample_step_rho · ρ` apart, from the start to the end.
+    pub samples: Vec<TrajectorySample>,
+    /// Total length, the sum of |arc lengths|, m.
+    pub length: f64,
+    /// Number of changes between forward and reverse along the arcs.
+    pub gear_switches: u32,
+    /// Planner steps (controls chosen by the cost-to-go).
+    pub steps: usize,
+    /// Configurations whose cost-to-go was evaluated.
+    pub cost_evaluations: u64,
+    /// How the goal was reached.
+    pub finish: Finish,
+    /// Wall-clock planning time, s.
+    pub planning_time_s: f64,
+}
+
+impl Trajectory {
+    /// Builds a trajectory from its arcs, filling in samples, length and gear switches.
+    pub(crate) fn from_arcs(
+        start: Pose,
+        goal: Pose,
+        rho: f64,
+        arcs: Vec<Arc>,
+        sample_step: f64,
+        steps: usize,
+        finish: Finish,
+    ) -> Trajectory {
+        let length = arcs.iter().map(|a| a.length.abs()).sum();
+        let gear_switches = gear_switches(&arcs);
+        let samples = densify(&start, &arcs, sample_step);
+        Trajectory {
+            start,
+            goal,
+            rho,
+            arcs,
+            samples,
+            length,
+            gear_switches,
+            steps,
+            cost_evaluations: 0,
+            finish,
+            planning_time_s: 0.0,
+        }
+    }
+
+    /// The final pose (the goal itself after a Reeds-Shepp finish, up to rounding).
+    #[must_use]
+    pub fn end(&self) -> Pose {
+        self.arcs.last().map_or(self.start, Arc::end)
+    }
+
+    /// Whether the trajectory ends on the goal (an exact finish, or start = goal).
+    #[must_use]
+    pub fn reaches_goal_exactly(&self) -> bool {
+        !matches!(self.finish, Finish::WithinTolerance { .. })
+    }
+
+    /// The trajectory as pretty-printed JSON.
+    pub fn to_json(&self) -> Result<String, serde_json::Error> {
+        serde_json::to_string_pretty(self)
+    }
+
+    /// The result record every planner of this project prints: waypoints are the dense
+    /// samples as `[x, y, θ]`, iterations the planner steps.
+    #[must_use]
+    pub fn to_plan_result(&self, problem: &str, planner: &str) -> PlanResult {
+        PlanResult {
+            problem: problem.to_string(),
+            planner: planner.to_string(),
+            success: true,
+            length: Some(self.length),
+            planning_time_s: self.planning_time_s,
+            iterations: self.steps as u64,
+            waypoints: self.samples.iter().map(|s| [s.pose.x, s.pose.y, s.pose.theta]).collect(),
+            failure: None,
+            gear_switches: Some(self.gear_switches),
+        }
+    }
+}
+
+/// The result record of one planner run, successful or not: the failure reason goes into
+/// `failure`, and `planning_time_s` is the caller's measured wall-clock time for failures.
+#[must_use]
+pub fn plan_result(
+    problem: &Problem,
+    planner: &str,
+    outcome: &Result<Trajectory, PlanError>,
+    elapsed_s: f64,
+) -> PlanResult {
+    match outcome {
+        Ok(t) => t.to_plan_result(&problem.name, planner),
+        Err(e) => PlanResult {
+            problem: problem.name.clone(),
+            planner: planner.to_string(),
+            success: false,
+            length: None,
+            planning_time_s: elapsed_s,
+            iterations: e.steps().unwrap_or(0) as u64,
+            waypoints: Vec::new(),
+            failure: Some(e.to_string()),
+            gear_switches: None,
+        },
+    }
+}
+
+/// Converts a Reeds-Shepp path from `start` into arcs.
+pub(crate) fn rs_arcs(start: &Pose, path: &RsPath, out: &mut Vec<Arc>) {
+    let rho = path.rho();
+    let mut pose = *start;
+    for seg in path.segments() {
+        if seg.length == 0.0 {
+            continue;
+        }
+        let arc = Arc { start: pose, curvature: seg.kind.curvature(rho), length: seg.length };
+        pose = arc.end();
+        out.push(arc);
+    }
+}
+
+fn gear_switches(arcs: &[Arc]) -> u32 {
+    let mut switches = 0;
+    let mut last: Option<Gear> = None;
+    for a in arcs.iter().filter(|a| a.length != 0.0) {
+        let g = a.gear();
+        if last.is_some_and(|l| l != g) {
+            switches += 1;
+        }
+        last = Some(g);
+    }
+    switches
+}
+
+fn densify(start: &Pose, arcs: &[Arc], step: f64) -> Vec<TrajectorySample> {
+    let first = arcs.first();
+    let mut out = vec![TrajectorySample {
+        s: 0.0,
+        pose: *start,
+        gear: first.map_or(Gear::Forward, Arc::gear),
+        curvature: first.map_or(0.0, |a| a.curvature),
+    }];
+    let mut s0 = 0.0;
+    for a in arcs {
+        let len = a.length.abs();
+        // At least one sample per arc: its end.
+        let n = ((len / step).ceil() as usize).max(1);
+        let gear = a.gear();
+        for i in 1..=n {
+            let u = len * i as f64 / n as f64;
+            let pose = advance(&a.start, a.curvature, gear.sign() * u);
+            out.push(TrajectorySample { s: s0 + u, pose, gear, curvature: a.curvature });
+        }
+        s0 += len;
+    }
+    out
+}
+
+/// Absolute heading difference in `[0, π]`.
+pub(crate) fn heading_error(a: f64, b: f64) -> f64 {
+    normalize_angle(a - b).abs()
+}

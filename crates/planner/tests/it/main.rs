@@ -1,0 +1,391 @@
+//! Integration tests of the planner: the free-space oracle figures, typed failures, the
+//! trajectory's invariants and the configuration's checks.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use planner::{
+    CostToGo, EuclideanCost, Finish, Floored, PlanError, Planner, PlannerConfig, RsCost,
+    Trajectory, plan_result,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rs_curves::{Pose, ReedsShepp};
+use world::{CollisionChecker, Problem, Workspace};
+
+const OPEN10: &str = include_str!("../../benches/data/open10.json");
+const BOXES5: &str = include_str!("../../benches/data/boxes5.json");
+
+fn problem(json: &str) -> Problem {
+    serde_json::from_str(json).unwrap()
+}
+
+fn workspace(json: &str) -> Workspace {
+    serde_json::from_str(json).unwrap()
+}
+
+fn free10() -> Workspace {
+    workspace(
+        r#"{"name": "free10", "bounds": [0, 10, 0, 10], "obstacles": [], "robot": {"type": "point"}}"#,
+    )
+}
+
+/// Checks what a successful trajectory promises: it starts at the start, ends on the goal,
+/// every arc is collision-free, the samples are dense and consistent with the arcs.
+fn check_trajectory(t: &Trajectory, checker: &CollisionChecker, start: &Pose, goal: &Pose) {
+    let first = t.samples.first().unwrap();
+    assert!(first.pose.distance(start) < 1e-12);
+    let end = t.end();
+    if t.reaches_goal_exactly() {
+        assert!(end.distance(goal) < 1e-6, "end {end:?} goal {goal:?}");
+        assert!(rs_curves::normalize_angle(end.theta - goal.theta).abs() < 1e-6);
+    }
+    let last = t.samples.last().unwrap();
+    assert!(last.pose.distance(&end) < 1e-9);
+    for a in &t.arcs {
+        assert!(checker.arc_free(&a.start, a.curvature, a.length), "arc {a:?} collides");
+        assert!(a.curvature.abs() <= 1.0 / t.rho + 1e-12);
+    }
+    for w in t.arcs.windows(2) {
+        assert!(w[0].end().distance(&w[1].start) < 1e-9, "arcs not contiguous");
+    }
+    let sum: f64 = t.arcs.iter().map(|a| a.length.abs()).sum();
+    assert!((t.length - sum).abs() < 1e-9);
+    assert!((last.s - t.length).abs() < 1e-9);
+    for w in t.samples.windows(2) {
+        let ds = w[1].s - w[0].s;
+        assert!((0.0..=0.05 * t.rho + 1e-9).contains(&ds), "sample spacing {ds}");
+        assert!(w[0].pose.distance(&w[1].pose) <= ds + 1e-9);
+    }
+}
+
+/// Plans 100 random seeded start/goal problems in a free 10 m × 10 m square with the exact
+/// RS distance as cost-to-go (poses at least `margin` from the walls) and returns
+/// (successes, median and max of length / optimal RS, mean steps).
+fn oracle_suite(config: PlannerConfig, seed: u64, margin: f64) -> (usize, f64, f64, f64) {
+    let ws = free10();
+    let rho = 1.0;
+    let checker = CollisionChecker::new(&ws, rho).unwrap();
+    let rs = ReedsShepp::new(rho).unwrap();
+    let mut planner = Planner::new(config, rho).unwrap();
+    let mut cost = RsCost::new(rho).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut ratios = Vec::new();
+    let mut successes = 0;
+    let mut steps = 0;
+    for _ in 0..100 {
+        let mut draw = || {
+            let x = rng.random_range(margin..10.0 - margin);
+            let y = rng.random_range(margin..10.0 - margin);
+            let th = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+            Pose::new(x, y, th)
+        };
+        let (s, g) = (draw(), draw());
+        let optimal = rs.distance(&s, &g).unwrap();
+        match planner.plan(&checker, &mut cost, &s, &g) {
+            Ok(t) => {
+                check_trajectory(&t, &checker, &s, &g);
+                assert!(t.reaches_goal_exactly());
+                successes += 1;
+                steps += t.steps;
+                ratios.push(t.length / optimal);
+            }
+            Err(e) => eprintln!("oracle failure {s:?} -> {g:?}: {e}"),
+        }
+    }
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN);
+    let max = ratios.last().copied().unwrap_or(f64::NAN);
+    (successes, median, max, steps as f64 / 100.0)
+}
+
+#[test]
+fn oracle_free_space_greedy_descent() {
+    // No analytic expansion: the car follows the RS distance step by step and only the
+    // final metre is an exact RS finish. This is the test of the stepping mechanics.
+    let config = PlannerConfig { expand_every: 0, ..PlannerConfig::default() };
+    let (ok, median, max, steps) = oracle_suite(config, 7, 1.5);
+    eprintln!(
+        "oracle greedy: success {ok}/100, median ratio {median:.5}, max {max:.5}, mean steps {steps:.1}"
+    );
+    assert_eq!(ok, 100);
+    assert!(median <= 1.01, "median ratio {median}");
+}
+
+#[test]
+fn oracle_free_space_default_config() {
+    // Poses anywhere in the square: where the direct RS path leaves the bounds the car has
+    // to step, and the free-space RS length is only a lower bound.
+    let (ok, median, max, steps) = oracle_suite(PlannerConfig::default(), 8, 0.2);
+    eprintln!(
+        "oracle default: success {ok}/100, median ratio {median:.5}, max {max:.5}, mean steps {steps:.1}"
+    );
+    assert_eq!(ok, 100);
+    assert!(median <= 1.01, "median ratio {median}");
+}
+
+#[test]
+fn boxes5_with_the_rs_oracle_is_collision_free_and_exact() {
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let (s, g) = (p.start, p.goal);
+    for config in
+        [PlannerConfig::default(), PlannerConfig { expand_every: 0, ..PlannerConfig::default() }]
+    {
+        let mut planner = Planner::new(config, p.rho).unwrap();
+        let t = planner.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &g).unwrap();
+        check_trajectory(&t, &checker, &s, &g);
+        let lower = ReedsShepp::new(p.rho).unwrap().distance(&s, &g).unwrap();
+        assert!(t.length >= lower - 1e-9);
+        assert!(t.steps > 0, "the RS path from the start crosses boxes");
+        // The JSON record round-trips and matches what the xtask prints.
+        let back: Trajectory = serde_json::from_str(&t.to_json().unwrap()).unwrap();
+        assert_eq!(back, t);
+        let r = plan_result(&p, "c2g-rs", &Ok(t.clone()), 0.0);
+        assert!(r.success && r.failure.is_none());
+        assert_eq!(r.length, Some(t.length));
+        assert_eq!(r.waypoints.len(), t.samples.len());
+        assert_eq!(r.gear_switches, Some(t.gear_switches));
+    }
+}
+
+#[test]
+fn planning_is_deterministic() {
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let mut planner = Planner::new(PlannerConfig::default(), p.rho).unwrap();
+    let mut cost = RsCost::new(p.rho).unwrap();
+    let a = planner.plan(&checker, &mut cost, &p.start, &p.goal).unwrap();
+    let b = planner.plan(&checker, &mut cost, &p.start, &p.goal).unwrap();
+    assert_eq!(a.arcs, b.arcs);
+    assert_eq!(a.samples, b.samples);
+}
+
+#[test]
+fn goal_equal_to_start_is_an_empty_success() {
+    let p = problem(OPEN10);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let mut planner = Planner::new(PlannerConfig::default(), p.rho).unwrap();
+    let s = p.start;
+    let t = planner.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &s).unwrap();
+    assert_eq!(t.length, 0.0);
+    assert_eq!(t.finish, Finish::AtStart);
+    assert_eq!(t.samples.len(), 1);
+    assert!(t.arcs.is_empty());
+}
+
+/// A cost-to-go that pulls toward a fixed point far from the goal and never falls under
+/// the stop threshold: the car reaches the point and dithers there.
+struct Attractor([f64; 2]);
+
+impl CostToGo for Attractor {
+    fn name(&self) -> &str {
+        "attractor"
+    }
+    fn rho(&self) -> Option<f64> {
+        None
+    }
+    fn set_goal(&mut self, _: &Pose) {}
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        for (q, c) in configs.iter().zip(out.iter_mut()) {
+            *c = 100.0 + (q.x - self.0[0]).hypot(q.y - self.0[1]);
+        }
+    }
+}
+
+/// A cost-to-go that returns NaN everywhere.
+struct Broken;
+
+impl CostToGo for Broken {
+    fn name(&self) -> &str {
+        "broken"
+    }
+    fn rho(&self) -> Option<f64> {
+        None
+    }
+    fn set_goal(&mut self, _: &Pose) {}
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        out.iter_mut().take(configs.len()).for_each(|c| *c = f64::NAN);
+    }
+}
+
+#[test]
+fn failures_are_typed() {
+    let p = problem(BOXES5);
+    let rho = p.rho;
+    let checker = CollisionChecker::new(&p.workspace, rho).unwrap();
+    let (s, g) = (p.start, p.goal);
+    let no_expand = PlannerConfig { expand_every: 0, ..PlannerConfig::default() };
+    let mut planner = Planner::new(no_expand.clone(), rho).unwrap();
+    let mut rs = RsCost::new(rho).unwrap();
+
+    let check = |got: Result<Trajectory, PlanError>, kind: &str| {
+        let e = got.expect_err(kind);
+        assert_eq!(e.kind(), kind, "{e}");
+        e
+    };
+    // Start and goal inside a box, outside the bounds, not finite.
+    let inside = Pose::new(2.5, 4.0, 0.0);
+    check(planner.plan(&checker, &mut rs, &inside, &g), "in_collision");
+    check(planner.plan(&checker, &mut rs, &s, &inside), "in_collision");
+    let outside = Pose::new(-1.0, 4.0, 0.0);
+    check(planner.plan(&checker, &mut rs, &outside, &g), "out_of_bounds");
+    check(planner.plan(&checker, &mut rs, &s, &Pose::new(5.0, 11.0, 0.0)), "out_of_bounds");
+    let nan = Pose { x: f64::NAN, y: 1.0, theta: 0.0 };
+    let e = check(planner.plan(&checker, &mut rs, &nan, &g), "non_finite_pose");
+    assert!(matches!(e, PlanError::NonFinitePose { which: "start", field: "x", .. }));
+    let e = check(
+        planner.plan(&checker, &mut rs, &s, &Pose { x: 1.0, y: 1.0, theta: f64::INFINITY }),
+        "non_finite_pose",
+    );
+    assert!(matches!(e, PlanError::NonFinitePose { which: "goal", field: "theta", .. }));
+    // A cost-to-go for another car.
+    let e = check(planner.plan(&checker, &mut RsCost::new(2.0).unwrap(), &s, &g), "rho_mismatch");
+    assert!(matches!(e, PlanError::RhoMismatch { cost_rho: 2.0, planner_rho: 1.0, .. }));
+    // Every cost NaN: nothing is feasible.
+    check(planner.plan(&checker, &mut Broken, &s, &g), "no_feasible_control");
+    // A local minimum far from the goal: the car circles it until the stall guard fires.
+    let e = check(planner.plan(&checker, &mut Attractor([1.0, 8.0]), &s, &g), "stalled");
+    assert!(e.steps().unwrap() >= 100);
+    // Too few steps.
+    let mut capped = Planner::new(PlannerConfig { max_steps: 3, ..no_expand }, rho).unwrap();
+    let e = check(capped.plan(&checker, &mut rs, &s, &g), "step_cap");
+    assert_eq!(e.steps(), Some(3));
+    // The failure record keeps the reason.
+    let reason = e.to_string();
+    let r = plan_result(&p, "c2g", &Err(e), 0.5);
+    assert!(!r.success);
+    assert_eq!(r.failure, Some(reason));
+    assert_eq!(r.planning_time_s, 0.5);
+}
+
+#[test]
+fn a_boxed_in_car_has_no_feasible_control() {
+    // A point car in a corridor 0.2 m wide and 0.3 m long: every step of 0.25 m or more
+    // either leaves the corridor or hits its end walls.
+    let ws = workspace(
+        r#"{"name": "pocket", "bounds": [0, 10, 0, 10], "robot": {"type": "point"},
+            "obstacles": [{"type": "box", "min": [0, 0], "max": [10, 4.9]},
+                          {"type": "box", "min": [0, 5.1], "max": [10, 10]},
+                          {"type": "box", "min": [0, 4.8], "max": [4.85, 5.2]},
+                          {"type": "box", "min": [5.15, 4.8], "max": [10, 5.2]}]}"#,
+    );
+    let checker = CollisionChecker::new(&ws, 1.0).unwrap();
+    let mut planner = Planner::new(PlannerConfig::default(), 1.0).unwrap();
+    let e = planner
+        .plan(
+            &checker,
+            &mut EuclideanCost::new(),
+            &Pose::new(5.0, 5.0, 0.0),
+            &Pose::new(5.0, 5.0, 1.0),
+        )
+        .unwrap_err();
+    assert!(matches!(e, PlanError::NoFeasibleControl { step: 0, candidates: 36, .. }), "{e}");
+}
+
+#[test]
+fn shuttling_in_a_corridor_is_an_oscillation() {
+    // A corridor 4 mm wide and 1 m long: only straight steps fit, so the car can only
+    // shuttle back and forth around the attractor until a cell has been entered too often.
+    let ws = workspace(
+        r#"{"name": "corridor", "bounds": [0, 10, 0, 10], "robot": {"type": "point"},
+            "obstacles": [{"type": "box", "min": [0, 0], "max": [10, 4.998]},
+                          {"type": "box", "min": [0, 5.002], "max": [10, 10]},
+                          {"type": "box", "min": [0, 4.9], "max": [4.5, 5.1]},
+                          {"type": "box", "min": [5.5, 4.9], "max": [10, 5.1]}]}"#,
+    );
+    let checker = CollisionChecker::new(&ws, 1.0).unwrap();
+    let config = PlannerConfig { expand_every: 0, ..PlannerConfig::default() };
+    let mut planner = Planner::new(config, 1.0).unwrap();
+    let (s, g) = (Pose::new(5.0, 5.0, 0.0), Pose::new(5.25, 5.0, std::f64::consts::PI));
+    let e = planner.plan(&checker, &mut Attractor([5.1, 5.0]), &s, &g).unwrap_err();
+    assert!(matches!(e, PlanError::Oscillation { visits: 4, limit: 3, .. }), "{e}");
+}
+
+#[test]
+fn floored_costs_are_the_max_of_both() {
+    let rho = 1.0;
+    let rs_dist = ReedsShepp::new(rho).unwrap();
+    let mut floored = Floored::new(EuclideanCost::new(), rho).unwrap();
+    let mut rs = RsCost::new(rho).unwrap();
+    let mut attract = Floored::new(Attractor([0.0, 0.0]), rho).unwrap();
+    let goal = Pose::new(3.0, 4.0, 0.5);
+    floored.set_goal(&goal);
+    rs.set_goal(&goal);
+    attract.set_goal(&goal);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let qs: Vec<Pose> = (0..64)
+        .map(|_| {
+            Pose::new(
+                rng.random_range(0.0..10.0),
+                rng.random_range(0.0..10.0),
+                rng.random_range(-3.0..3.0),
+            )
+        })
+        .collect();
+    let (mut a, mut b, mut c) = (vec![0.0; 64], vec![0.0; 64], vec![0.0; 64]);
+    floored.costs(&qs, &mut a);
+    rs.costs(&qs, &mut b);
+    attract.costs(&qs, &mut c);
+    for i in 0..64 {
+        // RS is never below Euclidean, so flooring Euclidean by RS gives RS.
+        assert_eq!(a[i], b[i]);
+        assert!((b[i] - rs_dist.distance(&qs[i], &goal).unwrap()).abs() < 1e-12);
+        // The attractor's costs are above 100, beyond every RS distance here.
+        assert!(c[i] >= 100.0 && c[i] >= b[i]);
+    }
+    assert_eq!(floored.name(), "floored(euclid)");
+    // Flooring a cost-to-go built for another ρ is refused.
+    let e = Floored::new(RsCost::new(2.0).unwrap(), 1.0).unwrap_err();
+    assert!(matches!(e, PlanError::RhoMismatch { .. }));
+}
+
+#[test]
+fn config_checks_name_the_field() {
+    let bad: Vec<(PlannerConfig, &str)> = vec![
+        (PlannerConfig { curvature_levels: 4, ..Default::default() }, "curvature_levels"),
+        (PlannerConfig { curvature_levels: 1, ..Default::default() }, "curvature_levels"),
+        (PlannerConfig { step_lengths_rho: vec![], ..Default::default() }, "step_lengths_rho"),
+        (
+            PlannerConfig { step_lengths_rho: vec![0.5, -0.1], ..Default::default() },
+            "step_lengths_rho",
+        ),
+        (
+            PlannerConfig { step_lengths_rho: vec![f64::NAN], ..Default::default() },
+            "step_lengths_rho",
+        ),
+        (PlannerConfig { stop_cost_rho: 0.0, ..Default::default() }, "stop_cost_rho"),
+        (
+            PlannerConfig { stop_heading_rad: f64::INFINITY, ..Default::default() },
+            "stop_heading_rad",
+        ),
+        (PlannerConfig { max_steps: 0, ..Default::default() }, "max_steps"),
+        (PlannerConfig { revisit_penalty_rho: -1.0, ..Default::default() }, "revisit_penalty_rho"),
+        (PlannerConfig { revisit_heading_bins: 0, ..Default::default() }, "revisit_heading_bins"),
+        (PlannerConfig { max_revisits: 0, ..Default::default() }, "max_revisits"),
+        (PlannerConfig { sample_step_rho: 0.0, ..Default::default() }, "sample_step_rho"),
+    ];
+    for (config, field) in bad {
+        match Planner::new(config, 1.0) {
+            Err(PlanError::InvalidConfig { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{field}: expected InvalidConfig, got {other:?}"),
+        }
+    }
+    assert!(matches!(
+        Planner::new(PlannerConfig::default(), 0.0),
+        Err(PlanError::InvalidRadius { .. })
+    ));
+    assert!(matches!(
+        Planner::new(PlannerConfig::default(), f64::NAN),
+        Err(PlanError::InvalidRadius { .. })
+    ));
+    // The default has K = 9 × 2 × 2 controls with exact straight and full-lock curvatures.
+    let planner = Planner::new(PlannerConfig::default(), 2.0).unwrap();
+    assert_eq!(planner.controls().len(), 36);
+    assert_eq!(planner.config().controls_per_step(), 36);
+    assert!(planner.controls().iter().any(|u| u.curvature == 0.0));
+    assert!(planner.controls().iter().any(|u| u.curvature == 0.5));
+    assert!(planner.controls().iter().any(|u| u.curvature == -0.5 && u.length == -0.5));
+    // serde: defaults fill omitted fields, unknown fields are refused.
+    let c: PlannerConfig = serde_json::from_str(r#"{"max_steps": 10}"#).unwrap();
+    assert_eq!(c, PlannerConfig { max_steps: 10, ..Default::default() });
+    assert!(serde_json::from_str::<PlannerConfig>(r#"{"max_step": 10}"#).is_err());
+}
