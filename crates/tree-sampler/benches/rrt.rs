@@ -45,8 +45,13 @@ fn planners(c: &mut Criterion) {
 
 fn generation(c: &mut Criterion) {
     let ws = GeneratorConfig::cluttered().generate(11).unwrap();
-    let cfg =
-        GenConfig { trees: 1, phase2_iterations: 5_000, pairs: 2_000, ..GenConfig::default() };
+    let cfg = GenConfig {
+        trees: 1,
+        phase2_iterations: 5_000,
+        phase2_min_iterations: 2_000,
+        pairs: 2_000,
+        ..GenConfig::default()
+    };
     let mut g = c.benchmark_group("generate");
     g.sample_size(10);
     g.bench_function("cluttered_1_tree_2000_pairs", |b| {

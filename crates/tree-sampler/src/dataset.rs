@@ -40,6 +40,9 @@ pub struct GenConfig {
     pub phase1_per_cell: usize,
     /// Phase 2: RRT* iteration budget per tree. Default 30,000.
     pub phase2_iterations: usize,
+    /// Phase 2 runs at least this many iterations even once the coverage target is met, so
+    /// that rewiring brings the branch costs closer to optimal. Default 10,000.
+    pub phase2_min_iterations: usize,
     /// Phase 2 stops once this fraction of the free coverage cells holds a vertex.
     /// Default 0.95.
     pub coverage_target: f64,
@@ -83,6 +86,7 @@ impl Default for GenConfig {
             phase1_spacing_rho: 0.25,
             phase1_per_cell: 2,
             phase2_iterations: 30_000,
+            phase2_min_iterations: 10_000,
             coverage_target: 0.95,
             coverage_cell_rho: 0.5,
             coverage_headings: 8,
@@ -126,6 +130,13 @@ impl GenConfig {
         at_least_one("trees", self.trees)?;
         positive("phase1_spacing_rho", self.phase1_spacing_rho)?;
         at_least_one("phase1_per_cell", self.phase1_per_cell)?;
+        if self.phase2_min_iterations > self.phase2_iterations {
+            return Err(TreeError::config(
+                "phase2_min_iterations",
+                self.phase2_min_iterations,
+                "must not exceed phase2_iterations",
+            ));
+        }
         fraction("coverage_target", self.coverage_target)?;
         positive("coverage_cell_rho", self.coverage_cell_rho)?;
         at_least_one("coverage_headings", self.coverage_headings)?;
@@ -350,7 +361,11 @@ pub fn check_triplet(
     if !(t.cost.is_finite() && t.cost >= 0.0) {
         return bad(format!("cost {} is not a finite length", t.cost));
     }
-    let d = rs_length(rs, &t.s, &t.t)?;
+    // The forward length first; the reverse one only when the forward one is not reached.
+    let mut d = rs.distance(&t.s, &t.t)?;
+    if t.cost < d - 1e-9 {
+        d = rs_length(rs, &t.s, &t.t)?;
+    }
     if t.cost < d - 1e-9 {
         return bad(format!(
             "cost {} is below the Reeds-Shepp length {d} of {:?} -> {:?}",

@@ -433,6 +433,11 @@ pub(crate) fn rs_length(rs: &ReedsShepp, a: &Pose, b: &Pose) -> Result<f64, Tree
 /// backwards when that one is shorter (see [`rs_length`]).
 pub(crate) fn rs_path(rs: &ReedsShepp, a: &Pose, b: &Pose) -> Result<rs_curves::RsPath, TreeError> {
     let forward = rs.shortest_path(a, b)?;
-    let backward = rs.shortest_path(b, a)?;
-    Ok(if backward.length() < forward.length() { backward.reversed() } else { forward })
+    if rs.distance(b, a)? < forward.length() {
+        let backward = rs.shortest_path(b, a)?.reversed();
+        if backward.length() < forward.length() {
+            return Ok(backward);
+        }
+    }
+    Ok(forward)
 }

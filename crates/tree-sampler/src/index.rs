@@ -306,8 +306,49 @@ impl PoseIndex {
         }
     }
 
+    /// A uniformly random entry other than `exclude` whose position lies within Euclidean
+    /// distance `radius` of `q`, by rejection from the entries of the cells that overlap the
+    /// square around the disc (`None` after `tries` rejections, or when those cells are empty).
+    pub(crate) fn random_within(
+        &self,
+        q: &Pose,
+        radius: f64,
+        exclude: u32,
+        tries: usize,
+        rng: &mut impl rand::Rng,
+    ) -> Option<(u32, Pose)> {
+        let (x0, y0) = self.cell_coords(q.x - radius, q.y - radius);
+        let (x1, y1) = self.cell_coords(q.x + radius, q.y + radius);
+        let buckets = || {
+            (y0..=y1).flat_map(move |iy| {
+                (x0..=x1).filter_map(move |ix| self.cells.get(iy * self.nx + ix))
+            })
+        };
+        let total: usize = buckets().map(Vec::len).sum();
+        if total == 0 {
+            return None;
+        }
+        let r2 = radius * radius;
+        for _ in 0..tries {
+            let mut k = rng.random_range(0..total);
+            for b in buckets() {
+                if k < b.len() {
+                    let e = b.get(k)?;
+                    let (dx, dy) = (e.x - q.x, e.y - q.y);
+                    if e.id != exclude && dx * dx + dy * dy <= r2 {
+                        return Some((e.id, e.pose()));
+                    }
+                    break;
+                }
+                k -= b.len();
+            }
+        }
+        None
+    }
+
     /// Calls `f(id, pose)` for every entry whose position lies within Euclidean distance
     /// `radius` of `q` (headings ignored).
+    #[cfg(test)]
     pub(crate) fn for_each_within(&self, q: &Pose, radius: f64, mut f: impl FnMut(u32, &Pose)) {
         let (x0, y0) = self.cell_coords(q.x - radius, q.y - radius);
         let (x1, y1) = self.cell_coords(q.x + radius, q.y + radius);
@@ -436,5 +477,20 @@ mod tests {
         let want: Vec<u32> =
             (0..500u32).filter(|&i| poses[i as usize].distance(&q) <= 0.8).collect();
         assert_eq!(got, want);
+
+        // Random partners: always inside the disc, never the excluded id, and every entry
+        // of the disc turns up with about equal frequency.
+        let exclude = *want.first().unwrap();
+        let mut hits = std::collections::BTreeMap::new();
+        let draws = 400 * want.len();
+        for _ in 0..draws {
+            let (id, p) = index.random_within(&q, 0.8, exclude, 16, &mut rng).unwrap();
+            assert!(p.distance(&q) <= 0.8 && id != exclude);
+            *hits.entry(id).or_insert(0usize) += 1;
+        }
+        assert_eq!(hits.len(), want.len() - 1);
+        let expected = draws as f64 / (want.len() - 1) as f64;
+        assert!(hits.values().all(|&h| (h as f64 - expected).abs() < 0.3 * expected), "{hits:?}");
+        assert!(index.random_within(&Pose::new(-50.0, -50.0, 0.0), 0.1, 0, 16, &mut rng).is_none());
     }
 }

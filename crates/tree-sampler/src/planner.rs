@@ -400,9 +400,11 @@ impl<'a> Rrt<'a> {
                 cost: links.best_cost(),
             });
         }
-        while !(self.cfg.stop_at_first_solution && links.best.is_some())
-            && !self.cfg.budget.exhausted(iterations, &t0)
-        {
+        let done = |links: &GoalLinks, iterations| {
+            (self.cfg.stop_at_first_solution && links.best.is_some())
+                || self.cfg.budget.exhausted(iterations, &t0)
+        };
+        while !done(&links, iterations) {
             iterations += 1;
             let sample = if rng.random::<f64>() < self.cfg.goal_bias {
                 *goal

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use world::{Bounds, CollisionChecker};
 
 use crate::TreeError;
-use crate::grow::{rs_length, rs_path};
+use crate::grow::rs_path;
 use crate::histogram::slot;
 use crate::index::PoseIndex;
 use crate::two_phase::TwoPhaseTree;
@@ -64,11 +64,17 @@ impl Triplet {
         self.s.distance(&self.t)
     }
 
-    /// `cost / euclidean`, +∞ when the positions coincide.
+    /// `cost / euclidean`, +∞ when the positions coincide. The invariant cost ≥ RS ≥
+    /// Euclidean makes it at least 1; a value that rounding leaves within 1e-9 below 1
+    /// (straight same-branch pairs) is reported as 1.
     #[must_use]
     pub fn ratio(&self) -> f64 {
         let e = self.euclidean();
-        if e > 0.0 { self.cost / e } else { f64::INFINITY }
+        if e <= 0.0 {
+            return f64::INFINITY;
+        }
+        let r = self.cost / e;
+        if (1.0 - 1e-9..1.0).contains(&r) { 1.0 } else { r }
     }
 }
 
@@ -85,6 +91,9 @@ pub struct SamplerCounts {
     pub costs_raised: u64,
 }
 
+/// Rejection draws allowed when picking a cross-vertex partner in the α·ρ disc.
+const NEIGHBOUR_TRIES: usize = 16;
+
 /// Relative slack between a tree cost and the RS length above which a cost below the RS
 /// length is a bug rather than rounding.
 const SETTLE_TOLERANCE: f64 = 1e-6;
@@ -98,7 +107,6 @@ pub(crate) struct Forest<'a> {
     /// `cum[g]` = number of (ancestor, descendant) pairs ending at global ids `0..=g`.
     cum: Vec<u64>,
     index: PoseIndex,
-    neighbours: Vec<u32>,
     pub(crate) counts: SamplerCounts,
 }
 
@@ -121,15 +129,7 @@ impl<'a> Forest<'a> {
             }
             depths.push(d);
         }
-        Forest {
-            trees,
-            offsets,
-            depths,
-            cum,
-            index,
-            neighbours: Vec::new(),
-            counts: SamplerCounts::default(),
-        }
+        Forest { trees, offsets, depths, cum, index, counts: SamplerCounts::default() }
     }
 
     /// Total vertices over all trees.
@@ -156,7 +156,13 @@ impl<'a> Forest<'a> {
     /// Raises `cost` to RS(s, t) when rounding left it just below; errors when it is
     /// clearly below (a bug).
     fn settle(&mut self, rs: &ReedsShepp, s: &Pose, t: &Pose, cost: f64) -> Result<f64, TreeError> {
-        let d = rs_length(rs, s, t)?;
+        // One direction first: when the cost already reaches it, the shorter of the two
+        // directions is reached too.
+        let forward = rs.distance(s, t)?;
+        if cost >= forward {
+            return Ok(cost);
+        }
+        let d = forward.min(rs.distance(t, s)?);
         if cost >= d {
             return Ok(cost);
         }
@@ -210,7 +216,8 @@ impl<'a> Forest<'a> {
     }
 
     /// One cross-vertex attempt: a uniform vertex, a uniform other vertex within Euclidean
-    /// distance `radius`, costed by their RS curve if it is collision-free.
+    /// distance `radius` (by rejection; an attempt with no partner after a few draws counts
+    /// as having none), costed by their RS curve if it is collision-free.
     pub(crate) fn cross_vertex(
         &mut self,
         rs: &ReedsShepp,
@@ -226,24 +233,11 @@ impl<'a> Forest<'a> {
         }
         let u = rng.random_range(0..n);
         let Some(pu) = self.pose(u) else { return Ok(None) };
-        let mut neighbours = std::mem::take(&mut self.neighbours);
-        neighbours.clear();
-        self.index.for_each_within(&pu, radius, |id, _| {
-            if id as usize != u {
-                neighbours.push(id);
-            }
-        });
-        let pick = if neighbours.is_empty() {
-            None
-        } else {
-            neighbours.get(rng.random_range(0..neighbours.len())).copied()
-        };
-        self.neighbours = neighbours;
-        let Some(v) = pick else {
+        let Some((_, pv)) = self.index.random_within(&pu, radius, u as u32, NEIGHBOUR_TRIES, rng)
+        else {
             self.counts.cross_no_neighbour += 1;
             return Ok(None);
         };
-        let Some(pv) = self.pose(v as usize) else { return Ok(None) };
         let (s, t) = if rng.random::<bool>() { (pu, pv) } else { (pv, pu) };
         let path = rs_path(rs, &s, &t)?;
         if path.length() < 1e-9 {
@@ -254,8 +248,8 @@ impl<'a> Forest<'a> {
             self.counts.cross_collisions += 1;
             return Ok(None);
         }
-        let cost = self.settle(rs, &s, &t, path.length())?;
-        Ok(Some(Triplet { s, t, cost, kind: SampleKind::CrossVertex }))
+        // The cost is an RS path length, the shorter of both directions: no settling needed.
+        Ok(Some(Triplet { s, t, cost: path.length(), kind: SampleKind::CrossVertex }))
     }
 }
 

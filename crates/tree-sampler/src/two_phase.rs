@@ -270,10 +270,13 @@ pub(crate) fn grow_tree(
     let phase1_vertices = g.tree.len();
 
     // Phase 2: RRT* into what phase 1 missed, biased towards uncovered cells; only its own
-    // vertices are rewired, so the optimal phase-1 branches stay as they are.
+    // vertices are rewired, so the optimal phase-1 branches stay as they are. It stops at the
+    // coverage target (after a minimum of iterations that refine costs) or at the budget.
     let max_extension = cfg.max_extension_rho * rho;
     let mut phase2_iterations = 0;
-    while phase2_iterations < cfg.phase2_iterations && cov.fraction() < cfg.coverage_target {
+    while phase2_iterations < cfg.phase2_iterations
+        && (phase2_iterations < cfg.phase2_min_iterations || cov.fraction() < cfg.coverage_target)
+    {
         phase2_iterations += 1;
         let sample = if rng.random::<f64>() < cfg.frontier_bias {
             cov.uncovered_pose(rng).unwrap_or_else(|| uniform_pose(bounds, rng))

@@ -19,6 +19,7 @@ fn small_gen() -> GenConfig {
         trees: 2,
         phase1_samples: 80,
         phase2_iterations: 3_000,
+        phase2_min_iterations: 1_000,
         pairs: 3_000,
         ..GenConfig::default()
     }
@@ -152,6 +153,7 @@ fn gen_config_rejects_impossible_values() {
         (GenConfig { alpha: 0.0, ..GenConfig::default() }, "alpha"),
         (GenConfig { alpha: -1.5, ..GenConfig::default() }, "alpha"),
         (GenConfig { pairs: 0, ..GenConfig::default() }, "pairs"),
+        (GenConfig { phase2_iterations: 10, ..GenConfig::default() }, "phase2_min_iterations"),
         (GenConfig { trees: 0, ..GenConfig::default() }, "trees"),
         (GenConfig { coverage_target: 1.2, ..GenConfig::default() }, "coverage_target"),
         (GenConfig { cross_fraction: -0.1, ..GenConfig::default() }, "cross_fraction"),
@@ -310,7 +312,8 @@ fn check_triplet_catches_broken_invariants() {
 #[test]
 fn generation_is_deterministic_across_threads() {
     let ws = cluttered(3);
-    let cfg = GenConfig { pairs: 500, phase2_iterations: 1_500, ..small_gen() };
+    let cfg =
+        GenConfig { pairs: 500, phase2_iterations: 1_500, phase2_min_iterations: 0, ..small_gen() };
     let a = generate_samples(&cfg, &ws, 1.0, 77).unwrap();
     let (cfg2, ws2) = (cfg.clone(), ws.clone());
     let b =
