@@ -4,6 +4,7 @@
 // `gen` is a reserved word in edition 2024; the file keeps the subcommand's name.
 #[path = "gen.rs"]
 mod generate;
+mod fuzz;
 mod merge;
 mod plan;
 mod profile;
@@ -35,6 +36,8 @@ enum Cmd {
     Merge(merge::Args),
     /// Solve one problem file with a planner and print its JSON result (or seed medians).
     Plan(plan::Args),
+    /// Run the libFuzzer targets in `fuzz/` for a bounded time and report executions and findings.
+    Fuzz(fuzz::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -46,6 +49,7 @@ fn main() -> anyhow::Result<()> {
         Cmd::Verify(args) => verify::run(args, cli.quiet),
         Cmd::Merge(args) => merge::run(args),
         Cmd::Plan(args) => plan::run(args),
+        Cmd::Fuzz(args) => fuzz::run(args),
     }
 }
 
