@@ -20,7 +20,7 @@ fn normalise(a: &Pose, b: &Pose, rho: f64) -> Result<Goal, RsError> {
     let dx = b.x - a.x;
     let dy = b.y - a.y;
     let theta_a = normalize_angle(a.theta);
-    let (s, c) = theta_a.sin_cos();
+    let (s, c) = solver::sin_cos(theta_a);
     let inv = 1.0 / rho;
     let x = (c * dx + s * dy) * inv;
     let y = (c * dy - s * dx) * inv;

@@ -91,7 +91,10 @@ impl RsPath {
         &self.segs[..usize::from(self.n)]
     }
 
-    /// Total length in metres: the sum of the absolute segment lengths.
+    /// Total length in metres: the sum of the absolute segment lengths (to within 5e-12 ρ,
+    /// the rounding noise set to zero in the segments). For a path from
+    /// [`ReedsShepp::shortest_path`](crate::ReedsShepp::shortest_path) it equals
+    /// [`ReedsShepp::distance`](crate::ReedsShepp::distance) exactly.
     #[must_use]
     pub fn length(&self) -> f64 {
         self.length

@@ -113,6 +113,65 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     a.copysign(y)
 }
 
+/// `π/2` split in two for an exact argument reduction: `PIO2_HI + PIO2_LO` is `π/2` to
+/// about 1e-33.
+const PIO2_HI: f64 = 1.570_796_326_794_896_6;
+const PIO2_LO: f64 = 6.123_233_995_736_766e-17;
+
+/// `sin(r) / r` as a polynomial in `w = r²`, `|r| ≤ π/4`, highest degree first (Chebyshev
+/// fit, error below 4e-18).
+const SIN_P: [f64; 7] = [
+    1.589_473_665_184_909_4e-10,
+    -2.505_071_697_410_274_5e-8,
+    2.755_731_337_640_013e-6,
+    -1.984_126_982_865_03e-4,
+    8.333_333_333_320_363e-3,
+    -0.166_666_666_666_666_16,
+    1.0,
+];
+
+/// `cos(r)` as a polynomial in `w = r²`, `|r| ≤ π/4`, highest degree first (Chebyshev fit,
+/// error below 3e-17).
+const COS_P: [f64; 8] = [
+    -1.135_337_963_829_757_5e-11,
+    2.087_558_238_066_395_2e-9,
+    -2.755_731_309_779_008_6e-7,
+    2.480_158_728_388_115_2e-5,
+    -1.388_888_888_886_109_5e-3,
+    4.166_666_666_666_645e-2,
+    -0.5,
+    1.0,
+];
+
+/// `(sin x, cos x)` within about 2 ulp of the system's for `|x| ≤ 4` (the system routine
+/// beyond): one reduction by a multiple of π/2 and two short polynomials. The search calls
+/// it twice per pair, for the start heading and the heading change.
+#[inline(always)]
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    if !(x.abs() <= 4.0) {
+        return x.sin_cos();
+    }
+    let k = (x * (2.0 / PI)).round();
+    let r = (x - k * PIO2_HI) - k * PIO2_LO;
+    let w = r * r;
+    let mut ps = SIN_P[0];
+    for c in &SIN_P[1..] {
+        ps = ps * w + c;
+    }
+    let mut pc = COS_P[0];
+    for c in &COS_P[1..] {
+        pc = pc * w + c;
+    }
+    let (s, c) = (r * ps, pc);
+    // k is in -3..=3 here, so the quadrant is exact.
+    match (k as i64).rem_euclid(4) {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
 /// One candidate: the word's letters and its signed normalised segment lengths.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Candidate {
@@ -219,14 +278,28 @@ pub(crate) struct Goal {
     /// `1 - cos φ`, computed without cancellation: the circle centres of a near-straight
     /// move then stay exact, so its arcs come out at rounding level instead of `ε / length`.
     pub omc: f64,
+    /// `wrap(φ - π/2)`: the turn the free arcs of a `C C(π/2) S C` word must make.
+    pub turn: f64,
 }
 
 impl Goal {
     pub(crate) fn new(x: f64, y: f64, phi: f64) -> Goal {
         let phi = wrap(phi);
-        let (s, c) = phi.sin_cos();
+        let (s, c) = sin_cos(phi);
         let omc = if c > 0.0 { s * s / (1.0 + c) } else { 1.0 - c };
-        Goal { x, y, phi, s, c, omc }
+        Goal { x, y, phi, s, c, omc, turn: wrap(phi - FRAC_PI_2) }
+    }
+
+    /// The four images under time-flip and reflection: `[g, flip, reflect, flip_reflect]`.
+    #[inline(always)]
+    fn images(self) -> [Goal; 4] {
+        let neg = Goal { phi: -self.phi, s: -self.s, turn: wrap(-self.phi - FRAC_PI_2), ..self };
+        [
+            self,
+            Goal { x: -self.x, ..neg },
+            Goal { y: -self.y, ..neg },
+            Goal { x: -self.x, y: -self.y, ..self },
+        ]
     }
 
     /// The vector between the start's left circle and the goal's left circle.
@@ -241,21 +314,6 @@ impl Goal {
         (self.x + self.s, (self.y - 2.0) + self.omc)
     }
 
-    /// Time-flip: every gear reversed.
-    #[inline(always)]
-    fn flip(self) -> Goal {
-        Goal { x: -self.x, phi: -self.phi, s: -self.s, ..self }
-    }
-    /// Reflection: left and right swapped.
-    #[inline(always)]
-    fn reflect(self) -> Goal {
-        Goal { y: -self.y, phi: -self.phi, s: -self.s, ..self }
-    }
-    /// Time-flip and reflection together.
-    #[inline(always)]
-    fn flip_reflect(self) -> Goal {
-        Goal { x: -self.x, y: -self.y, ..self }
-    }
     /// The problem read backwards (the word reversed).
     #[inline(always)]
     fn backwards(self) -> Goal {
@@ -384,8 +442,8 @@ fn lrl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
 #[inline(always)]
 fn tau_omega(u: f64, v: f64, xi: f64, eta: f64, phi: f64) -> (f64, f64) {
     let delta = wrap(u - v);
-    let (su, cu) = u.sin_cos();
-    let (sd, cd) = delta.sin_cos();
+    let (su, cu) = sin_cos(u);
+    let (sd, cd) = sin_cos(delta);
     let a = su - sd;
     let b = cu - cd - 1.0;
     let t1 = atan2(eta * a - xi * b, xi * a + eta * b);
@@ -446,7 +504,7 @@ fn lrsl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
     let r = (rho2 - 4.0).max(0.0).sqrt();
     let u = 2.0 - r;
     // The heading changes by t + π/2 + v ≡ φ.
-    if u > EPS || FRAC_PI_2 - u + wrap(g.phi - FRAC_PI_2).abs() >= bound {
+    if u > EPS || FRAC_PI_2 - u + g.turn.abs() >= bound {
         return None;
     }
     // t = atan2(eta, xi) + atan2(r, -2): rotate (xi, eta) by the second angle, then one atan2.
@@ -476,7 +534,7 @@ fn lrsr(g: Goal, bound: f64, params: bool) -> Option<Sol> {
     }
     let u = 2.0 - rho;
     // The heading changes by t + π/2 - v ≡ φ.
-    let turn = wrap(g.phi - FRAC_PI_2);
+    let turn = g.turn;
     if u > EPS || FRAC_PI_2 - u + turn.abs() >= bound {
         return None;
     }
@@ -573,23 +631,24 @@ fn params_of<S: Sink>(_: &S) -> bool {
 /// offers each solution, mapped back to signed lengths of the word. A macro rather than a
 /// function taking the formula, so that every formula is inlined into the search.
 macro_rules! four {
-    ($sink:expr, $g:expr, [$w0:expr, $w1:expr], $formula:ident,
+    ($sink:expr, $images:expr, [$w0:expr, $w1:expr], $formula:ident,
      |$t:ident, $u:ident, $v:ident| $map:expr) => {{
         let sink = &mut *$sink;
-        let g: Goal = $g;
+        let [g, flip, reflect, flip_reflect]: [Goal; 4] = $images;
         let map = |$t: f64, $u: f64, $v: f64| -> [f64; MAX_SEGMENTS] { $map };
         let p = params_of(sink);
         take(sink, $formula(g, sink.bound(), p), $w0, false, &map);
-        take(sink, $formula(g.flip(), sink.bound(), p), $w0, true, &map);
-        take(sink, $formula(g.reflect(), sink.bound(), p), $w1, false, &map);
-        take(sink, $formula(g.flip_reflect(), sink.bound(), p), $w1, true, &map);
+        take(sink, $formula(flip, sink.bound(), p), $w0, true, &map);
+        take(sink, $formula(reflect, sink.bound(), p), $w1, false, &map);
+        take(sink, $formula(flip_reflect, sink.bound(), p), $w1, true, &map);
     }};
 }
 
 /// Searches all 48 Reeds-Shepp words for the normalised goal `g`.
 #[inline(always)]
-pub(crate) fn reeds_shepp<S: Sink>(g: Goal, sink: &mut S) {
-    let b = g.backwards();
+pub(crate) fn reeds_shepp<S: Sink>(goal: Goal, sink: &mut S) {
+    let g = goal.images();
+    let b = goal.backwards().images();
     // C S C first: for most pairs it holds the answer, and its bound prunes the rest.
     four!(sink, g, ["LSL", "RSR"], lsl, |t, u, v| [t, u, v, 0.0, 0.0]);
     four!(sink, g, ["LSR", "RSL"], lsr, |t, u, v| [t, u, v, 0.0, 0.0]);
@@ -674,7 +733,7 @@ fn dubins_lrl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
 /// Searches the Dubins words for the normalised goal `g`.
 #[inline(always)]
 pub(crate) fn dubins<S: Sink>(g: Goal, sink: &mut S) {
-    let r = g.reflect();
+    let r = g.images()[2];
     let three = |t, u, v| [t, u, v, 0.0, 0.0];
     let p = S::PARAMS;
     take(sink, dubins_lsl(g, sink.bound(), p), "LSL", false, &three);
@@ -723,6 +782,25 @@ mod tests {
             assert!((atan2(y, x) - y.atan2(x)).abs() <= 4.0 * f64::EPSILON, "atan2({y}, {x})");
         }
         assert!(atan2(f64::NAN, 1.0).is_nan() && atan2(1.0, f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn sin_cos_matches_the_system_one_within_a_few_ulp() {
+        let mut worst = 0.0f64;
+        let n = 100_000;
+        for i in 0..=n {
+            // A dense sweep of [-4, 4] plus the awkward points.
+            let x = -4.0 + 8.0 * f64::from(i) / f64::from(n);
+            for x in [x, PI, -PI, FRAC_PI_2, -FRAC_PI_2, 1e-300, -0.0, 0.0] {
+                let (s, c) = sin_cos(x);
+                let (s0, c0) = x.sin_cos();
+                let tol = |v: f64| f64::EPSILON * v.abs().max(f64::MIN_POSITIVE);
+                worst = worst.max((s - s0).abs() / tol(s0)).max((c - c0).abs() / tol(c0));
+            }
+        }
+        assert!(worst <= 4.0, "worst error {worst} ulp");
+        assert!(sin_cos(f64::NAN).0.is_nan());
+        assert_eq!(sin_cos(1e300), 1e300f64.sin_cos());
     }
 
     #[test]
