@@ -114,8 +114,8 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
 }
 
 /// `π/2` split in two for an exact argument reduction: `PIO2_HI + PIO2_LO` is `π/2` to
-/// about 1e-33.
-const PIO2_HI: f64 = 1.570_796_326_794_896_6;
+/// about 1e-33 (`PIO2_HI` is the f64 nearest `π/2`).
+const PIO2_HI: f64 = FRAC_PI_2;
 const PIO2_LO: f64 = 6.123_233_995_736_766e-17;
 
 /// `sin(r) / r` as a polynomial in `w = r²`, `|r| ≤ π/4`, highest degree first (Chebyshev
@@ -148,7 +148,7 @@ const COS_P: [f64; 8] = [
 /// it twice per pair, for the start heading and the heading change.
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= 4.0) {
+    if x.is_nan() || x.abs() > 4.0 {
         return x.sin_cos();
     }
     let k = (x * (2.0 / PI)).round();
