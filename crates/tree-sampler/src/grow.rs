@@ -423,8 +423,9 @@ impl Ord for HeapItem {
 
 /// The Reeds-Shepp length from `a` to `b`, evaluated in both directions and the shorter
 /// kept. The length is symmetric (the car is reversible), so this is exact; it guards the
-/// dataset invariants against `rs_curves::ReedsShepp::distance` occasionally missing the
-/// optimal word in one direction (seen on about 3 in 10,000 random pairs closer than 2ρ).
+/// dataset invariants against `rs_curves::ReedsShepp::distance` missing the optimal word in
+/// one direction (an earlier rs-curves did so on about 3 in 10,000 pairs closer than 2ρ);
+/// callers ask for it only when a cost falls short of the forward length.
 pub(crate) fn rs_length(rs: &ReedsShepp, a: &Pose, b: &Pose) -> Result<f64, TreeError> {
     Ok(rs.distance(a, b)?.min(rs.distance(b, a)?))
 }
