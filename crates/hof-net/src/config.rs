@@ -1,0 +1,358 @@
+//! The model and training configurations (profile sections `model` and `train`), with
+//! documented defaults and validation that names the field at fault.
+
+use serde::{Deserialize, Serialize};
+
+use crate::NetError;
+
+/// How the generated MLP's output becomes a cost.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+pub enum HeadKind {
+    /// The paper's form: the output is the (scaled) cost.
+    #[default]
+    Plain,
+    /// `cost = RS(s, t) · (1 + softplus(output))`: never below the obstacle-free
+    /// Reeds-Shepp distance, exact in free space as the output goes to −∞.
+    LowerBound,
+}
+
+/// The architecture: PointNet encoder, linear higher-order-function head and the generated
+/// c2g MLP `8 → W → W → W → 1` (ReLU).
+///
+/// The encoder runs a shared per-point MLP (`point_layers`) over the obstacle point cloud
+/// and max-pools it. With `global_layers` non-empty it then concatenates, for every point,
+/// the output of the last-but-one point layer with the pooled code, runs a second per-point
+/// MLP and max-pools again (the authors' two-stage PointNet). `pool_layers` are fully
+/// connected layers on the pooled code. Every layer is followed by a leaky ReLU. The last
+/// layer's size is the latent size; the head maps the latent code linearly to all
+/// `2W² + 12W + 1` weights and biases of the generated MLP.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelConfig {
+    /// Width W of the generated MLP's three hidden layers. Default 256 (the paper's).
+    pub width: usize,
+    /// Per-point layer sizes of the first PointNet stage. Default `[128, 128, 256]`.
+    pub point_layers: Vec<usize>,
+    /// Per-point layer sizes of the second stage (empty: single stage). Default
+    /// `[256, 256, 256]`.
+    pub global_layers: Vec<usize>,
+    /// Fully connected layers after the last max pool. Default `[]`.
+    pub pool_layers: Vec<usize>,
+    /// Negative slope of the encoder's leaky ReLU. Default 0.01.
+    pub leaky_slope: f64,
+    /// Points in the obstacle cloud the encoder sees. Clouds with another count are resampled
+    /// cyclically to it. Default 512.
+    pub points_per_cloud: usize,
+    /// Seed of the point cloud drawn from a workspace at inference
+    /// ([`crate::Model::function`]). Default 0.
+    pub cloud_seed: u64,
+    /// How the output becomes a cost. Default [`HeadKind::Plain`].
+    pub head: HeadKind,
+    /// Standard deviation of the workspace-dependent part of the generated weights at
+    /// initialisation, relative to each generated layer's He scale. Default 0.5.
+    pub head_init_scale: f64,
+}
+
+impl Default for ModelConfig {
+    fn default() -> Self {
+        ModelConfig {
+            width: 256,
+            point_layers: vec![128, 128, 256],
+            global_layers: vec![256, 256, 256],
+            pool_layers: Vec::new(),
+            leaky_slope: 0.01,
+            points_per_cloud: 512,
+            cloud_seed: 0,
+            head: HeadKind::Plain,
+            head_init_scale: 0.5,
+        }
+    }
+}
+
+impl ModelConfig {
+    /// The latent size: the last encoder layer's width.
+    #[must_use]
+    pub fn latent(&self) -> usize {
+        self.pool_layers
+            .last()
+            .or(self.global_layers.last())
+            .or(self.point_layers.last())
+            .copied()
+            .unwrap_or(0)
+    }
+
+    /// Number of weights and biases of the generated MLP: `2W² + 12W + 1`.
+    #[must_use]
+    pub fn generated_params(&self) -> usize {
+        crate::mlp::Layout::new(self.width).params()
+    }
+
+    /// Checks every size; the error names the field and its value.
+    pub fn validate(&self) -> Result<(), NetError> {
+        let bad =
+            |field, value: String, reason| Err(NetError::InvalidConfig { field, value, reason });
+        if self.width == 0 || self.width > 4096 {
+            return bad("model.width", self.width.to_string(), "must be in 1..=4096");
+        }
+        if self.point_layers.is_empty() {
+            return bad("model.point_layers", "[]".into(), "the encoder needs at least one layer");
+        }
+        if !self.global_layers.is_empty() && self.point_layers.len() < 2 {
+            return bad(
+                "model.point_layers",
+                format!("{:?}", self.point_layers),
+                "a second stage concatenates the last-but-one point layer: give at least two",
+            );
+        }
+        for (field, layers) in [
+            ("model.point_layers", &self.point_layers),
+            ("model.global_layers", &self.global_layers),
+            ("model.pool_layers", &self.pool_layers),
+        ] {
+            if layers.iter().any(|&s| s == 0 || s > 8192) {
+                return bad(field, format!("{layers:?}"), "every layer size must be in 1..=8192");
+            }
+        }
+        if !(self.leaky_slope.is_finite() && (0.0..1.0).contains(&self.leaky_slope)) {
+            return bad("model.leaky_slope", self.leaky_slope.to_string(), "must be in [0, 1)");
+        }
+        if self.points_per_cloud == 0 || self.points_per_cloud > 1 << 20 {
+            return bad(
+                "model.points_per_cloud",
+                self.points_per_cloud.to_string(),
+                "must be in 1..=1048576",
+            );
+        }
+        if !(self.head_init_scale.is_finite() && self.head_init_scale >= 0.0) {
+            return bad(
+                "model.head_init_scale",
+                self.head_init_scale.to_string(),
+                "must be finite and ≥ 0",
+            );
+        }
+        let head = self.latent().saturating_mul(self.generated_params());
+        if head > 1 << 31 {
+            return bad(
+                "model.width",
+                self.width.to_string(),
+                "latent × generated parameters exceeds 2³¹ head weights",
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The learning-rate schedule, as a factor of [`TrainConfig::lr`] by step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum LrSchedule {
+    /// The same rate every step.
+    Constant,
+    /// Linear warm-up over `warmup_steps`, then cosine decay to `final_fraction · lr` at
+    /// [`TrainConfig::steps`].
+    Cosine {
+        /// Steps of linear warm-up from `lr / warmup_steps`.
+        warmup_steps: u64,
+        /// Fraction of `lr` reached at the last step.
+        final_fraction: f64,
+    },
+    /// Multiply the rate by `factor` every `every` steps.
+    Step {
+        /// Interval in steps.
+        every: u64,
+        /// Factor, in (0, 1].
+        factor: f64,
+    },
+}
+
+impl LrSchedule {
+    /// The learning-rate factor at 0-based `step` of `total`.
+    #[must_use]
+    pub fn factor(&self, step: u64, total: u64) -> f64 {
+        match *self {
+            LrSchedule::Constant => 1.0,
+            LrSchedule::Cosine { warmup_steps, final_fraction } => {
+                if step < warmup_steps {
+                    return (step + 1) as f64 / warmup_steps as f64;
+                }
+                let span = total.saturating_sub(warmup_steps).max(1) as f64;
+                let t = ((step - warmup_steps) as f64 / span).min(1.0);
+                final_fraction
+                    + (1.0 - final_fraction) * 0.5 * (1.0 + (std::f64::consts::PI * t).cos())
+            }
+            LrSchedule::Step { every, factor } => {
+                let k = step.checked_div(every).unwrap_or(0);
+                factor.powi(i32::try_from(k).unwrap_or(i32::MAX))
+            }
+        }
+    }
+}
+
+/// The training loop: optimiser, batches, schedule, validation, early stopping,
+/// checkpoints.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainConfig {
+    /// Optimiser steps at most. Default 2000.
+    pub steps: u64,
+    /// Stop after this many seconds of training even if `steps` are not done (`None`: no
+    /// limit). The steps taken are still deterministic; only where it stops depends on the
+    /// clock. Default `None`.
+    pub time_limit_s: Option<f64>,
+    /// Workspaces per step (each with its own generated MLP). Default 4.
+    pub workspaces_per_step: usize,
+    /// Pairs drawn from each workspace per step (all of them when it has fewer). Default
+    /// 4096.
+    pub pairs_per_workspace: usize,
+    /// Peak learning rate of Adam. Default 1e-3.
+    pub lr: f64,
+    /// Learning-rate schedule. Default cosine with 100 warm-up steps down to 5 %.
+    pub schedule: LrSchedule,
+    /// Adam's β₁. Default 0.9.
+    pub beta1: f64,
+    /// Adam's β₂. Default 0.999.
+    pub beta2: f64,
+    /// Adam's ε. Default 1e-8.
+    pub eps: f64,
+    /// Decoupled weight decay (AdamW; 0 is plain Adam). Default 0.
+    pub weight_decay: f64,
+    /// Clip the gradient at the generated weights to this L2 norm per step (`None`: no
+    /// clipping). Every other gradient is linear in it, so this clips the whole step.
+    /// Default `None`.
+    pub grad_clip: Option<f64>,
+    /// Validate every this many steps (and at the end). Default 200.
+    pub val_every: u64,
+    /// Pairs per validation workspace (a fixed seeded subset). Default 4096.
+    pub val_pairs_per_workspace: usize,
+    /// Fraction of the training workspaces held out for validation when the dataset has no
+    /// separate validation split. Default 0.1.
+    pub val_fraction: f64,
+    /// Stop after this many validations without a relative improvement of
+    /// `min_improvement` (0: never stop early). Default 10.
+    pub patience: u64,
+    /// Relative improvement of the validation loss that counts. Default 0.001.
+    pub min_improvement: f64,
+    /// Write a checkpoint every this many steps (and at the end). Default 500.
+    pub checkpoint_every: u64,
+    /// Write a row of the loss curve every this many steps. Default 10.
+    pub log_every: u64,
+    /// Prepared training data kept in memory, MiB. Default 4096.
+    pub cache_mib: usize,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            steps: 2000,
+            time_limit_s: None,
+            workspaces_per_step: 4,
+            pairs_per_workspace: 4096,
+            lr: 1e-3,
+            schedule: LrSchedule::Cosine { warmup_steps: 100, final_fraction: 0.05 },
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            weight_decay: 0.0,
+            grad_clip: None,
+            val_every: 200,
+            val_pairs_per_workspace: 4096,
+            val_fraction: 0.1,
+            patience: 10,
+            min_improvement: 0.001,
+            checkpoint_every: 500,
+            log_every: 10,
+            cache_mib: 4096,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Checks every field; the error names the field and its value.
+    pub fn validate(&self) -> Result<(), NetError> {
+        let bad =
+            |field, value: String, reason| Err(NetError::InvalidConfig { field, value, reason });
+        for (field, v) in [
+            ("train.steps", self.steps),
+            ("train.val_every", self.val_every),
+            ("train.checkpoint_every", self.checkpoint_every),
+            ("train.log_every", self.log_every),
+        ] {
+            if v == 0 {
+                return bad(field, "0".into(), "must be at least 1");
+            }
+        }
+        for (field, v) in [
+            ("train.workspaces_per_step", self.workspaces_per_step),
+            ("train.pairs_per_workspace", self.pairs_per_workspace),
+            ("train.val_pairs_per_workspace", self.val_pairs_per_workspace),
+        ] {
+            if v == 0 || v > 1 << 24 {
+                return bad(field, v.to_string(), "must be in 1..=16777216");
+            }
+        }
+        if !(self.lr.is_finite() && self.lr > 0.0) {
+            return bad("train.lr", self.lr.to_string(), "must be finite and > 0");
+        }
+        for (field, v) in [("train.beta1", self.beta1), ("train.beta2", self.beta2)] {
+            if !(0.0..1.0).contains(&v) {
+                return bad(field, v.to_string(), "must be in [0, 1)");
+            }
+        }
+        if !(self.eps.is_finite() && self.eps > 0.0) {
+            return bad("train.eps", self.eps.to_string(), "must be finite and > 0");
+        }
+        if !(self.weight_decay.is_finite() && self.weight_decay >= 0.0) {
+            return bad(
+                "train.weight_decay",
+                self.weight_decay.to_string(),
+                "must be finite and ≥ 0",
+            );
+        }
+        if let Some(c) = self.grad_clip
+            && !(c.is_finite() && c > 0.0)
+        {
+            return bad("train.grad_clip", c.to_string(), "must be finite and > 0 (or None)");
+        }
+        if let Some(t) = self.time_limit_s
+            && !(t.is_finite() && t > 0.0)
+        {
+            return bad("train.time_limit_s", t.to_string(), "must be finite and > 0 (or None)");
+        }
+        if !(self.val_fraction.is_finite() && (0.0..1.0).contains(&self.val_fraction)) {
+            return bad("train.val_fraction", self.val_fraction.to_string(), "must be in [0, 1)");
+        }
+        if !(self.min_improvement.is_finite() && self.min_improvement >= 0.0) {
+            return bad(
+                "train.min_improvement",
+                self.min_improvement.to_string(),
+                "must be finite and ≥ 0",
+            );
+        }
+        match self.schedule {
+            LrSchedule::Constant => {}
+            LrSchedule::Cosine { final_fraction, .. } => {
+                if !(final_fraction.is_finite() && (0.0..=1.0).contains(&final_fraction)) {
+                    return bad(
+                        "train.schedule.final_fraction",
+                        final_fraction.to_string(),
+                        "must be in [0, 1]",
+                    );
+                }
+            }
+            LrSchedule::Step { every, factor } => {
+                if every == 0 {
+                    return bad("train.schedule.every", "0".into(), "must be at least 1");
+                }
+                if !(factor.is_finite() && factor > 0.0 && factor <= 1.0) {
+                    return bad("train.schedule.factor", factor.to_string(), "must be in (0, 1]");
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The learning rate of 0-based `step`.
+    #[must_use]
+    pub fn lr_at(&self, step: u64) -> f64 {
+        self.lr * self.schedule.factor(step, self.steps)
+    }
+}

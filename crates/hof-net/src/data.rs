@@ -1,0 +1,347 @@
+//! Training and validation data: where workspaces come from ([`SampleSource`], implemented
+//! for a `dataset_io::Dataset` and for in-memory samples), their conversion to network
+//! input through the `features` module, and the seeded choice of pairs.
+
+use std::collections::{HashMap, VecDeque};
+use std::sync::Arc;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use rs_curves::{Pose, ReedsShepp};
+
+use crate::features::{CostScale, FeatureEncoding, PAIR_FEATURES};
+use crate::step::WorkItem;
+use crate::{HeadKind, NetError};
+
+/// One workspace with its pairs, as a data source provides it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorkspaceSamples {
+    /// Global workspace index.
+    pub index: u32,
+    /// The workspace's bounds (the feature encoding normalises by them).
+    pub bounds: world::Bounds,
+    /// Turning radius the costs were computed with.
+    pub rho: f64,
+    /// Whether the workspace has no obstacles (then the true cost is the RS distance).
+    pub obstacle_free: bool,
+    /// Obstacle point cloud in [0, 1]².
+    pub points: Vec<[f32; 2]>,
+    /// Pairs `x0, y0, θ0, x1, y1, θ1`.
+    pub pairs: Vec<[f64; 6]>,
+    /// Cost-to-go of each pair, metres.
+    pub costs: Vec<f64>,
+}
+
+impl WorkspaceSamples {
+    /// The samples of one workspace entry of a dataset.
+    #[must_use]
+    pub fn from_entry(
+        entry: &dataset_io::WorkspaceEntry,
+        pairs: Vec<[f64; 6]>,
+        costs: Vec<f64>,
+    ) -> Self {
+        WorkspaceSamples {
+            index: entry.index,
+            bounds: entry.workspace.bounds,
+            rho: entry.rho,
+            obstacle_free: entry.workspace.obstacles.is_empty(),
+            points: entry.points.clone(),
+            pairs,
+            costs,
+        }
+    }
+}
+
+/// A source of workspaces, read a group (a dataset shard) at a time.
+pub trait SampleSource: Sync {
+    /// A name for messages (the dataset folder).
+    fn name(&self) -> String;
+    /// The workspace indices of every group, in a fixed order.
+    fn groups(&self) -> Vec<Vec<u32>>;
+    /// Reads one group.
+    fn load_group(&self, group: usize) -> Result<Vec<WorkspaceSamples>, NetError>;
+}
+
+impl SampleSource for dataset_io::Dataset {
+    fn name(&self) -> String {
+        self.dir().display().to_string()
+    }
+
+    fn groups(&self) -> Vec<Vec<u32>> {
+        self.manifest()
+            .shards
+            .iter()
+            .map(|e| (e.first_workspace..e.end_workspace).collect())
+            .collect()
+    }
+
+    fn load_group(&self, group: usize) -> Result<Vec<WorkspaceSamples>, NetError> {
+        let data = self.read_shard(group)?;
+        let mut by_ws: HashMap<u32, (Vec<[f64; 6]>, Vec<f64>)> = HashMap::new();
+        for ((p, c), w) in data.pairs.iter().zip(&data.costs).zip(&data.workspace_index) {
+            let e = by_ws.entry(*w).or_default();
+            e.0.push(*p);
+            e.1.push(*c);
+        }
+        Ok(data
+            .workspaces
+            .iter()
+            .map(|entry| {
+                let (pairs, costs) = by_ws.remove(&entry.index).unwrap_or_default();
+                WorkspaceSamples::from_entry(entry, pairs, costs)
+            })
+            .collect())
+    }
+}
+
+/// Workspaces held in memory, in groups (for tests, synthetic data and small runs).
+#[derive(Clone, Debug, Default)]
+pub struct MemorySource {
+    /// A name for messages.
+    pub name: String,
+    /// The groups.
+    pub groups: Vec<Vec<WorkspaceSamples>>,
+}
+
+impl SampleSource for MemorySource {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+    fn groups(&self) -> Vec<Vec<u32>> {
+        self.groups.iter().map(|g| g.iter().map(|w| w.index).collect()).collect()
+    }
+    fn load_group(&self, group: usize) -> Result<Vec<WorkspaceSamples>, NetError> {
+        self.groups.get(group).cloned().ok_or_else(|| NetError::NoData {
+            what: "memory source",
+            reason: format!("no group {group} of {}", self.groups.len()),
+        })
+    }
+}
+
+/// Flattens a point cloud to `n × 2`, repeating its points cyclically when it has another
+/// count (max pooling is unchanged by repeated points). Errors on an empty cloud or a
+/// non-finite coordinate.
+pub(crate) fn cloud_input(cloud: &[[f32; 2]], n: usize, name: &str) -> Result<Vec<f32>, NetError> {
+    if cloud.is_empty() {
+        return Err(NetError::BadCloud {
+            source_name: name.to_string(),
+            reason: "is empty".into(),
+        });
+    }
+    if let Some((i, p)) =
+        cloud.iter().enumerate().find(|(_, p)| !(p[0].is_finite() && p[1].is_finite()))
+    {
+        return Err(NetError::BadCloud {
+            source_name: name.to_string(),
+            reason: format!("point {i} is ({}, {})", p[0], p[1]),
+        });
+    }
+    Ok((0..n).flat_map(|i| cloud[i % cloud.len()]).collect())
+}
+
+/// One workspace as network input.
+#[derive(Clone, Debug)]
+pub(crate) struct Prepared {
+    pub index: u32,
+    pub cloud: Vec<f32>,
+    pub item: WorkItem,
+    pub enc: FeatureEncoding,
+}
+
+const FIELDS: [&str; 6] = ["x0", "y0", "theta0", "x1", "y1", "theta1"];
+
+impl Prepared {
+    /// Converts the pairs `rows` (all when `None`) of `ws` to network input. The
+    /// lower-bound head also gets each pair's scaled Reeds-Shepp distance.
+    pub fn new(
+        ws: &WorkspaceSamples,
+        rows: Option<&[usize]>,
+        points: usize,
+        head: HeadKind,
+        scale: CostScale,
+        source: &str,
+    ) -> Result<Prepared, NetError> {
+        let name = format!("{source} workspace {}", ws.index);
+        if ws.pairs.len() != ws.costs.len() {
+            return Err(NetError::NoData {
+                what: "workspace samples",
+                reason: format!("{name}: {} pairs but {} costs", ws.pairs.len(), ws.costs.len()),
+            });
+        }
+        let enc = FeatureEncoding::new(&ws.bounds, scale);
+        let all: Vec<usize>;
+        let rows = match rows {
+            Some(r) => r,
+            None => {
+                all = (0..ws.pairs.len()).collect();
+                &all
+            }
+        };
+        let rs = match head {
+            HeadKind::Plain => None,
+            HeadKind::LowerBound => {
+                Some(ReedsShepp::new(ws.rho).map_err(|e| NetError::InvalidConfig {
+                    field: "rho",
+                    value: format!("{} ({e})", ws.rho),
+                    reason: "rs-curves refuses this turning radius",
+                })?)
+            }
+        };
+        let mut item = WorkItem {
+            x: Vec::with_capacity(rows.len() * PAIR_FEATURES),
+            y: Vec::with_capacity(rows.len()),
+            rs: Vec::new(),
+        };
+        for &r in rows {
+            let (Some(p), Some(&c)) = (ws.pairs.get(r), ws.costs.get(r)) else { continue };
+            for (field, v) in FIELDS.iter().zip(p) {
+                if !v.is_finite() {
+                    return Err(NetError::NonFiniteInput {
+                        source_name: name,
+                        pair: r,
+                        field,
+                        value: *v,
+                    });
+                }
+            }
+            if !c.is_finite() {
+                return Err(NetError::NonFiniteInput {
+                    source_name: name,
+                    pair: r,
+                    field: "cost",
+                    value: c,
+                });
+            }
+            item.x.extend_from_slice(&enc.row(p));
+            item.y.push(enc.scale_cost(c));
+            if let Some(rs) = &rs {
+                let d = rs
+                    .distance(&Pose::new(p[0], p[1], p[2]), &Pose::new(p[3], p[4], p[5]))
+                    .unwrap_or(0.0);
+                item.rs.push(enc.scale_cost(d));
+            }
+        }
+        Ok(Prepared { index: ws.index, cloud: cloud_input(&ws.points, points, &name)?, item, enc })
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        4 * (self.cloud.len() + self.item.x.len() + self.item.y.len() + self.item.rs.len())
+    }
+}
+
+/// SplitMix64-style mixing of a seed with two stream numbers.
+#[must_use]
+pub(crate) fn mix(seed: u64, a: u64, b: u64) -> u64 {
+    let mut z =
+        seed ^ a.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ b.wrapping_mul(0xd1b5_4a32_d192_ed03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// `k` distinct indices of `0..n` (all of them, in order, when `k ≥ n`), seeded.
+#[must_use]
+pub(crate) fn choose(n: usize, k: usize, seed: u64) -> Vec<usize> {
+    if k >= n {
+        return (0..n).collect();
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut idx: Vec<usize> = (0..n).collect();
+    for i in 0..k {
+        let j = rng.random_range(i..n);
+        idx.swap(i, j);
+    }
+    idx.truncate(k);
+    idx
+}
+
+/// A seeded permutation of `0..n`.
+#[must_use]
+pub(crate) fn permutation(n: usize, seed: u64) -> Vec<usize> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut idx: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        let j = rng.random_range(0..=i);
+        idx.swap(i, j);
+    }
+    idx
+}
+
+/// Prepared groups of a source, kept up to a memory budget (oldest loaded dropped first).
+pub(crate) struct GroupCache<'a> {
+    source: &'a dyn SampleSource,
+    points: usize,
+    head: HeadKind,
+    scale: CostScale,
+    budget: usize,
+    held: usize,
+    map: HashMap<usize, Arc<Vec<Prepared>>>,
+    order: VecDeque<usize>,
+}
+
+impl<'a> GroupCache<'a> {
+    pub fn new(
+        source: &'a dyn SampleSource,
+        points: usize,
+        head: HeadKind,
+        scale: CostScale,
+        budget: usize,
+    ) -> Self {
+        GroupCache {
+            source,
+            points,
+            head,
+            scale,
+            budget,
+            held: 0,
+            map: HashMap::new(),
+            order: VecDeque::new(),
+        }
+    }
+
+    /// The prepared workspaces of `group`.
+    pub fn get(&mut self, group: usize) -> Result<Arc<Vec<Prepared>>, NetError> {
+        if let Some(g) = self.map.get(&group) {
+            return Ok(Arc::clone(g));
+        }
+        let raw = self.source.load_group(group)?;
+        let name = self.source.name();
+        let prepared: Vec<Prepared> = raw
+            .par_iter()
+            .map(|ws| Prepared::new(ws, None, self.points, self.head, self.scale, &name))
+            .collect::<Result<_, _>>()?;
+        let bytes: usize = prepared.iter().map(Prepared::bytes).sum();
+        let g = Arc::new(prepared);
+        while self.held + bytes > self.budget && !self.order.is_empty() {
+            if let Some(old) = self.order.pop_front()
+                && let Some(v) = self.map.remove(&old)
+            {
+                self.held -= v.iter().map(Prepared::bytes).sum::<usize>();
+            }
+        }
+        self.held += bytes;
+        self.map.insert(group, Arc::clone(&g));
+        self.order.push_back(group);
+        Ok(g)
+    }
+}
+
+/// The pairs of workspace `p` chosen for one visit: `k` rows seeded by `seed`.
+pub(crate) fn visit(p: &Prepared, k: usize, seed: u64) -> WorkItem {
+    let rows = choose(p.item.len(), k, seed);
+    let mut it = WorkItem {
+        x: Vec::with_capacity(rows.len() * PAIR_FEATURES),
+        y: Vec::with_capacity(rows.len()),
+        rs: Vec::new(),
+    };
+    for &r in &rows {
+        it.x.extend_from_slice(&p.item.x[r * PAIR_FEATURES..(r + 1) * PAIR_FEATURES]);
+        it.y.push(p.item.y[r]);
+        if let Some(&d) = p.item.rs.get(r) {
+            it.rs.push(d);
+        }
+    }
+    it
+}

@@ -1,0 +1,201 @@
+//! `C2gFunction`: one workspace's generated c2g MLP as plain contiguous f32, evaluated for
+//! many configurations against one goal, the planner's inner loop.
+
+use rs_curves::{Pose, ReedsShepp};
+
+use crate::HeadKind;
+use crate::features::{FeatureEncoding, POSE_FEATURES};
+use crate::gemm::{Mat, dot, gemm};
+use crate::mlp::{self, Layout};
+
+/// Configurations evaluated per block; the scratch buffers hold one block.
+const BLOCK: usize = 256;
+
+/// The cost-to-go function the network generated for one workspace.
+///
+/// [`C2gFunction::set_goal`] computes the goal's half of the first layer once;
+/// [`C2gFunction::costs`] then evaluates configurations in blocks of 256 with three
+/// `sgemm` calls per block. Buffers are allocated when the function is made, so a call
+/// allocates nothing in this crate (the matrix kernel allocates its own packing buffer).
+#[derive(Clone, Debug)]
+pub struct C2gFunction {
+    w: usize,
+    enc: FeatureEncoding,
+    head: HeadKind,
+    rs: Option<ReedsShepp>,
+    /// Start rows of W1 (`4 × W`) and goal rows of W1 (`4 × W`).
+    w1s: Vec<f32>,
+    w1g: Vec<f32>,
+    b1: Vec<f32>,
+    w2: Vec<f32>,
+    b2: Vec<f32>,
+    w3: Vec<f32>,
+    b3: Vec<f32>,
+    w4: Vec<f32>,
+    b4: f32,
+    goal: Pose,
+    /// `goal features · W1g + b1`.
+    goal_h: Vec<f32>,
+    xs: Vec<f32>,
+    ha: Vec<f32>,
+    hb: Vec<f32>,
+    rsd: Vec<f64>,
+}
+
+impl C2gFunction {
+    /// Wraps generated weights θ (length `2W² + 12W + 1`, layout of the crate's `mlp`
+    /// module). `rs` is needed by the lower-bound head. The goal starts at the origin.
+    pub(crate) fn new(
+        theta: &[f32],
+        w: usize,
+        enc: FeatureEncoding,
+        head: HeadKind,
+        rs: Option<ReedsShepp>,
+    ) -> Self {
+        let lay = Layout::new(w);
+        let w1 = &theta[lay.w1()..lay.b1()];
+        let mut f = C2gFunction {
+            w,
+            enc,
+            head,
+            rs,
+            w1s: w1[..POSE_FEATURES * w].to_vec(),
+            w1g: w1[POSE_FEATURES * w..].to_vec(),
+            b1: theta[lay.b1()..lay.w2()].to_vec(),
+            w2: theta[lay.w2()..lay.b2()].to_vec(),
+            b2: theta[lay.b2()..lay.w3()].to_vec(),
+            w3: theta[lay.w3()..lay.b3()].to_vec(),
+            b3: theta[lay.b3()..lay.w4()].to_vec(),
+            w4: theta[lay.w4()..lay.b4()].to_vec(),
+            b4: theta[lay.b4()],
+            goal: Pose::new(0.0, 0.0, 0.0),
+            goal_h: vec![0.0; w],
+            xs: vec![0.0; BLOCK * POSE_FEATURES],
+            ha: vec![0.0; BLOCK * w],
+            hb: vec![0.0; BLOCK * w],
+            rsd: vec![0.0; BLOCK],
+        };
+        f.set_goal(&Pose::new(0.0, 0.0, 0.0));
+        f
+    }
+
+    /// Sets the goal of the following [`C2gFunction::costs`] calls and computes its half of
+    /// the first layer.
+    pub fn set_goal(&mut self, goal: &Pose) {
+        self.goal = *goal;
+        let g = self.enc.pose(goal);
+        self.goal_h.copy_from_slice(&self.b1);
+        for (k, &gk) in g.iter().enumerate() {
+            for (h, wv) in self.goal_h.iter_mut().zip(&self.w1g[k * self.w..(k + 1) * self.w]) {
+                *h += gk * wv;
+            }
+        }
+    }
+
+    /// The goal set last.
+    #[must_use]
+    pub fn goal(&self) -> Pose {
+        self.goal
+    }
+
+    /// Writes the predicted cost-to-go (metres) from `configs[i]` to the goal into
+    /// `out[i]`, for every `i` below the shorter of the two lengths. A configuration with a
+    /// non-finite coordinate gets `f64::INFINITY`. Never panics, allocates nothing.
+    pub fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        let n = configs.len().min(out.len());
+        let mut start = 0;
+        while start < n {
+            let k = BLOCK.min(n - start);
+            self.block(&configs[start..start + k], &mut out[start..start + k]);
+            start += k;
+        }
+    }
+
+    fn block(&mut self, configs: &[Pose], out: &mut [f64]) {
+        let (w, k) = (self.w, configs.len());
+        for (row, c) in self.xs.chunks_exact_mut(POSE_FEATURES).zip(configs) {
+            row.copy_from_slice(&self.enc.pose(c));
+        }
+        let nk = k * w;
+        gemm(
+            1.0,
+            Mat::rows(&self.xs, k, POSE_FEATURES, POSE_FEATURES),
+            Mat::rows(&self.w1s, POSE_FEATURES, w, w),
+            0.0,
+            &mut self.ha[..nk],
+            w,
+        );
+        relu_add(&mut self.ha[..nk], &self.goal_h, w);
+        gemm(
+            1.0,
+            Mat::rows(&self.ha, k, w, w),
+            Mat::rows(&self.w2, w, w, w),
+            0.0,
+            &mut self.hb[..nk],
+            w,
+        );
+        relu_add(&mut self.hb[..nk], &self.b2, w);
+        gemm(
+            1.0,
+            Mat::rows(&self.hb, k, w, w),
+            Mat::rows(&self.w3, w, w, w),
+            0.0,
+            &mut self.ha[..nk],
+            w,
+        );
+        relu_add(&mut self.ha[..nk], &self.b3, w);
+        if self.head == HeadKind::LowerBound {
+            for (d, c) in self.rsd.iter_mut().zip(configs) {
+                *d = match &self.rs {
+                    Some(rs) => rs.distance(c, &self.goal).unwrap_or(f64::INFINITY),
+                    None => f64::INFINITY,
+                };
+            }
+        }
+        for (i, (o, c)) in out.iter_mut().zip(configs).enumerate() {
+            let raw = dot(&self.ha[i * w..(i + 1) * w], &self.w4) + self.b4;
+            let finite = c.x.is_finite() && c.y.is_finite() && c.theta.is_finite();
+            *o = if !finite {
+                f64::INFINITY
+            } else {
+                match self.head {
+                    HeadKind::Plain => self.enc.unscale_cost(raw),
+                    HeadKind::LowerBound => self.rsd[i] * (1.0 + f64::from(mlp::softplus(raw))),
+                }
+            };
+        }
+    }
+
+    /// Width W of the hidden layers.
+    #[must_use]
+    pub fn width(&self) -> usize {
+        self.w
+    }
+
+    /// Number of generated weights and biases, `2W² + 12W + 1`.
+    #[must_use]
+    pub fn generated_params(&self) -> usize {
+        Layout::new(self.w).params()
+    }
+
+    /// The head kind the function was generated with.
+    #[must_use]
+    pub fn head(&self) -> HeadKind {
+        self.head
+    }
+
+    /// The feature encoding (bounds and cost scale) of its workspace.
+    #[must_use]
+    pub fn encoding(&self) -> &FeatureEncoding {
+        &self.enc
+    }
+}
+
+/// `h ← relu(h + b)` row by row.
+fn relu_add(h: &mut [f32], b: &[f32], w: usize) {
+    for row in h.chunks_exact_mut(w) {
+        for (v, bj) in row.iter_mut().zip(b) {
+            *v = (*v + bj).max(0.0);
+        }
+    }
+}

@@ -1,0 +1,333 @@
+//! `Model`: a trained (or freshly initialised) network with its sidecar, the model files
+//! on disk, and the factory of per-workspace [`C2gFunction`]s.
+//!
+//! A model folder holds `model.safetensors` (every parameter, f32) and `model.ron`, the
+//! sidecar: format version, architecture, feature encoding, cost scale, workspace bounds,
+//! ρ, the dataset it was trained on, the weights file's SHA-256.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use candle_core::{Device, Module, Tensor};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rs_curves::ReedsShepp;
+use safetensors::SafeTensors;
+use serde::{Deserialize, Serialize};
+
+use crate::encoder::PointNetEncoder;
+use crate::features::{CostScale, FEATURE_ENCODING, FeatureEncoding, PAIR_FEATURES};
+use crate::function::C2gFunction;
+use crate::params::{F32View, Params, read_file, to_safetensors, write_atomic};
+use crate::step::head_forward;
+use crate::{ModelConfig, NetError};
+
+/// The model file format this build reads and writes.
+pub const MODEL_FORMAT_VERSION: u32 = 1;
+/// File name of the weights in a model folder.
+pub const WEIGHTS_FILE: &str = "model.safetensors";
+/// File name of the sidecar in a model folder.
+pub const SIDECAR_FILE: &str = "model.ron";
+
+/// The sidecar `model.ron`: everything needed to use the weights correctly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelCard {
+    /// [`MODEL_FORMAT_VERSION`] of the writer.
+    pub format_version: u32,
+    /// The architecture (encoder sizes, width, head kind, points per cloud and cloud seed).
+    pub architecture: ModelConfig,
+    /// The feature encoding's name ([`FEATURE_ENCODING`]).
+    pub feature_encoding: String,
+    /// Inputs of the generated MLP (8).
+    pub input_features: usize,
+    /// How costs were scaled for the network.
+    pub cost_scale: CostScale,
+    /// Bounds `[xmin, xmax, ymin, ymax]` of the training workspaces, if known.
+    pub bounds: Option<[f64; 4]>,
+    /// Turning radius of the training data, if known.
+    pub rho: Option<f64>,
+    /// The dataset trained on (folder and profile), if any.
+    pub dataset: Option<String>,
+    /// Optimiser steps taken.
+    pub trained_steps: u64,
+    /// Validation loss (MSE of scaled costs) of these weights, if measured.
+    pub validation_loss: Option<f64>,
+    /// Weights and biases of the generated MLP.
+    pub generated_params: usize,
+    /// The weights file, a plain name inside the folder.
+    pub weights_file: String,
+    /// SHA-256 of the weights file.
+    pub weights_sha256: String,
+}
+
+impl ModelCard {
+    fn new(cfg: &ModelConfig) -> ModelCard {
+        ModelCard {
+            format_version: MODEL_FORMAT_VERSION,
+            architecture: cfg.clone(),
+            feature_encoding: FEATURE_ENCODING.into(),
+            input_features: PAIR_FEATURES,
+            cost_scale: CostScale::WorkspaceDiagonal,
+            bounds: None,
+            rho: None,
+            dataset: None,
+            trained_steps: 0,
+            validation_loss: None,
+            generated_params: cfg.generated_params(),
+            weights_file: WEIGHTS_FILE.into(),
+            weights_sha256: String::new(),
+        }
+    }
+}
+
+/// Where and on what a model was trained; recorded in the sidecar.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Provenance {
+    /// Bounds of the training workspaces.
+    pub bounds: Option<world::Bounds>,
+    /// Turning radius of the training data.
+    pub rho: Option<f64>,
+    /// The dataset (folder and profile).
+    pub dataset: Option<String>,
+}
+
+/// A network: PointNet encoder plus linear HOF head, with its sidecar.
+pub struct Model {
+    card: ModelCard,
+    params: Params,
+    encoder: PointNetEncoder,
+}
+
+impl std::fmt::Debug for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Model").field("card", &self.card).finish_non_exhaustive()
+    }
+}
+
+impl Model {
+    /// An untrained model with every weight drawn from `ChaCha8Rng::seed_from_u64(seed)`.
+    pub fn init(cfg: &ModelConfig, seed: u64) -> Result<Model, NetError> {
+        cfg.validate()?;
+        Model::from_params(ModelCard::new(cfg), Params::init(cfg, seed))
+    }
+
+    pub(crate) fn from_params(card: ModelCard, params: Params) -> Result<Model, NetError> {
+        let encoder = PointNetEncoder::new(&card.architecture, params.encoder_vb(&Device::Cpu)?)?;
+        Ok(Model { card, params, encoder })
+    }
+
+    /// Builds a model from trained parameters and what it was trained on.
+    pub(crate) fn trained(
+        cfg: &ModelConfig,
+        params: Params,
+        prov: &Provenance,
+        steps: u64,
+        val: Option<f64>,
+    ) -> Result<Model, NetError> {
+        let mut card = ModelCard::new(cfg);
+        card.bounds = prov.bounds.map(|b| [b.xmin, b.xmax, b.ymin, b.ymax]);
+        card.rho = prov.rho;
+        card.dataset.clone_from(&prov.dataset);
+        card.trained_steps = steps;
+        card.validation_loss = val;
+        Model::from_params(card, params)
+    }
+
+    /// The architecture.
+    #[must_use]
+    pub fn config(&self) -> &ModelConfig {
+        &self.card.architecture
+    }
+
+    /// The sidecar as it would be written (its checksum is filled in by [`Model::save`]).
+    #[must_use]
+    pub fn card(&self) -> &ModelCard {
+        &self.card
+    }
+
+    /// Writes `model.safetensors` and then `model.ron` into `dir` (created if missing),
+    /// each atomically.
+    pub fn save(&self, dir: &Path) -> Result<(), NetError> {
+        let weights = dir.join(WEIGHTS_FILE);
+        let tensors = self
+            .params
+            .views()
+            .into_iter()
+            .map(|(n, shape, data)| (n.to_string(), F32View { shape, data }))
+            .collect();
+        let meta =
+            HashMap::from([("format_version".to_string(), MODEL_FORMAT_VERSION.to_string())]);
+        let bytes = to_safetensors(tensors, meta, &weights)?;
+        let mut card = self.card.clone();
+        card.weights_file = WEIGHTS_FILE.into();
+        card.weights_sha256 = dataset_io::sha256_hex(&bytes);
+        let sidecar = dir.join(SIDECAR_FILE);
+        let text = ron::ser::to_string_pretty(&card, ron::ser::PrettyConfig::default())
+            .map_err(|e| NetError::BadFile { path: sidecar.clone(), reason: e.to_string() })?;
+        write_atomic(&weights, &bytes)?;
+        write_atomic(&sidecar, format!("{text}\n").as_bytes())
+    }
+
+    /// Reads a model folder written by [`Model::save`]: checks the sidecar's format
+    /// version and feature encoding, the architecture, the weights' checksum and every
+    /// tensor's name, shape and dtype. Errors name the file and what does not match.
+    pub fn load(dir: &Path) -> Result<Model, NetError> {
+        let sidecar = dir.join(SIDECAR_FILE);
+        let text = String::from_utf8(read_file(
+            &sidecar,
+            "`cargo xtask train` writes it next to the weights",
+        )?)
+        .map_err(|e| NetError::BadFile { path: sidecar.clone(), reason: e.to_string() })?;
+        let card = parse_card(&text, &sidecar)?;
+        card.architecture
+            .validate()
+            .map_err(|e| NetError::BadFile { path: sidecar.clone(), reason: e.to_string() })?;
+        if card.feature_encoding != FEATURE_ENCODING || card.input_features != PAIR_FEATURES {
+            return Err(NetError::BadFile {
+                path: sidecar,
+                reason: format!(
+                    "feature encoding {} with {} inputs; this build uses {FEATURE_ENCODING} with {PAIR_FEATURES}",
+                    card.feature_encoding, card.input_features
+                ),
+            });
+        }
+        if card.generated_params != card.architecture.generated_params() {
+            return Err(NetError::BadFile {
+                path: sidecar,
+                reason: format!(
+                    "generated_params = {} but width {} implies {}",
+                    card.generated_params,
+                    card.architecture.width,
+                    card.architecture.generated_params()
+                ),
+            });
+        }
+        let plain = !card.weights_file.is_empty()
+            && Path::new(&card.weights_file)
+                .file_name()
+                .is_some_and(|n| n == card.weights_file.as_str());
+        if !plain {
+            return Err(NetError::BadFile {
+                path: sidecar,
+                reason: format!(
+                    "weights_file {:?} must be a plain file name in the folder",
+                    card.weights_file
+                ),
+            });
+        }
+        let weights = dir.join(&card.weights_file);
+        let bytes = read_file(&weights, "the sidecar names it; copy the whole model folder")?;
+        let sha = dataset_io::sha256_hex(&bytes);
+        if sha != card.weights_sha256 {
+            return Err(NetError::ChecksumMismatch {
+                path: weights,
+                expected: card.weights_sha256,
+                found: sha,
+            });
+        }
+        let st = SafeTensors::deserialize(&bytes).map_err(|e| NetError::BadFile {
+            path: weights.clone(),
+            reason: format!("not safetensors: {e}"),
+        })?;
+        let params = Params::from_safetensors(&st, "", &card.architecture, &weights)?;
+        Model::from_params(card, params)
+    }
+
+    /// The cost-to-go function of `workspace` for turning radius `rho`: draws the obstacle
+    /// point cloud (`points_per_cloud` points, seeded by `cloud_seed` of the architecture),
+    /// runs the encoder and head once, and keeps the generated MLP as plain f32.
+    ///
+    /// Fails when the model was trained for another ρ or another workspace size.
+    pub fn function(
+        &self,
+        workspace: &world::Workspace,
+        rho: f64,
+    ) -> Result<C2gFunction, NetError> {
+        let cfg = &self.card.architecture;
+        if !(rho.is_finite() && rho > 0.0) {
+            return Err(NetError::InvalidConfig {
+                field: "rho",
+                value: rho.to_string(),
+                reason: "the turning radius must be finite and > 0",
+            });
+        }
+        if let Some(r) = self.card.rho
+            && (r - rho).abs() > 1e-9 * r.abs().max(1.0)
+        {
+            return Err(NetError::Incompatible {
+                what: "rho",
+                model: r,
+                asked: rho,
+                hint: "train a model for this turning radius",
+            });
+        }
+        let b = &workspace.bounds;
+        if let Some([x0, x1, y0, y1]) = self.card.bounds {
+            for (what, model, asked) in
+                [("workspace width", x1 - x0, b.width()), ("workspace height", y1 - y0, b.height())]
+            {
+                if (model - asked).abs() > 1e-6 * model.abs().max(1.0) {
+                    return Err(NetError::Incompatible {
+                        what,
+                        model,
+                        asked,
+                        hint: "features are normalised by the bounds: use a model trained on workspaces of this size",
+                    });
+                }
+            }
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(cfg.cloud_seed);
+        let cloud = workspace.point_cloud(cfg.points_per_cloud, &mut rng);
+        let theta = self.theta_for_cloud(&cloud, &workspace.name)?;
+        let rs = ReedsShepp::new(rho).map_err(|e| NetError::InvalidConfig {
+            field: "rho",
+            value: format!("{rho} ({e})"),
+            reason: "rs-curves refuses this turning radius",
+        })?;
+        let enc = FeatureEncoding::new(b, self.card.cost_scale);
+        Ok(C2gFunction::new(&theta, cfg.width, enc, cfg.head, Some(rs)))
+    }
+
+    /// The generated weights for a point cloud (points in [0, 1]²), resampled to
+    /// `points_per_cloud` points.
+    pub(crate) fn theta_for_cloud(
+        &self,
+        cloud: &[[f32; 2]],
+        name: &str,
+    ) -> Result<Vec<f32>, NetError> {
+        let n = self.card.architecture.points_per_cloud;
+        let flat = crate::data::cloud_input(cloud, n, name)?;
+        let t = Tensor::from_slice(&flat, (1, n, 2), &Device::Cpu)?;
+        let z = self.encoder.forward(&t)?.flatten_all()?.to_vec1::<f32>()?;
+        Ok(head_forward(&self.params, &z, 1))
+    }
+
+    /// The model folder's weights and sidecar paths.
+    #[must_use]
+    pub fn files(dir: &Path) -> (PathBuf, PathBuf) {
+        (dir.join(WEIGHTS_FILE), dir.join(SIDECAR_FILE))
+    }
+}
+
+/// Parses a sidecar, checking the format version before the fields so that a file from
+/// another version says so rather than naming an unknown field.
+fn parse_card(text: &str, path: &Path) -> Result<ModelCard, NetError> {
+    #[derive(Deserialize)]
+    struct VersionOnly {
+        format_version: u32,
+    }
+    let v: VersionOnly = ron::from_str(text).map_err(|e| NetError::BadFile {
+        path: path.to_path_buf(),
+        reason: format!("not a model sidecar: {e}"),
+    })?;
+    if v.format_version != MODEL_FORMAT_VERSION {
+        return Err(NetError::FormatVersion {
+            path: path.to_path_buf(),
+            found: v.format_version,
+            expected: MODEL_FORMAT_VERSION,
+        });
+    }
+    ron::from_str(text)
+        .map_err(|e| NetError::BadFile { path: path.to_path_buf(), reason: e.to_string() })
+}

@@ -1,0 +1,366 @@
+//! Integration tests of hof-net: gradients, determinism, training, model files, inference.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use hof_net::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rs_curves::{Pose, ReedsShepp};
+
+/// Obstacle-free workspaces with random pairs costed by the exact Reeds-Shepp length.
+fn free_samples(count: usize, pairs: usize, seed: u64) -> Vec<WorkspaceSamples> {
+    let rs = ReedsShepp::new(1.0).unwrap();
+    let bounds = world::Bounds { xmin: 0.0, xmax: 6.0, ymin: 0.0, ymax: 6.0 };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|w| {
+            let mut ps = Vec::new();
+            let mut cs = Vec::new();
+            for _ in 0..pairs {
+                let p: [f64; 6] = [
+                    rng.random::<f64>() * 6.0,
+                    rng.random::<f64>() * 6.0,
+                    rng.random::<f64>() * 6.0 - 3.0,
+                    rng.random::<f64>() * 6.0,
+                    rng.random::<f64>() * 6.0,
+                    rng.random::<f64>() * 6.0 - 3.0,
+                ];
+                cs.push(
+                    rs.distance(&Pose::new(p[0], p[1], p[2]), &Pose::new(p[3], p[4], p[5]))
+                        .unwrap(),
+                );
+                ps.push(p);
+            }
+            let points =
+                (0..16).map(|i| [(i as f32 * 0.37) % 1.0, ((w + i) as f32 * 0.61) % 1.0]).collect();
+            WorkspaceSamples {
+                index: w as u32,
+                bounds,
+                rho: 1.0,
+                obstacle_free: true,
+                points,
+                pairs: ps,
+                costs: cs,
+            }
+        })
+        .collect()
+}
+
+fn tiny_model(head: HeadKind) -> ModelConfig {
+    ModelConfig {
+        width: 6,
+        point_layers: vec![8, 8],
+        global_layers: vec![8],
+        pool_layers: vec![5],
+        points_per_cloud: 7,
+        head,
+        ..ModelConfig::default()
+    }
+}
+
+#[test]
+fn gradients_match_finite_differences_and_autograd() {
+    for head in [HeadKind::Plain, HeadKind::LowerBound] {
+        let samples = free_samples(3, 11, 1);
+        let c = check_gradients(&tiny_model(head), 3, &samples, 40).unwrap();
+        println!("{head:?}: {c:?}");
+        assert!(c.max_autograd_error < 1e-4, "{head:?}: {c:?}");
+        assert!(c.max_fd_error < 2e-2, "{head:?}: {c:?}");
+    }
+}
+
+fn tiny_train(steps: u64) -> TrainConfig {
+    TrainConfig {
+        steps,
+        workspaces_per_step: 2,
+        pairs_per_workspace: 64,
+        lr: 3e-3,
+        schedule: LrSchedule::Constant,
+        val_every: 2,
+        val_pairs_per_workspace: 64,
+        checkpoint_every: 2,
+        log_every: 1,
+        patience: 0,
+        ..TrainConfig::default()
+    }
+}
+
+struct TempDir(std::path::PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> TempDir {
+        let d = std::env::temp_dir().join(format!("hof-net-it-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        TempDir(d)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn sources(count: usize, pairs: usize) -> (MemorySource, MemorySource) {
+    let mut ws = free_samples(count + 1, pairs, 9);
+    let val = MemorySource { name: "val".into(), groups: vec![vec![ws.pop().unwrap()]] };
+    let groups = ws.chunks(2).map(<[WorkspaceSamples]>::to_vec).collect();
+    (MemorySource { name: "train".into(), groups }, val)
+}
+
+fn run(
+    model: &ModelConfig,
+    tc: &TrainConfig,
+    dir: &std::path::Path,
+    opts: &TrainOptions,
+) -> Result<TrainReport, NetError> {
+    let (train_src, val) = sources(4, 200);
+    train(model, tc, &train_src, Some(&val), dir, opts, &mut |_| {})
+}
+
+fn bytes(dir: &std::path::Path, file: &str) -> Vec<u8> {
+    std::fs::read(dir.join(file)).unwrap()
+}
+
+#[test]
+fn training_is_deterministic_across_runs_and_thread_counts() {
+    let (a, b) = (TempDir::new("det-a"), TempDir::new("det-b"));
+    let opts = TrainOptions { seed: 5, ..TrainOptions::default() };
+    let model = tiny_model(HeadKind::Plain);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+    one.install(|| run(&model, &tiny_train(4), &a.0, &opts)).unwrap();
+    three.install(|| run(&model, &tiny_train(4), &b.0, &opts)).unwrap();
+    for f in [WEIGHTS_FILE, SIDECAR_FILE, CHECKPOINT_FILE] {
+        assert!(bytes(&a.0, f) == bytes(&b.0, f), "{f} differs between 1 and 3 threads");
+    }
+    let c = TempDir::new("det-c");
+    run(&model, &tiny_train(4), &c.0, &TrainOptions { seed: 6, ..opts }).unwrap();
+    assert!(
+        bytes(&a.0, WEIGHTS_FILE) != bytes(&c.0, WEIGHTS_FILE),
+        "another seed gives the same weights"
+    );
+}
+
+#[test]
+fn resume_after_an_interruption_continues_to_the_same_bytes() {
+    let model = tiny_model(HeadKind::LowerBound);
+    let tc = tiny_train(6);
+    let (whole, parts) = (TempDir::new("whole"), TempDir::new("parts"));
+    let opts = TrainOptions { seed: 2, ..TrainOptions::default() };
+    let r = run(&model, &tc, &whole.0, &opts).unwrap();
+    assert_eq!((r.steps, r.stop), (6, StopReason::Finished));
+    let first =
+        run(&model, &tc, &parts.0, &TrainOptions { stop_after: Some(3), ..opts.clone() }).unwrap();
+    assert_eq!((first.steps, first.stop), (3, StopReason::Interrupted));
+    let rest = run(&model, &tc, &parts.0, &TrainOptions { resume: true, ..opts.clone() }).unwrap();
+    assert_eq!((rest.start_step, rest.steps), (3, 6));
+    for f in [WEIGHTS_FILE, SIDECAR_FILE, CHECKPOINT_FILE] {
+        assert!(bytes(&whole.0, f) == bytes(&parts.0, f), "{f} differs after resuming");
+    }
+    let curve = std::fs::read_to_string(parts.0.join(LOSS_CSV)).unwrap();
+    let steps: Vec<&str> = curve.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(steps, ["0", "1", "2", "3", "4", "5", "6"], "{curve}");
+    // A changed configuration refuses to resume.
+    let other = TrainConfig { lr: 1e-2, ..tc };
+    let err = run(&model, &other, &parts.0, &TrainOptions { resume: true, ..opts }).unwrap_err();
+    assert!(matches!(err, NetError::ConfigMismatch { .. }), "{err}");
+}
+
+#[test]
+fn a_small_network_learns_free_space_reeds_shepp_distances() {
+    let dir = TempDir::new("learn");
+    let model = ModelConfig { width: 32, ..tiny_model(HeadKind::Plain) };
+    let tc = TrainConfig { steps: 150, pairs_per_workspace: 200, val_every: 50, ..tiny_train(150) };
+    let r = run(&model, &tc, &dir.0, &TrainOptions { seed: 1, ..TrainOptions::default() }).unwrap();
+    let (first, best) = (r.first_val.unwrap(), r.best_val.unwrap());
+    println!("validation loss {first:.4} -> {best:.4} ({:.1}x)", first / best);
+    assert!(best < first / 5.0, "validation loss {first} -> {best}");
+    let v = r.validation.unwrap();
+    assert!(v.all.median_rel < 0.35, "{v:?}");
+}
+
+#[test]
+fn nan_in_a_batch_is_an_error_naming_the_pair() {
+    let dir = TempDir::new("nan-input");
+    let (mut train_src, val) = sources(4, 50);
+    train_src.groups[1][0].pairs[7][4] = f64::NAN;
+    let err = train(
+        &tiny_model(HeadKind::Plain),
+        &tiny_train(4),
+        &train_src,
+        Some(&val),
+        &dir.0,
+        &TrainOptions::default(),
+        &mut |_| {},
+    )
+    .unwrap_err();
+    match err {
+        NetError::NonFiniteInput { pair, field, .. } => assert_eq!((pair, field), (7, "y1")),
+        e => panic!("unexpected error {e}"),
+    }
+}
+
+#[test]
+fn a_diverging_loss_stops_with_the_step_and_keeps_the_checkpoint() {
+    let dir = TempDir::new("nan-loss");
+    let tc = TrainConfig { lr: 1e12, checkpoint_every: 1, val_every: 100, ..tiny_train(20) };
+    let err = run(&tiny_model(HeadKind::Plain), &tc, &dir.0, &TrainOptions::default()).unwrap_err();
+    let NetError::NonFiniteLoss { step, last_checkpoint, .. } = err else {
+        panic!("unexpected error {err}")
+    };
+    assert!(step >= 2 && last_checkpoint == step - 1, "step {step}, checkpoint {last_checkpoint}");
+    assert!(dir.0.join(CHECKPOINT_FILE).exists() && dir.0.join(WEIGHTS_FILE).exists());
+    assert!(
+        err_text(&NetError::NonFiniteLoss { step, loss: f64::NAN, last_checkpoint })
+            .contains(&format!("step {step}"))
+    );
+}
+
+fn err_text(e: &NetError) -> String {
+    e.to_string()
+}
+
+fn open10() -> world::Workspace {
+    world::Workspace::open("open10", world::Bounds { xmin: 0.0, xmax: 10.0, ymin: 0.0, ymax: 10.0 })
+}
+
+#[test]
+fn saved_models_load_to_the_same_function() {
+    let dir = TempDir::new("roundtrip");
+    let cfg = ModelConfig { width: 24, ..tiny_model(HeadKind::Plain) };
+    let m = Model::init(&cfg, 11).unwrap();
+    m.save(&dir.0).unwrap();
+    let back = Model::load(&dir.0).unwrap();
+    assert_eq!(back.config(), &cfg);
+    let configs: Vec<Pose> =
+        (0..300).map(|i| Pose::new(0.03 * i as f64, 5.0, 0.01 * i as f64)).collect();
+    let (mut a, mut b) = (vec![0.0; 300], vec![0.0; 300]);
+    for (model, out) in [(&m, &mut a), (&back, &mut b)] {
+        let mut f = model.function(&open10(), 1.0).unwrap();
+        f.set_goal(&Pose::new(8.0, 2.0, -1.0));
+        f.costs(&configs, out);
+    }
+    assert_eq!(a, b);
+    assert!(a.iter().all(|c| c.is_finite()));
+    // The shorter slice wins; non-finite configurations cost infinity.
+    let mut f = back.function(&open10(), 1.0).unwrap();
+    let mut out = [0.0; 2];
+    f.costs(
+        &[
+            Pose { x: f64::NAN, y: 1.0, theta: 0.0 },
+            Pose::new(1.0, 1.0, 0.0),
+            Pose::new(2.0, 2.0, 0.0),
+        ],
+        &mut out,
+    );
+    assert!(out[0].is_infinite() && out[1].is_finite());
+    assert_eq!(f.width(), 24);
+    assert_eq!(f.generated_params(), 2 * 24 * 24 + 12 * 24 + 1);
+}
+
+/// Rewrites `model.ron` with `edit` applied to its text.
+fn edit_sidecar(dir: &std::path::Path, edit: impl Fn(&str) -> String) {
+    let p = dir.join(SIDECAR_FILE);
+    let text = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(&p, edit(&text)).unwrap();
+}
+
+#[test]
+fn bad_model_folders_are_errors_that_name_the_file() {
+    let dir = TempDir::new("bad-model");
+    let cfg = ModelConfig { width: 16, ..tiny_model(HeadKind::Plain) };
+    let save = || Model::init(&cfg, 1).unwrap().save(&dir.0).unwrap();
+    let check = |what: &str, want: &dyn Fn(&NetError) -> bool, file: &str| {
+        let e = Model::load(&dir.0).unwrap_err();
+        assert!(want(&e), "{what}: {e}");
+        assert!(e.to_string().contains(file), "{what}: {e}");
+    };
+
+    check("missing", &|e| matches!(e, NetError::MissingFile { .. }), SIDECAR_FILE);
+
+    save();
+    let (old, p) =
+        (cfg.generated_params(), ModelConfig { width: 32, ..cfg.clone() }.generated_params());
+    edit_sidecar(&dir.0, |t| {
+        t.replacen("width: 16", "width: 32", 1).replacen(
+            &format!("generated_params: {old}"),
+            &format!("generated_params: {p}"),
+            1,
+        )
+    });
+    check(
+        "shape",
+        &|e| matches!(e, NetError::ShapeMismatch { tensor, expected, .. } if tensor == "head.bias" && expected == &vec![p]),
+        WEIGHTS_FILE,
+    );
+
+    save();
+    edit_sidecar(&dir.0, |t| t.replacen("format_version: 1", "format_version: 9", 1));
+    check("version", &|e| matches!(e, NetError::FormatVersion { found: 9, .. }), SIDECAR_FILE);
+
+    save();
+    edit_sidecar(&dir.0, |t| t.replacen("xy01-cos-sin-v1", "xy-v0", 1));
+    check("encoding", &|e| matches!(e, NetError::BadFile { .. }), SIDECAR_FILE);
+
+    save();
+    let w = dir.0.join(WEIGHTS_FILE);
+    let mut b = std::fs::read(&w).unwrap();
+    let last = b.len() - 1;
+    b[last] ^= 1;
+    std::fs::write(&w, b).unwrap();
+    check("checksum", &|e| matches!(e, NetError::ChecksumMismatch { .. }), WEIGHTS_FILE);
+
+    save();
+    std::fs::remove_file(&w).unwrap();
+    check("no weights", &|e| matches!(e, NetError::MissingFile { .. }), WEIGHTS_FILE);
+}
+
+#[test]
+fn functions_refuse_another_rho_or_workspace_size() {
+    let dir = TempDir::new("compat");
+    let r = run(&tiny_model(HeadKind::Plain), &tiny_train(2), &dir.0, &TrainOptions::default())
+        .unwrap();
+    assert_eq!(r.steps, 2);
+    let m = Model::load(&dir.0).unwrap();
+    assert_eq!(m.card().rho, Some(1.0));
+    assert_eq!(m.card().bounds, Some([0.0, 6.0, 0.0, 6.0]));
+    let six = world::Workspace::open(
+        "six",
+        world::Bounds { xmin: 2.0, xmax: 8.0, ymin: -1.0, ymax: 5.0 },
+    );
+    assert!(m.function(&six, 1.0).is_ok());
+    assert!(matches!(m.function(&six, 2.0), Err(NetError::Incompatible { what: "rho", .. })));
+    assert!(matches!(
+        m.function(&open10(), 1.0),
+        Err(NetError::Incompatible { what: "workspace width", .. })
+    ));
+}
+
+#[test]
+fn invalid_configurations_name_the_field() {
+    let cases: Vec<(ModelConfig, &str)> = vec![
+        (ModelConfig { width: 0, ..ModelConfig::default() }, "model.width"),
+        (ModelConfig { point_layers: vec![], ..ModelConfig::default() }, "model.point_layers"),
+        (ModelConfig { point_layers: vec![8], ..ModelConfig::default() }, "model.point_layers"),
+        (ModelConfig { leaky_slope: 1.5, ..ModelConfig::default() }, "model.leaky_slope"),
+    ];
+    for (cfg, field) in cases {
+        let e = Model::init(&cfg, 0).unwrap_err();
+        assert!(e.to_string().starts_with(field), "{e}");
+    }
+    for (tc, field) in [
+        (TrainConfig { lr: -1.0, ..TrainConfig::default() }, "train.lr"),
+        (TrainConfig { beta2: 1.0, ..TrainConfig::default() }, "train.beta2"),
+        (TrainConfig { grad_clip: Some(0.0), ..TrainConfig::default() }, "train.grad_clip"),
+        (
+            TrainConfig { workspaces_per_step: 0, ..TrainConfig::default() },
+            "train.workspaces_per_step",
+        ),
+    ] {
+        let e = tc.validate().unwrap_err();
+        assert!(e.to_string().starts_with(field), "{e}");
+    }
+    let text = "(width: 8, colour: 3)";
+    assert!(ron::from_str::<ModelConfig>(text).unwrap_err().to_string().contains("colour"));
+}
