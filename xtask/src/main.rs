@@ -10,6 +10,11 @@ mod plan;
 mod profile;
 mod rs;
 mod verify;
+// The module is not named `eval`, which would shadow the eval crate.
+#[path = "eval.rs"]
+mod evaluation;
+mod pipeline;
+mod report;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -36,6 +41,12 @@ enum Cmd {
     Merge(merge::Args),
     /// Solve one problem file with a planner and print its JSON result (or seed medians).
     Plan(plan::Args),
+    /// Run the paper's experiments (suites × planners) and write `datasets/<profile>/eval/`.
+    Eval(evaluation::Args),
+    /// Draw the figures and write the Markdown report to `datasets/<profile>/report/`.
+    Report(report::Args),
+    /// The whole run: gen → train → eval → report, each stage skipped when up to date.
+    Pipeline(pipeline::Args),
     /// Run the libFuzzer targets in `fuzz/` for a bounded time and report executions and findings.
     Fuzz(fuzz::Args),
 }
@@ -49,6 +60,9 @@ fn main() -> anyhow::Result<()> {
         Cmd::Verify(args) => verify::run(args, cli.quiet),
         Cmd::Merge(args) => merge::run(args),
         Cmd::Plan(args) => plan::run(args),
+        Cmd::Eval(args) => evaluation::run(args, cli.quiet),
+        Cmd::Report(args) => report::run(args, cli.quiet),
+        Cmd::Pipeline(args) => pipeline::run(args, cli.quiet),
         Cmd::Fuzz(args) => fuzz::run(args),
     }
 }

@@ -31,6 +31,9 @@ pub struct Profile {
     /// Two-phase trees and pair samplers (tree-sampler).
     #[serde(default)]
     pub sampler: tree_sampler::GenConfig,
+    /// The evaluation: suite sizes, baseline budgets, figures (the eval crate).
+    #[serde(default)]
+    pub eval: eval::EvalConfig,
 }
 
 /// Sizes of the dataset.
@@ -157,6 +160,7 @@ impl Profile {
         }
         self.workspaces.validate().context("section `workspaces`")?;
         self.sampler.validate().context("section `sampler`")?;
+        self.eval.validate().context("section `eval`")?;
         let d = &self.dataset;
         if d.num_workspaces == 0 {
             bail!("dataset.num_workspaces = 0: a dataset needs at least one training workspace");

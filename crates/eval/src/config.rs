@@ -36,6 +36,10 @@ pub struct EvalConfig {
     pub baselines_in_free_space: bool,
     /// Run the c2g planner with the network floored by the RS distance as a variant. Default true.
     pub floored_variant: bool,
+    /// Run each plain network also with the planner's analytic RS expansion switched off
+    /// (`expand_every = 0`): the RS curve then only finishes the path near the goal, as in
+    /// the paper, so the network alone must bring the car there. Default true.
+    pub no_expansion_variant: bool,
     /// Run the uniform-trained network on every suite, not only on the hard cases. Default true.
     pub uniform_on_all_suites: bool,
     /// Worker threads for the runs; 0 means one per core. Default 0.
@@ -63,6 +67,7 @@ impl Default for EvalConfig {
             rrt_star: RrtStarConfig { budget: Budget::seconds(1.0), ..RrtStarConfig::default() },
             baselines_in_free_space: true,
             floored_variant: true,
+            no_expansion_variant: true,
             uniform_on_all_suites: true,
             threads: 0,
             figure_grid: 64,

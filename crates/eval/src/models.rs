@@ -31,6 +31,12 @@ impl HofModel {
         self.model.config().head == HeadKind::LowerBound
     }
 
+    /// The model's sidecar: architecture, training provenance, steps, validation loss.
+    #[must_use]
+    pub fn card(&self) -> &hof_net::ModelCard {
+        self.model.card()
+    }
+
     /// The folder it was loaded from.
     #[must_use]
     pub fn dir(&self) -> &Path {

@@ -91,6 +91,11 @@ pub enum PlannerKind {
         model: usize,
         /// Whether the prediction is floored by the RS distance.
         floored: bool,
+        /// Whether the analytic RS expansion every few steps is switched off, so that the
+        /// RS curve only finishes the path once a stop rule fires near the goal (the paper's
+        /// planner; the network has to bring the car there).
+        #[serde(default)]
+        no_expansion: bool,
     },
 }
 
@@ -113,9 +118,11 @@ impl Lineup {
             PlannerKind::Rrt => "RRT".into(),
             PlannerKind::RrtStar => "RRT*".into(),
             PlannerKind::C2gOracle => "c2g-oracle".into(),
-            PlannerKind::C2g { model, floored } => {
+            PlannerKind::C2g { model, floored, no_expansion } => {
                 let name = self.models.get(*model).map_or("?", |m| m.label.as_str());
-                if *floored { format!("c2g-{name}+floor") } else { format!("c2g-{name}") }
+                let floor = if *floored { "+floor" } else { "" };
+                let noexp = if *no_expansion { "-noexp" } else { "" };
+                format!("c2g-{name}{noexp}{floor}")
             }
         }
     }
@@ -129,9 +136,12 @@ impl Lineup {
             if !main && !kind.is_hard() && !cfg.uniform_on_all_suites {
                 continue;
             }
-            out.push(PlannerKind::C2g { model: i, floored: false });
+            out.push(PlannerKind::C2g { model: i, floored: false, no_expansion: false });
             if cfg.floored_variant && !m.lower_bound_head {
-                out.push(PlannerKind::C2g { model: i, floored: true });
+                out.push(PlannerKind::C2g { model: i, floored: true, no_expansion: false });
+            }
+            if cfg.no_expansion_variant && !m.lower_bound_head {
+                out.push(PlannerKind::C2g { model: i, floored: false, no_expansion: true });
             }
         }
         out.push(PlannerKind::C2gOracle);
@@ -229,9 +239,13 @@ pub fn run_one(
         }
         PlannerKind::C2gOracle => {
             let mut cost = RsCost::new(rho).map_err(|e| EvalError::upstream("planner", e))?;
-            Ok((c2g_record(problem, &label, lineup, checker, &mut cost), 0.0))
+            Ok((c2g_record(problem, &label, &lineup.planner, checker, &mut cost), 0.0))
         }
-        PlannerKind::C2g { model, floored } => {
+        PlannerKind::C2g { model, floored, no_expansion } => {
+            let mut config = lineup.planner.clone();
+            if *no_expansion {
+                config.expand_every = 0;
+            }
             let m = lineup.models.get(*model).ok_or_else(|| EvalError::Upstream {
                 stage: "eval",
                 message: format!("planner {label} names model {model}, which the lineup lacks"),
@@ -242,10 +256,10 @@ pub fn run_one(
             let record = if *floored {
                 let mut cost =
                     Floored::new(inner, rho).map_err(|e| EvalError::upstream("planner", e))?;
-                c2g_record(problem, &label, lineup, checker, &mut cost)
+                c2g_record(problem, &label, &config, checker, &mut cost)
             } else {
                 let mut cost = inner;
-                c2g_record(problem, &label, lineup, checker, &mut cost)
+                c2g_record(problem, &label, &config, checker, &mut cost)
             };
             Ok((record, setup_s))
         }
@@ -256,12 +270,12 @@ pub fn run_one(
 fn c2g_record<C: CostToGo + ?Sized>(
     problem: &Problem,
     label: &str,
-    lineup: &Lineup,
+    config: &PlannerConfig,
     checker: &CollisionChecker,
     cost: &mut C,
 ) -> PlanResult {
     let t0 = Instant::now();
-    let mut planner = match Planner::new(lineup.planner.clone(), problem.rho) {
+    let mut planner = match Planner::new(config.clone(), problem.rho) {
         Ok(p) => p,
         Err(e) => return failure(problem, label, t0.elapsed().as_secs_f64(), e.to_string()),
     };

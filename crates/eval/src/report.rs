@@ -173,21 +173,23 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
         |what: String, ours: Option<f64>, paper: Option<f64>, target: &str, pass: Option<bool>| {
             h.push(Headline { what, ours, paper, target: target.to_string(), pass });
         };
-    if let Some(p) = find(out, SuiteKind::FreeSpace, &main) {
-        add(
-            format!("free space: {main} success rate"),
-            Some(p.success_rate),
-            Some(1.0),
-            "= 100 %",
-            Some(p.success_rate >= 1.0),
-        );
-        add(
-            format!("free space: {main} length / optimal RS"),
-            p.length_ratio,
-            Some(1.001),
-            "≤ 1.01",
-            p.length_ratio.map(|r| r <= 1.01),
-        );
+    for label in [main.clone(), format!("{main}-noexp")] {
+        if let Some(p) = find(out, SuiteKind::FreeSpace, &label) {
+            add(
+                format!("free space: {label} success rate"),
+                Some(p.success_rate),
+                Some(1.0),
+                "= 100 %",
+                Some(p.success_rate >= 1.0),
+            );
+            add(
+                format!("free space: {label} length / optimal RS"),
+                p.length_ratio,
+                Some(1.001),
+                "≤ 1.01",
+                p.length_ratio.map(|r| r <= 1.01),
+            );
+        }
     }
     for (kind, paper_success, paper_time) in
         [(SuiteKind::FiveObstacles, 1.0, 0.029), (SuiteKind::Cluttered, 0.985, 0.045)]
@@ -245,18 +247,34 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
     if let Some(uni) = uniform_c2g_label(out) {
         for kind in [SuiteKind::HardReversed, SuiteKind::HardParallel] {
             let name = kind.as_str().replace('_', " ");
-            let (Some(a), Some(u)) = (find(out, kind, &main), find(out, kind, &uni)) else {
-                continue;
-            };
-            add(format!("{name}: {main} successes"), Some(a.successes as f64), None, "", None);
-            add(format!("{name}: {uni} successes"), Some(u.successes as f64), None, "", None);
-            add(
-                format!("{name}: adaptive succeeds at least as often as uniform"),
-                Some((a.successes as f64) - (u.successes as f64)),
-                None,
-                "≥ 0",
-                Some(a.successes >= u.successes),
-            );
+            for suffix in ["-noexp", ""] {
+                let (am, um) = (format!("{main}{suffix}"), format!("{uni}{suffix}"));
+                let (Some(a), Some(u)) = (find(out, kind, &am), find(out, kind, &um)) else {
+                    continue;
+                };
+                let n = a.runs;
+                add(
+                    format!("{name}: {am} successes of {n}"),
+                    Some(a.successes as f64),
+                    None,
+                    "",
+                    None,
+                );
+                add(
+                    format!("{name}: {um} successes of {n}"),
+                    Some(u.successes as f64),
+                    None,
+                    "",
+                    None,
+                );
+                add(
+                    format!("{name}: {am} succeeds at least as often as {um}"),
+                    Some((a.successes as f64) - (u.successes as f64)),
+                    None,
+                    "≥ 0",
+                    Some(a.successes >= u.successes),
+                );
+            }
         }
     }
     h
@@ -350,7 +368,10 @@ pub fn write_report(
     let _ = writeln!(
         md,
         "\n`c2g-oracle` follows the exact obstacle-free RS distance (a check of the planner, not a \
-         learned model); `+floor` raises the network's prediction to at least the RS distance; `-lb` \
+         learned model); `-noexp` switches off the planner's analytic RS expansion every few \
+         steps, so that the RS curve only finishes the path near the goal, as in the paper (without \
+         it, a collision-free RS curve from the start ends the search at once, whatever the network \
+         says); `+floor` raises the network's prediction to at least the RS distance; `-lb` \
          models have the lower-bound head, RS × (1 + softplus).\n"
     );
 

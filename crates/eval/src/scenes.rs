@@ -317,8 +317,14 @@ pub fn draw_figures(
     let uniform = uniform_c2g_label(out);
     for s in &out.suites {
         let wanted: Vec<String> = if s.kind.is_hard() {
-            let mut v: Vec<String> = uniform.iter().cloned().collect();
-            v.push(main.clone());
+            // The paper's Fig. 13 compares the networks without help from the RS expansion.
+            let has = |l: &str| out.records.iter().any(|r| r.suite == s.kind && r.planner == l);
+            let pick = |l: &str| {
+                let noexp = format!("{l}-noexp");
+                if has(&noexp) { noexp } else { l.to_string() }
+            };
+            let mut v: Vec<String> = uniform.iter().map(|u| pick(u)).collect();
+            v.push(pick(&main));
             v.push("RS".into());
             v
         } else {
