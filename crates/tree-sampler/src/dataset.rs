@@ -99,7 +99,7 @@ impl Default for GenConfig {
             uniform_cross_fraction: 0.0,
             pool_factor: 4.0,
             flatten: 1.0,
-            histogram_bins: (0..=20).map(|i| 1.0 + 0.1 * f64::from(i)).collect(),
+            histogram_bins: (10..=30).map(|i| f64::from(i) / 10.0).collect(),
         }
     }
 }
