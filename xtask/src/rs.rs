@@ -46,7 +46,9 @@ fn csv(path: &PathBuf) -> anyhow::Result<()> {
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
-    writeln!(out, "{},length,path", COLUMNS.join(","))?;
+    if closed(writeln!(out, "{},length,path", COLUMNS.join(",")))? {
+        return Ok(());
+    }
     let mut line_buf = String::new();
     let mut rows = 0usize;
     for (i, line) in text.lines().enumerate() {
@@ -86,12 +88,25 @@ fn csv(path: &PathBuf) -> anyhow::Result<()> {
         let p = rs.shortest_path(&a, &b).map_err(at)?;
         line_buf.clear();
         write!(line_buf, "{},{},{}", fields[..7].join(","), p.length(), p)?;
-        writeln!(out, "{line_buf}")?;
+        if closed(writeln!(out, "{line_buf}"))? {
+            return Ok(());
+        }
         rows += 1;
     }
-    out.flush()?;
+    if closed(out.flush())? {
+        return Ok(());
+    }
     tracing::info!(rows, "solved");
     Ok(())
+}
+
+/// Whether a write failed because the reader went away (`| head`): then stop quietly.
+fn closed(r: std::io::Result<()>) -> anyhow::Result<bool> {
+    match r {
+        Ok(()) => Ok(false),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(true),
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// Times `n` seeded random pairs: length only, full path, and Dubins.
