@@ -15,9 +15,17 @@ pub struct Args {
     /// the name ends in `.ron`).
     #[arg(long)]
     pub problem: PathBuf,
-    /// Planner: `rrt` or `rrtstar`.
+    /// Planner: `rrt`, `rrtstar` or `c2g`.
     #[arg(long, default_value = "rrtstar")]
     pub planner: String,
+    /// Model folder of the c2g planner (`model.ron` + `model.safetensors`); not needed with
+    /// `--cost rs` or `--cost euclid`.
+    #[arg(long, value_name = "DIR")]
+    pub model: Option<PathBuf>,
+    /// Cost-to-go of the c2g planner: `network`, `floored` (max(network, RS distance)),
+    /// `rs` (the exact RS distance, the free-space oracle) or `euclid` (an ablation).
+    #[arg(long, default_value = "network")]
+    pub cost: String,
     /// Wall-clock limit in seconds (default 1 s, or none when `--iterations` is given).
     #[arg(long)]
     pub time_limit: Option<f64>,
@@ -42,7 +50,8 @@ pub fn run(args: Args) -> Result<()> {
         .with_context(|| format!("reading problem {}", args.problem.display()))?;
     match args.planner.as_str() {
         "rrt" | "rrtstar" => tree_planner(&args, &problem),
-        other => bail!("unknown planner `{other}`: expected rrt or rrtstar"),
+        "c2g" => c2g_planner(&args, &problem),
+        other => bail!("unknown planner `{other}`: expected rrt, rrtstar or c2g"),
     }
 }
 
@@ -126,5 +135,52 @@ fn tree_planner(args: &Args, problem: &Problem) -> Result<()> {
         },
     };
     println!("{}", result.to_json());
+    Ok(())
+}
+
+/// The c2g planner (planner crate) following the chosen cost-to-go: one JSON result.
+fn c2g_planner(args: &Args, problem: &Problem) -> Result<()> {
+    use planner::{CostToGo, EuclideanCost, Floored, NetworkCost, Planner, PlannerConfig, RsCost};
+
+    let rho = problem.rho;
+    let checker = CollisionChecker::new(&problem.workspace, rho)?;
+    let config = PlannerConfig { sample_step_rho: args.step / rho, ..PlannerConfig::default() };
+    let mut planner = Planner::new(config, rho)?;
+    let mut cost: Box<dyn CostToGo> = match args.cost.as_str() {
+        "rs" => Box::new(RsCost::new(rho)?),
+        "euclid" => Box::new(EuclideanCost::new()),
+        "network" | "floored" => {
+            let Some(dir) = &args.model else {
+                bail!("--cost {} needs --model DIR (or use --cost rs|euclid)", args.cost);
+            };
+            let model = hof_net::Model::load(dir)
+                .with_context(|| format!("loading model {}", dir.display()))?;
+            let t = std::time::Instant::now();
+            let net = NetworkCost::new(&model, &problem.workspace, rho)?;
+            tracing::info!(
+                width = net.function().width(),
+                generated_params = net.function().generated_params(),
+                encoder_s = t.elapsed().as_secs_f64(),
+                "generated the workspace's c2g function"
+            );
+            if args.cost == "floored" { Box::new(Floored::new(net, rho)?) } else { Box::new(net) }
+        }
+        other => bail!("unknown cost `{other}`: expected network, floored, rs or euclid"),
+    };
+    let name =
+        if args.cost == "network" { "c2g".to_string() } else { format!("c2g_{}", args.cost) };
+    let t = std::time::Instant::now();
+    let outcome = planner.plan(&checker, &mut cost, &problem.start, &problem.goal);
+    let elapsed_s = t.elapsed().as_secs_f64();
+    match &outcome {
+        Ok(tr) => tracing::info!(
+            steps = tr.steps,
+            cost_evaluations = tr.cost_evaluations,
+            finish = ?tr.finish,
+            "{name}"
+        ),
+        Err(e) => tracing::info!(failure = e.kind(), "{name}: {e}"),
+    }
+    println!("{}", planner::plan_result(problem, &name, &outcome, elapsed_s).to_json());
     Ok(())
 }

@@ -1,2 +1,361 @@
-//! Benchmarks of the per-step loop (being written).
-fn main() {}
+//! Criterion benchmarks of the planner's per-step loop: one step (kinematics + swept
+//! collision checks + c2g of K candidates) with untrained `Model::init` networks at W = 64
+//! and W = 256, the same MLP shapes through `matrixmultiply::sgemm` (this machine's f32
+//! matmul rate, the floor of a step), and whole trajectories on the reference problems.
+//!
+//! After criterion's own report the bench prints a table of step time over floor, where the
+//! floor is 2 × generated parameters × K flops at the measured sgemm rate. A trained model
+//! in `datasets/quick/models/adaptive/` (or `C2G_MODEL_DIR`) adds trajectories planned by
+//! it; without one the W-sized trajectory figure is a timing proxy (see `Proxy`).
+#![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use criterion::Criterion;
+use hof_net::{Model, ModelConfig};
+use planner::{CostToGo, Floored, NetworkCost, Planner, PlannerConfig, RsCost};
+use rs_curves::Pose;
+use world::{CollisionChecker, Problem};
+
+const OPEN10: &str = include_str!("data/open10.json");
+const BOXES5: &str = include_str!("data/boxes5.json");
+const WIDTHS: [usize; 2] = [64, 256];
+const SEED: u64 = 20210;
+
+fn problem(json: &str) -> Problem {
+    serde_json::from_str(json).unwrap()
+}
+
+fn untrained(width: usize) -> Model {
+    Model::init(&ModelConfig { width, ..ModelConfig::default() }, SEED).unwrap()
+}
+
+/// A timing proxy for a network-guided trajectory before a trained network exists: the car
+/// follows the exact RS distance, but every batch is also evaluated by the (untrained)
+/// network, so each step costs what a network step costs plus one RS distance per
+/// candidate.
+struct Proxy {
+    net: NetworkCost,
+    rs: RsCost,
+    scratch: Vec<f64>,
+}
+
+impl CostToGo for Proxy {
+    fn name(&self) -> &str {
+        "proxy"
+    }
+    fn rho(&self) -> Option<f64> {
+        self.rs.rho()
+    }
+    fn set_goal(&mut self, goal: &Pose) {
+        self.net.set_goal(goal);
+        self.rs.set_goal(goal);
+    }
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        if self.scratch.len() < configs.len() {
+            self.scratch.resize(configs.len(), 0.0);
+        }
+        self.net.costs(configs, &mut self.scratch);
+        black_box(&self.scratch);
+        self.rs.costs(configs, out);
+    }
+}
+
+/// `C ← A·B` for row-major `A` (`m × k`), `B` (`k × n`), `C` (`m × n`).
+#[allow(unsafe_code)]
+fn sgemm(m: usize, k: usize, n: usize, a: &[f32], b: &[f32], c: &mut [f32]) {
+    assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n);
+    let (k_, n_) = (k as isize, n as isize);
+    // SAFETY: the assertion above proves every element read from `a`, `b` and written to `c`
+    // lies inside its slice; `c` is borrowed mutably, so it aliases neither input.
+    unsafe {
+        matrixmultiply::sgemm(
+            m,
+            k,
+            n,
+            1.0,
+            a.as_ptr(),
+            k_,
+            1,
+            b.as_ptr(),
+            n_,
+            1,
+            0.0,
+            c.as_mut_ptr(),
+            n_,
+            1,
+        );
+    }
+}
+
+/// The generated MLP `8 → W → W → W → 1` on K rows as plain sgemm calls with ReLU: the
+/// matmul work of a step at this machine's kernel speed.
+struct Floor {
+    k: usize,
+    w: usize,
+    x: Vec<f32>,
+    w1: Vec<f32>,
+    w2: Vec<f32>,
+    w3: Vec<f32>,
+    w4: Vec<f32>,
+    ha: Vec<f32>,
+    hb: Vec<f32>,
+    out: Vec<f32>,
+}
+
+impl Floor {
+    fn new(k: usize, w: usize) -> Floor {
+        let fill = |n: usize, s: f32| {
+            (0..n).map(|i| ((i * 7919 % 1000) as f32 / 1000.0 - 0.5) * s).collect()
+        };
+        let scale = (2.0 / w as f32).sqrt();
+        Floor {
+            k,
+            w,
+            x: fill(k * 8, 1.0),
+            w1: fill(8 * w, 0.5),
+            w2: fill(w * w, scale),
+            w3: fill(w * w, scale),
+            w4: fill(w, scale),
+            ha: vec![0.0; k * w],
+            hb: vec![0.0; k * w],
+            out: vec![0.0; k],
+        }
+    }
+
+    /// Floating-point operations of one pass: 2 × generated parameters × K.
+    fn flops(&self) -> f64 {
+        2.0 * (2 * self.w * self.w + 12 * self.w + 1) as f64 * self.k as f64
+    }
+
+    fn run(&mut self) -> f32 {
+        let (k, w) = (self.k, self.w);
+        let relu = |h: &mut [f32]| h.iter_mut().for_each(|v| *v = v.max(0.0));
+        sgemm(k, 8, w, &self.x, &self.w1, &mut self.ha);
+        relu(&mut self.ha);
+        sgemm(k, w, w, &self.ha, &self.w2, &mut self.hb);
+        relu(&mut self.hb);
+        sgemm(k, w, w, &self.hb, &self.w3, &mut self.ha);
+        relu(&mut self.ha);
+        sgemm(k, w, 1, &self.ha, &self.w4, &mut self.out);
+        self.out[0]
+    }
+}
+
+/// Median time of one call of `f`, from 31 batches sized to about 10 ms each.
+fn median_time(mut f: impl FnMut()) -> Duration {
+    let t0 = Instant::now();
+    let mut calls = 0u32;
+    while t0.elapsed() < Duration::from_millis(20) || calls < 3 {
+        f();
+        calls += 1;
+    }
+    let per = t0.elapsed() / calls;
+    let batch = ((Duration::from_millis(10).as_nanos() / per.as_nanos().max(1)) as u32).max(1);
+    let mut times: Vec<Duration> = (0..31)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..batch {
+                f();
+            }
+            t.elapsed() / batch
+        })
+        .collect();
+    times.sort();
+    times[times.len() / 2]
+}
+
+fn micros(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e6
+}
+
+/// Where a trained quick model would be.
+fn quick_model_dir() -> PathBuf {
+    std::env::var_os("C2G_MODEL_DIR").map(PathBuf::from).unwrap_or_else(|| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../datasets/quick/models/adaptive")
+    })
+}
+
+fn main() {
+    let test_mode = std::env::args().any(|a| a == "--test" || a == "--list");
+    let mut c = Criterion::default().configure_from_args();
+    let boxes5 = problem(BOXES5);
+    let open10 = problem(OPEN10);
+    let config = PlannerConfig::default();
+    let mut table = Vec::new();
+
+    for w in WIDTHS {
+        let p = &boxes5;
+        let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+        let model = untrained(w);
+        let mut net = NetworkCost::new(&model, &p.workspace, p.rho).unwrap();
+        let params = net.function().generated_params();
+        let mut planner = Planner::new(config.clone(), p.rho).unwrap();
+        net.set_goal(&p.goal);
+        let k = planner.step(&checker, &mut net, &p.start).unwrap().feasible;
+        let candidates: Vec<Pose> = planner
+            .controls()
+            .iter()
+            .map(|u| rs_curves::advance(&p.start, u.curvature, u.length))
+            .collect();
+        let mut out = vec![0.0; candidates.len()];
+        let mut floor = Floor::new(k, w);
+        let mut euclid = planner::EuclideanCost::new();
+        euclid.set_goal(&p.goal);
+
+        let mut g = c.benchmark_group(format!("step/W{w}/boxes5"));
+        g.bench_function("step", |b| {
+            b.iter(|| black_box(planner.step(&checker, &mut net, black_box(&p.start))))
+        });
+        g.bench_function("c2g_only", |b| {
+            b.iter(|| net.costs(black_box(&candidates[..k]), &mut out))
+        });
+        g.bench_function("sgemm_floor", |b| b.iter(|| black_box(floor.run())));
+        g.bench_function("fk_collision_only", |b| {
+            b.iter(|| black_box(planner.step(&checker, &mut euclid, black_box(&p.start))))
+        });
+        g.finish();
+
+        let mut proxy = Proxy {
+            net: NetworkCost::new(&model, &p.workspace, p.rho).unwrap(),
+            rs: RsCost::new(p.rho).unwrap(),
+            scratch: Vec::new(),
+        };
+        let mut g = c.benchmark_group(format!("trajectory/W{w}-proxy"));
+        g.sample_size(20);
+        g.bench_function("boxes5", |b| {
+            b.iter(|| {
+                black_box(planner.plan(&checker, &mut proxy, &p.start, &p.goal).map(|t| t.steps))
+            })
+        });
+        g.finish();
+
+        if !test_mode {
+            let step = median_time(|| {
+                black_box(planner.step(&checker, &mut net, &p.start));
+            });
+            let c2g = median_time(|| net.costs(&candidates[..k], &mut out));
+            let fk = median_time(|| {
+                black_box(planner.step(&checker, &mut euclid, &p.start));
+            });
+            let sg = median_time(|| {
+                black_box(floor.run());
+            });
+            let rate = floor.flops() / sg.as_secs_f64();
+            let floor_s = 2.0 * params as f64 * k as f64 / rate;
+            let traj = median_time(|| {
+                black_box(
+                    planner.plan(&checker, &mut proxy, &p.start, &p.goal).map(|t| t.steps).ok(),
+                );
+            });
+            let steps =
+                planner.plan(&checker, &mut proxy, &p.start, &p.goal).map(|t| t.steps).unwrap_or(0);
+            table.push(format!(
+                "| {w} | {k} | {params} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} ({steps} steps, proxy) |",
+                micros(step),
+                micros(c2g),
+                micros(fk),
+                micros(sg),
+                rate / 1e9,
+                micros(step) / (floor_s * 1e6),
+                traj.as_secs_f64() * 1e3,
+            ));
+        }
+    }
+
+    // Whole trajectories with the exact RS oracle (no network).
+    let mut traj_rows = Vec::new();
+    for p in [&open10, &boxes5] {
+        let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+        let mut planner = Planner::new(config.clone(), p.rho).unwrap();
+        let mut rs = RsCost::new(p.rho).unwrap();
+        c.bench_function(&format!("trajectory/rs/{}", p.name), |b| {
+            b.iter(|| {
+                black_box(planner.plan(&checker, &mut rs, &p.start, &p.goal).map(|t| t.steps))
+            })
+        });
+        if !test_mode {
+            let t = median_time(|| {
+                black_box(planner.plan(&checker, &mut rs, &p.start, &p.goal).ok());
+            });
+            let r = planner.plan(&checker, &mut rs, &p.start, &p.goal);
+            let desc = r.map_or_else(
+                |e| e.kind().to_string(),
+                |t| format!("{} steps, {:.3} m", t.steps, t.length),
+            );
+            traj_rows.push(format!("| rs | {} | {:.3} | {desc} |", p.name, t.as_secs_f64() * 1e3));
+        }
+    }
+
+    // Whole trajectories with a trained model, when one exists.
+    let dir = quick_model_dir();
+    match Model::load(&dir) {
+        Ok(model) => {
+            for p in [&open10, &boxes5] {
+                let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+                let mut planner = Planner::new(config.clone(), p.rho).unwrap();
+                let Ok(net) = NetworkCost::new(&model, &p.workspace, p.rho) else {
+                    eprintln!("model in {} does not fit {}", dir.display(), p.name);
+                    continue;
+                };
+                let w = net.function().width();
+                let mut floored = Floored::new(net.clone(), p.rho).unwrap();
+                let mut net = net;
+                let variants: [(&str, &mut dyn CostToGo); 2] =
+                    [("network", &mut net), ("floored", &mut floored)];
+                for (name, cost) in variants {
+                    c.bench_function(&format!("trajectory/quick-W{w}-{name}/{}", p.name), |b| {
+                        b.iter(|| {
+                            black_box(
+                                planner
+                                    .plan(&checker, &mut *cost, &p.start, &p.goal)
+                                    .map(|t| t.steps),
+                            )
+                        })
+                    });
+                    if !test_mode {
+                        let t = median_time(|| {
+                            black_box(planner.plan(&checker, &mut *cost, &p.start, &p.goal).ok());
+                        });
+                        let r = planner.plan(&checker, &mut *cost, &p.start, &p.goal);
+                        let desc = r.map_or_else(
+                            |e| e.kind().to_string(),
+                            |t| format!("{} steps, {:.3} m", t.steps, t.length),
+                        );
+                        traj_rows.push(format!(
+                            "| quick W{w} {name} | {} | {:.3} | {desc} |",
+                            p.name,
+                            t.as_secs_f64() * 1e3
+                        ));
+                    }
+                }
+            }
+        }
+        Err(e) => eprintln!(
+            "no trained model at {} ({e}); network trajectories use the timing proxy",
+            dir.display()
+        ),
+    }
+    c.final_summary();
+
+    if !test_mode {
+        println!(
+            "\nOne step on boxes5 from the start (median µs; floor = 2 × params × K flops at the sgemm rate):\n"
+        );
+        println!(
+            "| W | K | generated params | step | c2g only | FK + collision only | sgemm floor | sgemm GFLOP/s | step / floor | trajectory ms |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|---|");
+        for r in &table {
+            println!("{r}");
+        }
+        println!("\nWhole trajectories (median ms):\n");
+        println!("| cost-to-go | problem | ms | result |");
+        println!("|---|---|---|---|");
+        for r in &traj_rows {
+            println!("{r}");
+        }
+    }
+}

@@ -1,8 +1,10 @@
-//! The `CostToGo` trait and its model-free implementations: the exact Reeds-Shepp distance
-//! (the free-space oracle), the Euclidean distance (an ablation) and `Floored`, any
-//! cost-to-go raised to at least the Reeds-Shepp distance.
+//! The `CostToGo` trait and its implementations: the generated network (`NetworkCost`),
+//! the exact Reeds-Shepp distance (the free-space oracle), the Euclidean distance (an
+//! ablation) and `Floored`, any cost-to-go raised to at least the Reeds-Shepp distance.
 
+use hof_net::{C2gFunction, Model, NetError};
 use rs_curves::{Pose, ReedsShepp};
+use world::Workspace;
 
 use crate::PlanError;
 
@@ -56,6 +58,62 @@ impl<T: CostToGo + ?Sized> CostToGo for Box<T> {
     }
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
         (**self).costs(configs, out);
+    }
+}
+
+/// The cost-to-go a trained `hof_net::Model` generated for one workspace: its
+/// `C2gFunction`, which evaluates a batch of poses with three matrix products and allocates
+/// nothing, together with the turning radius it was generated for.
+#[derive(Debug, Clone)]
+pub struct NetworkCost {
+    function: C2gFunction,
+    rho: f64,
+}
+
+impl NetworkCost {
+    /// Runs the model's encoder and head on `workspace` once and keeps the generated MLP.
+    /// A model trained for another ρ is a [`PlanError::RhoMismatch`]; a model trained on
+    /// workspaces of another size, or any other refusal, is a [`PlanError::Network`].
+    pub fn new(model: &Model, workspace: &Workspace, rho: f64) -> Result<NetworkCost, PlanError> {
+        match model.function(workspace, rho) {
+            Ok(function) => Ok(NetworkCost { function, rho }),
+            Err(NetError::Incompatible { what: "rho", model, asked, .. }) => {
+                Err(PlanError::RhoMismatch {
+                    cost: "network".into(),
+                    cost_rho: model,
+                    planner_rho: asked,
+                })
+            }
+            Err(e) => Err(PlanError::Network(e)),
+        }
+    }
+
+    /// Wraps a function already generated for turning radius `rho`; the planner trusts
+    /// `rho` (prefer [`NetworkCost::new`], which lets the model check it).
+    #[must_use]
+    pub fn from_function(function: C2gFunction, rho: f64) -> NetworkCost {
+        NetworkCost { function, rho }
+    }
+
+    /// The generated function (its width, parameter count, head).
+    #[must_use]
+    pub fn function(&self) -> &C2gFunction {
+        &self.function
+    }
+}
+
+impl CostToGo for NetworkCost {
+    fn name(&self) -> &str {
+        "network"
+    }
+    fn rho(&self) -> Option<f64> {
+        Some(self.rho)
+    }
+    fn set_goal(&mut self, goal: &Pose) {
+        self.function.set_goal(goal);
+    }
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        self.function.costs(configs, out);
     }
 }
 

@@ -121,6 +121,10 @@ pub enum PlanError {
         /// Absolute heading difference to the goal, radians.
         heading_error: f64,
     },
+    /// The network refused to generate a cost-to-go for this workspace (a model trained on
+    /// workspaces of another size, a broken model file, ...).
+    #[error("network: {0}")]
+    Network(#[source] hof_net::NetError),
     /// Reeds-Shepp curves rejected an input (a bug if it happens after validation).
     #[error("Reeds-Shepp: {0}")]
     Rs(#[from] rs_curves::RsError),
@@ -153,6 +157,7 @@ impl PlanError {
             PlanError::Oscillation { .. } => "oscillation",
             PlanError::Stalled { .. } => "stalled",
             PlanError::StepCap { .. } => "step_cap",
+            PlanError::Network(_) => "network",
             PlanError::Rs(_) => "reeds_shepp",
         }
     }

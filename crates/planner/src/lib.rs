@@ -9,7 +9,7 @@ mod planner;
 mod trajectory;
 
 pub use config::PlannerConfig;
-pub use cost::{CostToGo, EuclideanCost, Floored, RsCost};
+pub use cost::{CostToGo, EuclideanCost, Floored, NetworkCost, RsCost};
 pub use error::PlanError;
 pub use planner::{Control, Planner, Step};
 pub use trajectory::{Arc, Finish, Trajectory, TrajectorySample, plan_result};

@@ -179,7 +179,8 @@ impl Planner {
             let position_error = current.distance(&goal);
             let heading = heading_error(current.theta, goal.theta);
             let near = position_error < stop_position && heading < self.config.stop_heading_rad;
-            let expand = self.config.expand_every > 0 && step.is_multiple_of(self.config.expand_every);
+            let expand =
+                self.config.expand_every > 0 && step.is_multiple_of(self.config.expand_every);
             if near || current_cost < stop_cost || expand || step == self.config.max_steps {
                 if let Some(path) = self.free_finish(checker, &current, &goal) {
                     let finish = Finish::ReedsShepp {
@@ -187,7 +188,8 @@ impl Planner {
                         word: path.word().to_string(),
                         after_steps: step,
                     };
-                    let mut arcs = self.arcs.clone();
+                    let mut arcs = Vec::with_capacity(self.arcs.len() + path.segments().len());
+                    arcs.extend_from_slice(&self.arcs);
                     rs_arcs(&current, &path, &mut arcs);
                     return Ok(Trajectory::from_arcs(
                         start,

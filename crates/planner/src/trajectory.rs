@@ -217,17 +217,19 @@ fn gear_switches(arcs: &[Arc]) -> u32 {
 
 fn densify(start: &Pose, arcs: &[Arc], step: f64) -> Vec<TrajectorySample> {
     let first = arcs.first();
-    let mut out = vec![TrajectorySample {
+    let per_arc = |a: &Arc| ((a.length.abs() / step).ceil() as usize).max(1);
+    let mut out = Vec::with_capacity(1 + arcs.iter().map(per_arc).sum::<usize>());
+    out.push(TrajectorySample {
         s: 0.0,
         pose: *start,
         gear: first.map_or(Gear::Forward, Arc::gear),
         curvature: first.map_or(0.0, |a| a.curvature),
-    }];
+    });
     let mut s0 = 0.0;
     for a in arcs {
         let len = a.length.abs();
         // At least one sample per arc: its end.
-        let n = ((len / step).ceil() as usize).max(1);
+        let n = per_arc(a);
         let gear = a.gear();
         for i in 1..=n {
             let u = len * i as f64 / n as f64;

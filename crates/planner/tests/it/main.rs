@@ -11,6 +11,47 @@ use rand_chacha::ChaCha8Rng;
 use rs_curves::{Pose, ReedsShepp};
 use world::{CollisionChecker, Problem, Workspace};
 
+/// Counts heap allocations per thread, so that a test can check that stepping allocates
+/// nothing while other tests run on other threads.
+mod counting {
+    #![allow(unsafe_code)]
+    use std::alloc::{GlobalAlloc, Layout, System};
+    use std::cell::Cell;
+
+    thread_local! {
+        static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+    }
+
+    pub struct Counting;
+
+    // SAFETY: every call is forwarded unchanged to the system allocator; the counter is a
+    // const-initialised thread-local `Cell`, which itself never allocates.
+    unsafe impl GlobalAlloc for Counting {
+        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+            let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+            // SAFETY: the caller upholds `GlobalAlloc::alloc`'s contract, passed on as is.
+            unsafe { System.alloc(layout) }
+        }
+        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+            // SAFETY: `ptr` came from `System.alloc` with this layout.
+            unsafe { System.dealloc(ptr, layout) }
+        }
+        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+            let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+            // SAFETY: as for `alloc` and `dealloc`.
+            unsafe { System.realloc(ptr, layout, new_size) }
+        }
+    }
+
+    /// Allocations made so far on this thread.
+    pub fn allocations() -> u64 {
+        ALLOCATIONS.try_with(Cell::get).unwrap_or(0)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: counting::Counting = counting::Counting;
+
 const OPEN10: &str = include_str!("../../benches/data/open10.json");
 const BOXES5: &str = include_str!("../../benches/data/boxes5.json");
 
@@ -145,6 +186,33 @@ fn boxes5_with_the_rs_oracle_is_collision_free_and_exact() {
         assert_eq!(r.waypoints.len(), t.samples.len());
         assert_eq!(r.gear_switches, Some(t.gear_switches));
     }
+}
+
+#[test]
+fn stepping_allocates_nothing() {
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let mut planner = Planner::new(PlannerConfig::default(), p.rho).unwrap();
+    let mut rs = RsCost::new(p.rho).unwrap();
+    let mut floored = Floored::new(EuclideanCost::new(), p.rho).unwrap();
+    rs.set_goal(&p.goal);
+    floored.set_goal(&p.goal);
+    // Warm up: the floored cost sizes its scratch buffer on its first batch.
+    planner.step(&checker, &mut floored, &p.start).unwrap();
+    let before = counting::allocations();
+    let mut q = p.start;
+    for _ in 0..20 {
+        q = planner.step(&checker, &mut rs, &q).unwrap().pose;
+        planner.step(&checker, &mut floored, &q).unwrap();
+    }
+    assert_eq!(counting::allocations() - before, 0, "allocations in 40 steps");
+    // A whole plan allocates a fixed handful of times (the trajectory's vectors), not
+    // once per step.
+    let before = counting::allocations();
+    let t = planner.plan(&checker, &mut rs, &p.start, &p.goal).unwrap();
+    let allocations = counting::allocations() - before;
+    assert!(t.steps >= 20, "a long enough plan: {} steps", t.steps);
+    assert!(allocations <= 8, "{allocations} allocations in a plan of {} steps", t.steps);
 }
 
 #[test]
