@@ -306,3 +306,91 @@ pub fn pipeline(
     }
     Ok((report_path, s))
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    /// The `tiny` profile with the settings this test pins: the phase-2 minimum within its
+    /// phase-2 budget and, when the committed file has none, a small eval section with
+    /// iteration budgets (so that the baselines are deterministic).
+    fn tiny(dir: &Path) -> ProfileSource {
+        let mut text =
+            std::fs::read_to_string(crate::project_root().join("datasets/tiny.ron")).unwrap();
+        if !text.contains("phase2_min_iterations") {
+            text = text.replacen(
+                "phase2_iterations: 400,",
+                "phase2_iterations: 400,\n        phase2_min_iterations: 100,",
+                1,
+            );
+        }
+        if !text.contains("eval:") {
+            let eval = "    eval: (\n        free_problems: 3,\n        five_obstacle_problems: 2,\n        \
+                        cluttered_workspaces: 2,\n        problems_per_workspace: 1,\n        hard_problems: 2,\n        \
+                        rrt: (budget: (time_limit_s: None, max_iterations: Some(20000))),\n        \
+                        rrt_star: (budget: (time_limit_s: None, max_iterations: Some(300))),\n        \
+                        figure_grid: 16,\n        figure_trajectories: 2,\n    ),\n)";
+            let end = text.rfind(')').unwrap();
+            text.replace_range(end.., eval);
+        }
+        let path = dir.join("tiny.ron");
+        std::fs::write(&path, &text).unwrap();
+        Profile::load_source(path.to_str().unwrap()).unwrap()
+    }
+
+    #[test]
+    fn tiny_runs_every_stage_reports_finite_numbers_and_skips_when_up_to_date() {
+        let dir = std::env::temp_dir().join(format!("xtask-pipeline-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let src = tiny(&dir);
+        let root = dir.join("out");
+        let (report, summary) = pipeline(&src, &root, Some(2), false, true).unwrap();
+        assert!(summary.contains("headline numbers"), "{summary}");
+
+        let md = std::fs::read_to_string(&report).unwrap();
+        for needle in [
+            "Table I",
+            "Table II",
+            "Table III",
+            "Table IV a",
+            "Table IV b",
+            "fig5_ratio_histograms",
+            "fig12_time",
+        ] {
+            assert!(md.contains(needle), "the report lacks {needle}");
+        }
+        assert!(!md.contains("NaN") && !md.contains(" inf"), "a non-finite number in the report");
+        let s: ::eval::ReportSummary = serde_json::from_str(
+            &std::fs::read_to_string(report.with_file_name(::eval::SUMMARY_FILE)).unwrap(),
+        )
+        .unwrap();
+        assert!(!s.headlines.is_empty());
+        for h in &s.headlines {
+            assert!(h.ours.is_some_and(f64::is_finite), "{h:?}");
+        }
+        for suite in &s.suites {
+            assert!(suite.problems > 0);
+            for p in &suite.planners {
+                assert!(
+                    p.success_rate.is_finite() && p.time_median_s.is_some_and(f64::is_finite),
+                    "{p:?}"
+                );
+            }
+        }
+        for f in ["fig5_ratio_histograms.png", "fig8_traj_free.svg", "fig11_length.png"] {
+            assert!(report.with_file_name("figures").join(f).is_file(), "{f}");
+        }
+
+        // Everything is up to date now: a second run skips every stage.
+        let (_, again) = pipeline(&src, &root, Some(2), false, true).unwrap();
+        assert_eq!(again.matches("(up to date, skipped)").count(), 3, "{again}");
+        // A changed eval section reruns eval and report, not gen.
+        let mut edited = src.clone();
+        edited.profile.eval.free_problems = 2;
+        let (_, third) = pipeline(&edited, &root, Some(2), false, true).unwrap();
+        assert_eq!(third.matches("(up to date, skipped)").count(), 1, "{third}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
