@@ -37,7 +37,9 @@ pub struct PlannerConfig {
     pub stop_heading_rad: f64,
     /// Try the exact Reeds-Shepp finish (analytic expansion, as in Hybrid A*) before every
     /// `expand_every`-th step, the first included; 0 tries it only when a stop rule fires.
-    /// Default 4.
+    /// One attempt (an RS path and its swept check, a few µs) costs far less than a network
+    /// step, and a collision-free RS path is the shortest way from where the car is, so the
+    /// default tries it before every step. Default 1.
     pub expand_every: usize,
     /// Cap on the number of steps. Default 400.
     pub max_steps: usize,
@@ -70,7 +72,7 @@ impl Default for PlannerConfig {
             stop_cost_rho: 1.0,
             stop_position_rho: 0.1,
             stop_heading_rad: 0.1,
-            expand_every: 4,
+            expand_every: 1,
             max_steps: 400,
             revisit_cell_rho: 0.25,
             revisit_heading_bins: 16,
