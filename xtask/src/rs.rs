@@ -163,7 +163,7 @@ fn bench(n: usize, seed: u64, rho: f64) -> anyhow::Result<()> {
     for (a, b) in &pairs {
         let d = rs.distance(a, b)?;
         let p = rs.shortest_path(a, b)?;
-        if d != p.length() {
+        if (d - p.length()).abs() > 1e-12 * (rho + d) {
             bail!("length-only {d} and full path {} disagree for {a:?} -> {b:?}", p.length());
         }
         total += d;

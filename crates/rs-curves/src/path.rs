@@ -94,7 +94,8 @@ impl RsPath {
     /// Total length in metres: the sum of the absolute segment lengths (to within 5e-12 ρ,
     /// the rounding noise set to zero in the segments). For a path from
     /// [`ReedsShepp::shortest_path`](crate::ReedsShepp::shortest_path) it equals
-    /// [`ReedsShepp::distance`](crate::ReedsShepp::distance) exactly.
+    /// [`ReedsShepp::distance`](crate::ReedsShepp::distance) to within 1e-12 · (ρ + length):
+    /// where two words tie that closely, the one with fewer gear changes is returned.
     #[must_use]
     pub fn length(&self) -> f64 {
         self.length

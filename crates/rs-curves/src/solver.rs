@@ -180,7 +180,7 @@ pub(crate) struct Candidate {
     /// Signed segment lengths in units of ρ; only the first `word.len()` are used.
     pub lens: [f64; MAX_SEGMENTS],
     /// Length in units of ρ: the sum of the absolute segment lengths before near-zero ones
-    /// were cleaned (so it equals what the length-only search returns, bit for bit).
+    /// were cleaned (so it equals what the length-only search computes for the same word).
     pub len: f64,
 }
 
@@ -206,17 +206,47 @@ fn clean(mut lens: [f64; MAX_SEGMENTS]) -> [f64; MAX_SEGMENTS] {
     lens
 }
 
-/// Keeps the shortest candidate (the first one on ties).
+/// Relative width of a tie between two words' lengths, for [`Best`].
+pub(crate) const TIE: f64 = 1e-12;
+
+/// Gear changes between the non-zero lengths of a candidate.
+#[inline(always)]
+fn switches(lens: &[f64; MAX_SEGMENTS]) -> u32 {
+    let mut last = 0.0f64;
+    let mut n = 0;
+    for &l in lens {
+        if l != 0.0 {
+            if last != 0.0 && (l < 0.0) != (last < 0.0) {
+                n += 1;
+            }
+            last = l;
+        }
+    }
+    n
+}
+
+/// Keeps the shortest candidate; among candidates within [`TIE`] of each other in length,
+/// the one with the fewest gear changes (then the shortest, then the first found).
+///
+/// Near-degenerate goals (a straight move whose goal is off the line by a rounding error)
+/// have an all-forward word and one with two tiny arcs in reverse of equal length to within
+/// `1e-16`; the tie rule returns the forward one.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Best {
-    /// The shortest candidate so far, if any.
+    /// The chosen candidate so far, if any.
     pub best: Option<Candidate>,
     len: f64,
+    switches: u32,
 }
 
 impl Best {
     pub(crate) fn new() -> Best {
-        Best { best: None, len: f64::INFINITY }
+        Best { best: None, len: f64::INFINITY, switches: u32::MAX }
+    }
+
+    #[inline(always)]
+    fn tie(&self) -> f64 {
+        TIE * (1.0 + self.len)
     }
 }
 
@@ -224,13 +254,24 @@ impl Sink for Best {
     const PARAMS: bool = true;
     #[inline(always)]
     fn bound(&self) -> f64 {
-        self.len
+        self.len + self.tie()
     }
     #[inline(always)]
     fn take(&mut self, len: f64, word: &'static str, lens: [f64; MAX_SEGMENTS]) {
-        if len < self.len {
+        let lens = clean(lens);
+        let sw = switches(&lens);
+        let tie = self.tie();
+        let better = if len < self.len - tie {
+            true
+        } else if len < self.len + tie {
+            sw < self.switches || (sw == self.switches && len < self.len)
+        } else {
+            false
+        };
+        if better {
             self.len = len;
-            self.best = Some(Candidate { word, lens: clean(lens), len });
+            self.switches = sw;
+            self.best = Some(Candidate { word, lens, len });
         }
     }
 }
@@ -308,10 +349,14 @@ impl Goal {
         (self.x - self.s, self.y - self.omc)
     }
 
-    /// The vector between the start's left circle and the goal's right circle.
+    /// The vector `(xi, eta)` between the start's left circle and the goal's right circle,
+    /// and `d = xi² + eta² - 4` computed as `xi² + (eta + 2)(eta - 2)` without cancellation:
+    /// `d` is near zero exactly when the circles touch, the case of short straight moves.
     #[inline(always)]
-    fn opposite(&self) -> (f64, f64) {
-        (self.x + self.s, (self.y - 2.0) + self.omc)
+    fn opposite(&self) -> (f64, f64, f64) {
+        let xi = self.x + self.s;
+        let eta_p2 = self.y + self.omc;
+        (xi, eta_p2 - 2.0, xi * xi + eta_p2 * (eta_p2 - 4.0))
     }
 
     /// The problem read backwards (the word reversed).
@@ -388,8 +433,7 @@ fn lsl(g: Goal, bound: f64, params: bool) -> Option<Sol> {
 /// Formula 8.2, `L+ S+ R+`.
 #[inline(always)]
 fn lsr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
-    let (xi, eta) = g.opposite();
-    let d = xi * xi + eta * eta - 4.0;
+    let (xi, eta, d) = g.opposite();
     if d < -FEAS * (8.0 + d) {
         return None;
     }
@@ -456,12 +500,14 @@ fn tau_omega(u: f64, v: f64, xi: f64, eta: f64, phi: f64) -> (f64, f64) {
 /// Formula 8.7, `L+ R+ L- R-` (the middle arcs equal).
 #[inline(always)]
 fn lrlr_up(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
-    let (xi, eta) = g.opposite();
-    let rho = 0.25 * (2.0 + (xi * xi + eta * eta).sqrt());
-    if rho > 1.0 + FEAS {
+    let (xi, eta, d) = g.opposite();
+    // u = acos((2 + √(4 + d)) / 4), written as 2 asin(√((1 - cos u) / 2)) so that it stays
+    // exact for the small u of nearly touching circles.
+    let one_minus_cos = -d / (4.0 * (2.0 + (4.0 + d).max(0.0).sqrt()));
+    if one_minus_cos < -FEAS {
         return None;
     }
-    let u = rho.min(1.0).acos();
+    let u = 2.0 * (0.5 * one_minus_cos.max(0.0)).sqrt().min(1.0).asin();
     // The heading changes by t - 2u - v ≡ φ.
     if 2.0 * u + wrap(g.phi + 2.0 * u).abs() >= bound {
         return None;
@@ -476,12 +522,13 @@ fn lrlr_up(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
 /// Formula 8.8, `L+ R- L- R+` (the middle arcs equal), `u ≤ 0`.
 #[inline(always)]
 fn lrlr_um(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
-    let (xi, eta) = g.opposite();
-    let rho = (20.0 - xi * xi - eta * eta) / 16.0;
-    if !(-FEAS * 2.0..=1.0 + FEAS).contains(&rho) {
+    let (xi, eta, d) = g.opposite();
+    // cos u = (20 - xi² - eta²) / 16 = 1 - d / 16 must lie in [0, 1]; u = -2 asin(√(d / 32))
+    // stays exact for small d.
+    if !(-16.0 * FEAS..=16.0 * (1.0 + FEAS)).contains(&d) {
         return None;
     }
-    let u = -rho.clamp(0.0, 1.0).acos();
+    let u = -2.0 * (d.clamp(0.0, 16.0) / 32.0).sqrt().asin();
     // The heading changes by t - v ≡ φ.
     if u < -FRAC_PI_2 - EPS || -2.0 * u + g.phi.abs() >= bound {
         return None;
@@ -527,12 +574,13 @@ fn lrsl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
 /// Formula 8.10, `L+ R-(π/2) S- R-`.
 #[inline(always)]
 fn lrsr(g: Goal, bound: f64, params: bool) -> Option<Sol> {
-    let (xi, eta) = g.opposite();
-    let rho = (xi * xi + eta * eta).sqrt();
-    if rho < 2.0 * (1.0 - FEAS) {
+    let (xi, eta, d) = g.opposite();
+    if d < -8.0 * FEAS {
         return None;
     }
-    let u = 2.0 - rho;
+    let rho = (4.0 + d).sqrt();
+    // u = 2 - rho without cancellation.
+    let u = -d / (2.0 + rho);
     // The heading changes by t + π/2 - v ≡ φ.
     let turn = g.turn;
     if u > EPS || FRAC_PI_2 - u + turn.abs() >= bound {
@@ -570,12 +618,11 @@ fn lrsr(g: Goal, bound: f64, params: bool) -> Option<Sol> {
 /// Formula 8.11, `L+ R-(π/2) S- L-(π/2) R+`.
 #[inline(always)]
 fn lrslr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
-    let (xi, eta) = g.opposite();
-    let rho2 = xi * xi + eta * eta;
-    if rho2 < 4.0 * (1.0 - FEAS) {
+    let (xi, eta, d) = g.opposite();
+    if d < -8.0 * FEAS {
         return None;
     }
-    let u = 4.0 - (rho2 - 4.0).max(0.0).sqrt();
+    let u = 4.0 - d.max(0.0).sqrt();
     // The heading changes by t - v ≡ φ.
     if u > EPS || PI - u + g.phi.abs() >= bound {
         return None;
@@ -697,8 +744,7 @@ fn dubins_lsl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
 /// Forward `L S R`.
 #[inline(always)]
 fn dubins_lsr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
-    let (xi, eta) = g.opposite();
-    let d = xi * xi + eta * eta - 4.0;
+    let (xi, eta, d) = g.opposite();
     if d < -FEAS * (8.0 + d) {
         return None;
     }

@@ -136,7 +136,8 @@ proptest! {
         let rs = ReedsShepp::new(r).unwrap();
         let p = rs.shortest_path(&a, &b).unwrap();
         check_reaches(&p, &a, &b)?;
-        prop_assert_eq!(p.length(), rs.distance(&a, &b).unwrap());
+        let d = rs.distance(&a, &b).unwrap();
+        prop_assert!((p.length() - d).abs() <= 1e-12 * (r + d), "{} vs {d}", p.length());
         let sum: f64 = p.segments().iter().map(|s| s.length.abs()).sum();
         prop_assert!((sum - p.length()).abs() <= 1e-12 * (r + p.length()));
         prop_assert!(p.segments().len() <= 5 && p.word().len() == p.segments().len());
@@ -200,6 +201,26 @@ proptest! {
     }
 
     #[test]
+    fn straight_moves_and_single_arcs_cost_exactly_their_length(
+        (r, a) in rho().prop_flat_map(|r| (Just(r), pose(r))),
+        (exp, sign, kind) in (-9.0f64..1.0, prop_oneof![Just(1.0), Just(-1.0)], 0usize..3),
+    ) {
+        // The cases where well-known implementations return up to 2.4 times too long.
+        let kind = [SegmentKind::Straight, SegmentKind::Left, SegmentKind::Right][kind];
+        // Arcs up to π (beyond, the other way round is shorter); straights of 1e-9 ρ to 10 ρ.
+        let len = if kind == SegmentKind::Straight { 10f64.powf(exp) } else { PI * (exp + 9.0) / 10.0 } * r;
+        let one = RsPath::from_segments(r, &[Segment { kind, length: sign * len }]).unwrap();
+        let b = one.end(&a);
+        let rs = ReedsShepp::new(r).unwrap();
+        let d = rs.distance(&a, &b).unwrap();
+        // Rounding of b (at the magnitude of the coordinates) is the only error left.
+        let slack = 1e-9 * r.max(len) + 1e-13 * a.x.abs().max(a.y.abs());
+        prop_assert!((d - len).abs() <= slack, "{} for a single {kind:?} of {}", d, sign * len);
+        let p = rs.shortest_path(&a, &b).unwrap();
+        prop_assert_eq!(p.gear_switches(), 0, "{}", p);
+    }
+
+    #[test]
     fn triangle_inequality((r, a, b, c) in triple()) {
         let rs = ReedsShepp::new(r).unwrap();
         let ab = rs.distance(&a, &b).unwrap();
@@ -245,7 +266,8 @@ proptest! {
         let p = d.shortest_path(&a, &b).unwrap();
         check_reaches(&p, &a, &b)?;
         prop_assert!(p.segments().iter().all(|s| s.gear() == Gear::Forward), "{p}");
-        prop_assert_eq!(p.length(), d.distance(&a, &b).unwrap());
+        let dd = d.distance(&a, &b).unwrap();
+        prop_assert!((p.length() - dd).abs() <= 1e-12 * (r + dd), "{} vs {dd}", p.length());
         for c in d.candidates(&a, &b).unwrap() {
             check_reaches(&c, &a, &b)?;
             prop_assert!(c.length() >= p.length());

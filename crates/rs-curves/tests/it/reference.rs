@@ -58,6 +58,12 @@ fn load() -> Vec<Row> {
     rows
 }
 
+/// Rows where the table itself is off by more than the tolerance, with the length of the
+/// same optimal word evaluated independently in 50-digit arithmetic (mpmath) from the
+/// row's f64 inputs. The goal of line 4036 is a lateral offset of 1e-12 m at ρ = 2.5; the
+/// peers computed `acos` of a value within 1e-13 of 1 and lost four digits.
+const INDEPENDENTLY_CHECKED: [(usize, f64); 1] = [(4036, 4.471_935_035_925_405e-6)];
+
 #[test]
 fn every_reference_row_has_the_optimal_length_and_reaches_its_goal() {
     let rows = load();
@@ -66,18 +72,28 @@ fn every_reference_row_has_the_optimal_length_and_reaches_its_goal() {
     let mut worst_end = 0.0f64;
     let mut failures = Vec::new();
     let mut shorter = Vec::new();
+    let mut overridden = Vec::new();
     for r in &rows {
         let rs = ReedsShepp::new(r.rho).unwrap();
         let d = rs.distance(&r.a, &r.b).unwrap();
         let p = rs.shortest_path(&r.a, &r.b).unwrap();
-        let err = (d - r.length).abs();
-        let tol = 1e-9 * r.length.max(1.0);
+        let checked = INDEPENDENTLY_CHECKED.iter().find(|(line, _)| *line == r.line);
+        let expected = checked.map_or(r.length, |&(_, len)| len);
+        if checked.is_some() {
+            overridden.push(format!(
+                "line {} ({}): {d}, independent value {expected}, table {}",
+                r.line, r.family, r.length
+            ));
+        }
+        let err = (d - expected).abs();
+        let tol = 1e-9 * expected.max(1.0);
         let end = p.end(&r.a);
         let scale = r.rho.max(p.length()).max(1.0);
         let pos = end.distance(&r.b) / scale;
         let head = rs_curves::normalize_angle(end.theta - r.b.theta).abs();
         let reaches = pos <= 1e-9 && head <= 1e-9;
-        if d < r.length - tol && reaches && p.length() == d {
+        let same = (p.length() - d).abs() <= 1e-12 * (r.rho + d);
+        if d < expected - tol && reaches && same {
             // A verified path shorter than the table: the table is wrong here, not the solver.
             shorter.push(format!(
                 "line {} ({}): {d} ({p}) < reference {}",
@@ -88,7 +104,7 @@ fn every_reference_row_has_the_optimal_length_and_reaches_its_goal() {
         if err / r.length.max(1.0) > worst.0 {
             worst = (err / r.length.max(1.0), r.line);
         }
-        if err > tol || p.length() != d {
+        if err > tol || !same {
             failures.push(format!(
                 "line {} ({}): distance {d}, path {} ({p}), reference {}",
                 r.line,
@@ -120,7 +136,18 @@ fn every_reference_row_has_the_optimal_length_and_reaches_its_goal() {
     for s in &shorter {
         println!("  {s}");
     }
-    // Known: line 5749 (sh_202.csv), 1.3e-6 shorter. More would point at a solver bug.
+    println!(
+        "rows compared with an independent evaluation instead of the table: {}",
+        overridden.len()
+    );
+    for s in &overridden {
+        println!("  {s}");
+    }
+    assert_eq!(overridden.len(), INDEPENDENTLY_CHECKED.len(), "a listed row is missing");
+    // Known: line 5749 (sh_202.csv), 1.3e-6 shorter. A 50-digit evaluation of the C|C C
+    // formula from the row's f64 inputs gives exact paths of 0.501501950910649 (R- L- R-) and
+    // 0.501501950910701 (L- R- L-, ours, whose first arc of -2.1e-13 is cleaned to zero),
+    // against 0.5015032195237881 in the table. More such rows would point at a solver bug.
     assert!(
         shorter.len() <= 1,
         "unexpectedly many rows beat the reference:\n{}",
