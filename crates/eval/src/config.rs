@@ -40,6 +40,9 @@ pub struct EvalConfig {
     /// (`expand_every = 0`): the RS curve then only finishes the path near the goal, as in
     /// the paper, so the network alone must bring the car there. Default true.
     pub no_expansion_variant: bool,
+    /// Also train (in `cargo xtask pipeline`) and evaluate an adaptive-data model with the
+    /// lower-bound head, cost = RS × (1 + softplus). Default false.
+    pub lower_bound_variant: bool,
     /// Run the uniform-trained network on every suite, not only on the hard cases. Default true.
     pub uniform_on_all_suites: bool,
     /// Worker threads for the runs; 0 means one per core. Default 0.
@@ -68,6 +71,7 @@ impl Default for EvalConfig {
             baselines_in_free_space: true,
             floored_variant: true,
             no_expansion_variant: true,
+            lower_bound_variant: false,
             uniform_on_all_suites: true,
             threads: 0,
             figure_grid: 64,

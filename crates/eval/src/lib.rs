@@ -23,7 +23,7 @@ pub use figures::{
     write_trajectories,
 };
 pub use metrics::{Outcome, PlannerSummary, mean, quantile, summarize};
-pub use models::{HofModel, NetworkCost};
+pub use models::HofModel;
 pub use output::{
     EvalOutput, MachineInfo, ModelInfo, RESULTS_FILE, evaluate, read_eval, slug, write_eval,
 };

@@ -1,11 +1,10 @@
-//! Glue between hof-net and the planner: a trained model as a [`CostModel`], and its
-//! generated function as the planner's `CostToGo`.
+//! A trained hof-net model as a [`CostModel`]: its generated function for a workspace
+//! becomes the planner's `NetworkCost`.
 
 use std::path::{Path, PathBuf};
 
 use hof_net::{C2gFunction, HeadKind, Model};
-use planner::CostToGo;
-use rs_curves::Pose;
+use planner::{CostToGo, NetworkCost};
 use world::Workspace;
 
 use crate::EvalError;
@@ -55,39 +54,7 @@ impl CostModel for HofModel {
         workspace: &Workspace,
         rho: f64,
     ) -> Result<Box<dyn CostToGo + Send>, EvalError> {
-        Ok(Box::new(NetworkCost { function: self.function(workspace, rho)?, rho }))
-    }
-}
-
-/// A generated c2g function as the planner's cost-to-go.
-#[derive(Debug, Clone)]
-pub struct NetworkCost {
-    function: C2gFunction,
-    rho: f64,
-}
-
-impl NetworkCost {
-    /// Wraps a generated function built for turning radius `rho`.
-    #[must_use]
-    pub fn new(function: C2gFunction, rho: f64) -> NetworkCost {
-        NetworkCost { function, rho }
-    }
-}
-
-impl CostToGo for NetworkCost {
-    fn name(&self) -> &str {
-        "network"
-    }
-
-    fn rho(&self) -> Option<f64> {
-        Some(self.rho)
-    }
-
-    fn set_goal(&mut self, goal: &Pose) {
-        self.function.set_goal(goal);
-    }
-
-    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
-        self.function.costs(configs, out);
+        let function = self.function(workspace, rho)?;
+        Ok(Box::new(NetworkCost::from_function(function, rho)))
     }
 }
