@@ -168,12 +168,14 @@ fn bench(n: usize, seed: u64, rho: f64) -> anyhow::Result<()> {
         }
         total += d;
     }
-    println!("pairs: {n} random in a ±10ρ box, rho = {rho}, seed = {seed}, one thread");
-    println!("reeds-shepp length only: {}", fmt(dist));
-    println!("reeds-shepp full path:   {}", fmt(path));
-    println!("dubins length only:      {}", fmt(dub));
-    println!("dubins full path:        {}", fmt(dub_path));
-    println!("mean reeds-shepp length: {:.9} (a checksum of the pairs)", total / n as f64);
+    let mut report = String::new();
+    writeln!(report, "pairs: {n} random in a ±10ρ box, rho = {rho}, seed = {seed}, one thread")?;
+    writeln!(report, "reeds-shepp length only: {}", fmt(dist))?;
+    writeln!(report, "reeds-shepp full path:   {}", fmt(path))?;
+    writeln!(report, "dubins length only:      {}", fmt(dub))?;
+    writeln!(report, "dubins full path:        {}", fmt(dub_path))?;
+    writeln!(report, "mean reeds-shepp length: {:.9} (a checksum of the pairs)", total / n as f64)?;
+    closed(std::io::stdout().lock().write_all(report.as_bytes()))?;
     Ok(())
 }
 

@@ -175,7 +175,8 @@ impl RsPath {
     /// 2·step, …` and always at the end, `s = length`. Each sample carries the gear and the
     /// steering curvature of the segment being driven there.
     ///
-    /// A `step` that is not finite and positive yields the two end samples only.
+    /// A `step` that is not finite and positive yields the two end samples only; a path of
+    /// length zero yields the single sample `s = 0`.
     #[must_use]
     pub fn sample(&self, start: &Pose, step: f64) -> Vec<PathSample> {
         // An invalid step becomes the largest one, which leaves only s = 0 and the end.

@@ -15,7 +15,7 @@
 //! plus the heading change the free arcs must still make. A sink that keeps every candidate
 //! returns an infinite bound and so sees every feasible word. A sink that wants only the
 //! length says so, and the formulas then skip the arc angles they do not need for it (the
-//! `C S C` words get their length without any `atan2`).
+//! `L S L` and `L R(π/2) S R` families get their length without any `atan2`).
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
 
