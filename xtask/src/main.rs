@@ -13,6 +13,7 @@ mod verify;
 // The module is not named `eval`, which would shadow the eval crate.
 #[path = "eval.rs"]
 mod evaluation;
+mod bench;
 mod pipeline;
 mod report;
 
@@ -47,6 +48,8 @@ enum Cmd {
     Report(report::Args),
     /// The whole run: gen → train → eval → report, each stage skipped when up to date.
     Pipeline(pipeline::Args),
+    /// In-process timings of the hot paths as one table (`cargo bench` for criterion's).
+    Bench(bench::Args),
     /// Run the libFuzzer targets in `fuzz/` for a bounded time and report executions and findings.
     Fuzz(fuzz::Args),
 }
@@ -63,6 +66,7 @@ fn main() -> anyhow::Result<()> {
         Cmd::Eval(args) => evaluation::run(args, cli.quiet),
         Cmd::Report(args) => report::run(args, cli.quiet),
         Cmd::Pipeline(args) => pipeline::run(args, cli.quiet),
+        Cmd::Bench(args) => bench::run(args),
         Cmd::Fuzz(args) => fuzz::run(args),
     }
 }

@@ -2,6 +2,7 @@
 //! suites, runners, metrics, figures, the Markdown report and the JSON export of every
 //! problem and result (the paper's §VI).
 
+mod bench;
 mod config;
 mod error;
 mod figures;
@@ -15,6 +16,7 @@ mod scenes;
 mod seeds;
 mod suite;
 
+pub use bench::{BenchConfig, BenchRow, bench_table, run_benches};
 pub use config::EvalConfig;
 pub use error::EvalError;
 pub use figures::{

@@ -218,3 +218,17 @@ fn a_small_evaluation_runs_exports_and_reports() {
         }
     }
 }
+
+#[test]
+fn bench_rows_are_finite_and_positive() {
+    let tmp = crate::tmp("bench");
+    let m = untrained_model(&tmp.0.join("model"));
+    let cfg = BenchConfig { pairs: 200, repeats: 1, batch: 16, rrt_star_s: 0.05, seed: 2 };
+    let rows = run_benches(&cfg, &context(), &[("untrained".into(), m.model.as_ref())]).unwrap();
+    assert!(rows.len() >= 9, "{rows:?}");
+    for r in &rows {
+        assert!(r.value.is_finite() && r.value > 0.0, "{r:?}");
+    }
+    let table = bench_table(&rows);
+    assert!(table.contains("RS length only") && table.contains("network cost-to-go (untrained)"));
+}
