@@ -120,18 +120,27 @@ fn sample_kind_names() -> Vec<String> {
     (0..=u8::MAX).map_while(SampleKind::from_code).map(|k| format!("{k:?}")).collect()
 }
 
+/// SHA-256 of the profile sections that determine the data (seed, ρ, workspaces, dataset,
+/// sampler), so that editing a profile's other sections keeps generated data valid.
+pub fn data_fingerprint(p: &Profile) -> Result<String> {
+    let key = (p.seed, p.rho, &p.workspaces, &p.dataset, &p.sampler);
+    let text = ron::to_string(&key).context("serialising the profile's data sections")?;
+    Ok(sha256_hex(text.as_bytes()))
+}
+
 /// The manifest header of one dataset of a profile.
-fn header(src: &ProfileSource, split: Split, kind: DatasetKind) -> ManifestHeader {
+fn header(src: &ProfileSource, split: Split, kind: DatasetKind) -> Result<ManifestHeader> {
     let p = &src.profile;
     let range = match split {
         Split::Train => p.train_workspaces(),
         Split::Validation => p.validation_workspaces(),
     };
     let version = env!("CARGO_PKG_VERSION").to_owned();
-    ManifestHeader {
+    Ok(ManifestHeader {
         profile: p.name.clone(),
         profile_ron: src.text.clone(),
         profile_sha256: sha256_hex(src.text.as_bytes()),
+        data_sha256: data_fingerprint(p)?,
         kind,
         split,
         first_workspace: range.start,
@@ -143,7 +152,7 @@ fn header(src: &ProfileSource, split: Split, kind: DatasetKind) -> ManifestHeade
             .into_iter()
             .map(|c| (c.to_owned(), version.clone()))
             .collect(),
-    }
+    })
 }
 
 /// Attempts per workspace: a workspace whose generator or sampler fails is redrawn from the
@@ -384,13 +393,13 @@ pub fn generate(src: &ProfileSource, opts: &Options) -> Result<Summary> {
     let p = &src.profile;
     let mut splits = Vec::new();
     for split in [Split::Train, Split::Validation] {
-        let h = header(src, split, DatasetKind::Adaptive);
+        let h = header(src, split, DatasetKind::Adaptive)?;
         if h.num_workspaces == 0 {
             continue;
         }
         let open = |kind| {
             let dir = dataset_dir(&opts.out, split, kind);
-            DatasetWriter::resume(&dir, header(src, split, kind), opts.slice)
+            DatasetWriter::resume(&dir, header(src, split, kind)?, opts.slice)
                 .with_context(|| format!("opening {}", dir.display()))
         };
         splits.push(SplitWriters {
@@ -603,6 +612,23 @@ mod tests {
         let again = run_tiny(&a.0, 2, Slice::WHOLE);
         assert_eq!((again.generated, again.skipped), (0, 4));
         assert_eq!(files(&a.0), fb);
+    }
+
+    #[test]
+    fn editing_a_section_that_does_not_shape_the_data_keeps_it() {
+        let dir = tmp("edit");
+        run_tiny(&dir.0, 2, Slice::WHOLE);
+        let mut src = Profile::load_source("tiny").unwrap();
+        src.text.push_str("// A later edit, e.g. of the training section.\n");
+        let opts = Options { slice: Slice::WHOLE, threads: 2, out: dir.0.clone(), quiet: true };
+        let s = generate(&src, &opts).unwrap();
+        assert_eq!((s.generated, s.skipped), (0, 4));
+        let m = dataset_io::Dataset::open(dir.0.join("adaptive")).unwrap();
+        assert_eq!(m.manifest().header.profile_ron, src.text);
+        // A change of the sampler is new data: the folder is refused, nothing is touched.
+        src.profile.sampler.pairs += 1;
+        let err = generate(&src, &opts).unwrap_err();
+        assert!(format!("{err:#}").contains("data_sha256"), "{err:#}");
     }
 
     #[test]

@@ -44,8 +44,9 @@ pub enum Split {
     Validation,
 }
 
-/// Everything that defines a dataset before any shard is written. Two writers with equal
-/// headers produce the same dataset; a folder never mixes shards of different headers.
+/// Everything that defines a dataset before any shard is written. Two writers whose headers
+/// agree on everything but the profile text produce the same dataset; a folder never mixes
+/// shards of headers that differ in anything else.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ManifestHeader {
@@ -56,6 +57,11 @@ pub struct ManifestHeader {
     pub profile_ron: String,
     /// SHA-256 of `profile_ron` (see [`sha256_hex`](crate::sha256_hex)).
     pub profile_sha256: String,
+    /// SHA-256 of the settings that determine the data (the xtask hashes the profile's
+    /// seed, ρ, workspace, dataset and sampler sections). Resume and merge compare this, not
+    /// the profile text, so editing a profile's training or evaluation sections keeps the
+    /// data valid.
+    pub data_sha256: String,
     /// Which sampler filled the dataset.
     pub kind: DatasetKind,
     /// Training or held-out data.
@@ -147,8 +153,12 @@ impl ManifestHeader {
         if self.profile != other.profile {
             return diff("profile", &self.profile, &other.profile);
         }
-        if self.profile_sha256 != other.profile_sha256 || self.profile_ron != other.profile_ron {
-            return diff("profile_sha256", &self.profile_sha256, &other.profile_sha256);
+        if self.data_sha256 != other.data_sha256 {
+            return diff(
+                "data_sha256 (the profile's data-determining sections)",
+                &self.data_sha256,
+                &other.data_sha256,
+            );
         }
         if self.kind != other.kind {
             return diff("kind", &self.kind, &other.kind);

@@ -44,6 +44,7 @@ fn header(num_workspaces: u32, per_shard: u32) -> ManifestHeader {
     ManifestHeader {
         profile: "synthetic".into(),
         profile_sha256: sha256_hex(profile_ron.as_bytes()),
+        data_sha256: sha256_hex(b"seed 7, 16 points"),
         profile_ron,
         kind: DatasetKind::Adaptive,
         split: Split::Train,
@@ -334,15 +335,34 @@ fn resume_refuses_a_folder_of_another_dataset() {
     let dir = tmp("mismatch");
     write_all(&dir, &header(4, 2));
     let mut other = header(4, 2);
-    other.profile_ron.push_str(" // edited");
-    other.profile_sha256 = sha256_hex(other.profile_ron.as_bytes());
+    other.data_sha256 = sha256_hex(b"another seed");
     let err = DatasetWriter::resume(&dir, other, Slice::WHOLE).unwrap_err();
     assert!(
-        matches!(&err, DatasetError::HeaderMismatch { reason, .. } if reason.contains("profile")),
+        matches!(&err, DatasetError::HeaderMismatch { reason, .. } if reason.contains("data_sha256")),
+        "{err}"
+    );
+    let err = DatasetWriter::resume(&dir, header(6, 2), Slice::WHOLE).unwrap_err();
+    assert!(
+        matches!(&err, DatasetError::HeaderMismatch { reason, .. } if reason.contains("num_workspaces")),
         "{err}"
     );
     let err = DatasetWriter::create(&dir, header(4, 2), Slice::WHOLE).unwrap_err();
     assert!(matches!(err, DatasetError::AlreadyExists { .. }), "{err}");
+}
+
+#[test]
+fn editing_other_sections_of_the_profile_keeps_the_data() {
+    let dir = tmp("profile-edit");
+    let h = header(4, 2);
+    write_all(&dir, &h);
+    let mut edited = h.clone();
+    edited.profile_ron.push_str(" // a new training section");
+    edited.profile_sha256 = sha256_hex(edited.profile_ron.as_bytes());
+    let w = DatasetWriter::resume(&dir, edited.clone(), Slice::WHOLE).unwrap();
+    assert!(w.pending().unwrap().is_empty());
+    let m = w.finish().unwrap();
+    assert_eq!(m.header, edited, "the manifest records the profile text now in force");
+    verify(&dir, &NoCheck).unwrap();
 }
 
 #[test]
