@@ -144,8 +144,8 @@ impl Floor {
     }
 }
 
-/// Median time of one call of `f`, from 31 batches sized to about 10 ms each.
-fn median_time(mut f: impl FnMut()) -> Duration {
+/// Calls per batch so that one batch of `f` takes about 5 ms.
+fn batch_size(f: &mut impl FnMut()) -> u32 {
     let t0 = Instant::now();
     let mut calls = 0u32;
     while t0.elapsed() < Duration::from_millis(20) || calls < 3 {
@@ -153,7 +153,12 @@ fn median_time(mut f: impl FnMut()) -> Duration {
         calls += 1;
     }
     let per = t0.elapsed() / calls;
-    let batch = ((Duration::from_millis(10).as_nanos() / per.as_nanos().max(1)) as u32).max(1);
+    ((Duration::from_millis(5).as_nanos() / per.as_nanos().max(1)) as u32).max(1)
+}
+
+/// Median time of one call of `f`, over 31 batches of about 5 ms.
+fn median_time(mut f: impl FnMut()) -> Duration {
+    let batch = batch_size(&mut f);
     let mut times: Vec<Duration> = (0..31)
         .map(|_| {
             let t = Instant::now();
@@ -165,6 +170,30 @@ fn median_time(mut f: impl FnMut()) -> Duration {
         .collect();
     times.sort();
     times[times.len() / 2]
+}
+
+/// Times `f` and `g` in alternating batches (41 rounds, so that both see the same load on
+/// a shared machine) and returns their median times and the median of the per-round
+/// ratios `f / g`.
+fn paired(mut f: impl FnMut(), mut g: impl FnMut()) -> (Duration, Duration, f64) {
+    let (bf, bg) = (batch_size(&mut f), batch_size(&mut g));
+    let time = |h: &mut dyn FnMut(), n: u32| {
+        let t = Instant::now();
+        for _ in 0..n {
+            h();
+        }
+        t.elapsed() / n
+    };
+    let mut rounds: Vec<(Duration, Duration)> =
+        (0..41).map(|_| (time(&mut f, bf), time(&mut g, bg))).collect();
+    let mut ratios: Vec<f64> =
+        rounds.iter().map(|(a, b)| a.as_secs_f64() / b.as_secs_f64()).collect();
+    ratios.sort_by(f64::total_cmp);
+    rounds.sort_by_key(|r| r.0);
+    let tf = rounds[rounds.len() / 2].0;
+    rounds.sort_by_key(|r| r.1);
+    let tg = rounds[rounds.len() / 2].1;
+    (tf, tg, ratios[ratios.len() / 2])
 }
 
 fn micros(d: Duration) -> f64 {
@@ -233,18 +262,24 @@ fn main() {
         g.finish();
 
         if !test_mode {
-            let step = median_time(|| {
-                black_box(planner.step(&checker, &mut net, &p.start));
-            });
+            // The step and the sgemm floor in alternating batches: the ratio is what the
+            // target is about, and pairing keeps it stable while the machine's load moves.
+            let (step, sg, ratio) = paired(
+                || {
+                    black_box(planner.step(&checker, &mut net, &p.start));
+                },
+                || {
+                    black_box(floor.run());
+                },
+            );
             let c2g = median_time(|| net.costs(&candidates[..k], &mut out));
             let fk = median_time(|| {
                 black_box(planner.step(&checker, &mut euclid, &p.start));
             });
-            let sg = median_time(|| {
-                black_box(floor.run());
-            });
             let rate = floor.flops() / sg.as_secs_f64();
-            let floor_s = 2.0 * params as f64 * k as f64 / rate;
+            // The floor's flops are 2 × params × K by construction, so step / floor is the
+            // per-round ratio of the two timings.
+            debug_assert!((floor.flops() - 2.0 * params as f64 * k as f64).abs() < 1.0);
             let traj = median_time(|| {
                 black_box(
                     planner.plan(&checker, &mut proxy, &p.start, &p.goal).map(|t| t.steps).ok(),
@@ -259,7 +294,7 @@ fn main() {
                 micros(fk),
                 micros(sg),
                 rate / 1e9,
-                micros(step) / (floor_s * 1e6),
+                ratio,
                 traj.as_secs_f64() * 1e3,
             ));
         }
@@ -342,7 +377,9 @@ fn main() {
 
     if !test_mode {
         println!(
-            "\nOne step on boxes5 from the start (median µs; floor = 2 × params × K flops at the sgemm rate):\n"
+            "\nOne step on boxes5 from the start (median µs; floor = 2 × params × K flops at the \
+             sgemm rate;\nstep and floor timed in alternating batches, step / floor = median of \
+             the per-round ratios):\n"
         );
         println!(
             "| W | K | generated params | step | c2g only | FK + collision only | sgemm floor | sgemm GFLOP/s | step / floor | trajectory ms |"
