@@ -3,8 +3,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use planner::{
-    CostToGo, EuclideanCost, Finish, Floored, PlanError, Planner, PlannerConfig, RsCost,
-    Trajectory, plan_result,
+    CostToGo, EuclideanCost, Finish, Floored, NetworkCost, PlanError, Planner, PlannerConfig,
+    RsCost, Trajectory, plan_result,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -366,6 +366,48 @@ fn shuttling_in_a_corridor_is_an_oscillation() {
     let (s, g) = (Pose::new(5.0, 5.0, 0.0), Pose::new(5.25, 5.0, std::f64::consts::PI));
     let e = planner.plan(&checker, &mut Attractor([5.1, 5.0]), &s, &g).unwrap_err();
     assert!(matches!(e, PlanError::Oscillation { visits: 4, limit: 3, .. }), "{e}");
+}
+
+#[test]
+fn network_cost_plans_and_refuses_another_rho() {
+    // A small untrained network: enough to exercise the network path end to end.
+    let cfg = hof_net::ModelConfig {
+        width: 16,
+        point_layers: vec![16, 16],
+        global_layers: vec![],
+        points_per_cloud: 64,
+        ..hof_net::ModelConfig::default()
+    };
+    let model = hof_net::Model::init(&cfg, 1).unwrap();
+    let p = problem(OPEN10);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let mut net = NetworkCost::new(&model, &p.workspace, p.rho).unwrap();
+    assert_eq!(net.function().width(), 16);
+    let mut planner = Planner::new(PlannerConfig::default(), p.rho).unwrap();
+    // The direct RS path is free in open10: the first analytic expansion finishes.
+    let t = planner.plan(&checker, &mut net, &p.start, &p.goal).unwrap();
+    check_trajectory(&t, &checker, &p.start, &p.goal);
+    assert_eq!(t.steps, 0);
+    // Without expansion the car follows the untrained network; whatever happens is either a
+    // valid trajectory or a typed failure.
+    let mut greedy =
+        Planner::new(PlannerConfig { expand_every: 0, ..Default::default() }, p.rho).unwrap();
+    let mut floored = Floored::new(net, p.rho).unwrap();
+    match greedy.plan(&checker, &mut floored, &p.start, &p.goal) {
+        Ok(t) => check_trajectory(&t, &checker, &p.start, &p.goal),
+        Err(e) => assert!(e.steps().is_some(), "{e}"),
+    }
+    // A model trained for ρ = 2 refuses a car with ρ = 1.
+    let dir = std::env::temp_dir().join(format!("planner-it-model-{}", std::process::id()));
+    model.save(&dir).unwrap();
+    let sidecar = dir.join(hof_net::SIDECAR_FILE);
+    let text = std::fs::read_to_string(&sidecar).unwrap();
+    assert!(text.contains("rho: None"), "{text}");
+    std::fs::write(&sidecar, text.replace("rho: None", "rho: Some(2.0)")).unwrap();
+    let trained_for_2 = hof_net::Model::load(&dir).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let e = NetworkCost::new(&trained_for_2, &p.workspace, 1.0).unwrap_err();
+    assert!(matches!(e, PlanError::RhoMismatch { cost_rho: 2.0, planner_rho: 1.0, .. }), "{e}");
 }
 
 #[test]
