@@ -39,6 +39,7 @@ fn template() -> &'static Template {
             profile: "fuzz".into(),
             profile_ron: "()".into(),
             profile_sha256: dataset_io::sha256_hex(b"()"),
+            data_sha256: dataset_io::sha256_hex(b"data"),
             kind: DatasetKind::Adaptive,
             split: Split::Train,
             first_workspace: 3,

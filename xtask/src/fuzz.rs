@@ -148,8 +148,8 @@ fn build(layout: &Layout, targets: &[String], sanitizer: &str) -> Result<()> {
         cmd.status().with_context(|| format!("running {cargo} build for the fuzz crate"))?;
     if !status.success() {
         bail!(
-            "building the fuzz targets failed ({status}); libfuzzer-sys needs a C++ compiler \
-             (apt-get install build-essential)"
+            "building the fuzz targets failed ({status}): see the compiler output above \
+             (libfuzzer-sys also needs a C++ compiler: apt-get install build-essential)"
         );
     }
     Ok(())

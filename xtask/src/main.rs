@@ -2,18 +2,20 @@
 //! library crates, this binary only parses arguments, wires crates together and prints.
 
 // `gen` is a reserved word in edition 2024; the file keeps the subcommand's name.
+mod c2g;
+mod fuzz;
 #[path = "gen.rs"]
 mod generate;
-mod fuzz;
 mod merge;
 mod plan;
 mod profile;
 mod rs;
+mod train;
 mod verify;
 // The module is not named `eval`, which would shadow the eval crate.
+mod bench;
 #[path = "eval.rs"]
 mod evaluation;
-mod bench;
 mod pipeline;
 mod report;
 
@@ -42,6 +44,12 @@ enum Cmd {
     Merge(merge::Args),
     /// Solve one problem file with a planner and print its JSON result (or seed medians).
     Plan(plan::Args),
+    /// Run the libFuzzer targets in `fuzz/` for a bounded time and report executions and findings.
+    Fuzz(fuzz::Args),
+    /// Train a profile's network on its adaptive or uniform dataset.
+    Train(train::Args),
+    /// A trained model's predicted cost-to-go for a CSV of pose pairs in a problem's workspace.
+    C2g(c2g::Args),
     /// Run the paper's experiments (suites × planners) and write `datasets/<profile>/eval/`.
     Eval(evaluation::Args),
     /// Draw the figures and write the Markdown report to `datasets/<profile>/report/`.
@@ -50,8 +58,6 @@ enum Cmd {
     Pipeline(pipeline::Args),
     /// In-process timings of the hot paths as one table (`cargo bench` for criterion's).
     Bench(bench::Args),
-    /// Run the libFuzzer targets in `fuzz/` for a bounded time and report executions and findings.
-    Fuzz(fuzz::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -63,11 +69,13 @@ fn main() -> anyhow::Result<()> {
         Cmd::Verify(args) => verify::run(args, cli.quiet),
         Cmd::Merge(args) => merge::run(args),
         Cmd::Plan(args) => plan::run(args),
+        Cmd::Fuzz(args) => fuzz::run(args),
+        Cmd::Train(args) => train::run(args, cli.quiet),
+        Cmd::C2g(args) => c2g::run(args),
         Cmd::Eval(args) => evaluation::run(args, cli.quiet),
         Cmd::Report(args) => report::run(args, cli.quiet),
         Cmd::Pipeline(args) => pipeline::run(args, cli.quiet),
         Cmd::Bench(args) => bench::run(args),
-        Cmd::Fuzz(args) => fuzz::run(args),
     }
 }
 

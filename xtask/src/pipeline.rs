@@ -10,11 +10,14 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use ::eval::StageTiming;
+use dataset_io::DatasetKind;
+use hof_net::HeadKind;
 
 use crate::evaluation;
 use crate::generate;
 use crate::profile::{Profile, ProfileSource};
 use crate::report;
+use crate::train;
 
 /// Bumped when the report's content changes, so that old reports are redrawn.
 const REPORT_VERSION: u32 = 1;
@@ -199,9 +202,6 @@ pub fn pipeline(
     let threads_n =
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
     let gk = gen_key(p)?;
-    let mk = models_key(root)?;
-    let ek = key_of(&(&p.eval, evaluation::planner_config(p)), &[&gk, &mk])?;
-    let rk = key_of(&REPORT_VERSION, &[&ek])?;
     let dataset_dirs = |root: &Path| -> Vec<PathBuf> {
         let mut v = vec![root.join("adaptive"), root.join("uniform")];
         if p.dataset.validation_workspaces > 0 {
@@ -210,7 +210,14 @@ pub fn pipeline(
         }
         v
     };
-    let of = 3;
+    // The models: adaptive and uniform with the profile's head, and the lower-bound head on
+    // the adaptive data when the eval section asks for it.
+    let mut models: Vec<(DatasetKind, Option<HeadKind>)> =
+        vec![(DatasetKind::Adaptive, None), (DatasetKind::Uniform, None)];
+    if p.eval.lower_bound_variant && p.model.head != HeadKind::LowerBound {
+        models.push((DatasetKind::Adaptive, Some(HeadKind::LowerBound)));
+    }
+    let of = 3 + models.len();
     let mut timings = Vec::new();
 
     timings.push(run_stage(
@@ -243,6 +250,60 @@ pub fn pipeline(
         of,
     )?);
 
+    for (i, (kind, head)) in models.iter().enumerate() {
+        let opts = train::Options {
+            root: root.to_path_buf(),
+            dataset: *kind,
+            head: *head,
+            steps: None,
+            resume: true,
+            out: None,
+            quiet,
+        };
+        let dir = train::model_dir(&opts);
+        let name = format!(
+            "train {}{}",
+            kind.as_str(),
+            if *head == Some(HeadKind::LowerBound) { "-lower-bound" } else { "" }
+        );
+        let key = key_of(&(&p.model, &p.train, kind.as_str(), format!("{head:?}")), &[&gk])?;
+        let started = stamp_dir(root).join(format!("{}.started", name.replace(' ', "_")));
+        let files = [dir.join(hof_net::SIDECAR_FILE), dir.join(hof_net::WEIGHTS_FILE)];
+        timings.push(run_stage(
+            root,
+            Stage {
+                name: name.clone(),
+                key: key.clone(),
+                outputs_exist: Box::new(|| files.iter().all(|f| f.is_file())),
+                run: Box::new(|| {
+                    // Resume a checkpoint only when it was started with these settings.
+                    let same = std::fs::read_to_string(&started).is_ok_and(|k| k == key);
+                    if !same && dir.exists() {
+                        std::fs::remove_dir_all(&dir).with_context(|| {
+                            format!("removing the stale model {}", dir.display())
+                        })?;
+                    }
+                    std::fs::create_dir_all(stamp_dir(root))?;
+                    std::fs::write(&started, &key)?;
+                    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads_n).build()?;
+                    let (_, summary) = pool.install(|| train::train_profile(src, &opts))?;
+                    if !quiet {
+                        eprint!("{summary}");
+                    }
+                    Ok(())
+                }),
+            },
+            force,
+            quiet,
+            2 + i,
+            of,
+        )?);
+    }
+
+    // After training: the models' fingerprints are part of the evaluation's key.
+    let mk = models_key(root)?;
+    let ek = key_of(&(&p.eval, evaluation::planner_config(p)), &[&gk, &mk])?;
+    let rk = key_of(&REPORT_VERSION, &[&ek])?;
     timings.push(run_stage(
         root,
         Stage {
@@ -263,7 +324,7 @@ pub fn pipeline(
         },
         force,
         quiet,
-        2,
+        of - 1,
         of,
     )?);
 
@@ -280,7 +341,7 @@ pub fn pipeline(
         },
         force,
         quiet,
-        3,
+        of,
         of,
     )?);
 
@@ -334,6 +395,22 @@ mod tests {
             let end = text.rfind(')').unwrap();
             text.replace_range(end.., eval);
         }
+        let mut sections = String::new();
+        if !text.contains("model:") {
+            sections.push_str(
+                "    model: (width: 16, point_layers: [16, 16], global_layers: [], points_per_cloud: 64),\n",
+            );
+        }
+        if !text.contains("train:") {
+            sections.push_str(
+                "    train: (steps: 12, workspaces_per_step: 2, pairs_per_workspace: 64, schedule: Constant, \
+                 val_every: 6, val_pairs_per_workspace: 64, checkpoint_every: 6, log_every: 6),\n",
+            );
+        }
+        if !sections.is_empty() {
+            let end = text.rfind(')').unwrap();
+            text.insert_str(end, &sections);
+        }
         let path = dir.join("tiny.ron");
         std::fs::write(&path, &text).unwrap();
         Profile::load_source(path.to_str().unwrap()).unwrap()
@@ -368,8 +445,16 @@ mod tests {
         .unwrap();
         assert!(!s.headlines.is_empty());
         for h in &s.headlines {
-            assert!(h.ours.is_some_and(f64::is_finite), "{h:?}");
+            assert!(h.ours.is_none_or(f64::is_finite), "{h:?}");
+            if h.what.contains("success") {
+                assert!(h.ours.is_some(), "{h:?}");
+            }
         }
+        // Both networks were trained and evaluated.
+        assert!(
+            md.contains("c2g-adaptive") && md.contains("c2g-uniform"),
+            "models missing from the report"
+        );
         for suite in &s.suites {
             assert!(suite.problems > 0);
             for p in &suite.planners {
@@ -385,12 +470,12 @@ mod tests {
 
         // Everything is up to date now: a second run skips every stage.
         let (_, again) = pipeline(&src, &root, Some(2), false, true).unwrap();
-        assert_eq!(again.matches("(up to date, skipped)").count(), 3, "{again}");
+        assert_eq!(again.matches("(up to date, skipped)").count(), 5, "{again}");
         // A changed eval section reruns eval and report, not gen.
         let mut edited = src.clone();
         edited.profile.eval.free_problems = 2;
         let (_, third) = pipeline(&edited, &root, Some(2), false, true).unwrap();
-        assert_eq!(third.matches("(up to date, skipped)").count(), 1, "{third}");
+        assert_eq!(third.matches("(up to date, skipped)").count(), 3, "{third}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -31,6 +31,12 @@ pub struct Profile {
     /// Two-phase trees and pair samplers (tree-sampler).
     #[serde(default)]
     pub sampler: tree_sampler::GenConfig,
+    /// The network's architecture (hof-net).
+    #[serde(default)]
+    pub model: hof_net::ModelConfig,
+    /// The training loop (hof-net).
+    #[serde(default)]
+    pub train: hof_net::TrainConfig,
     /// The evaluation: suite sizes, baseline budgets, figures (the eval crate).
     #[serde(default)]
     pub eval: eval::EvalConfig,
@@ -160,6 +166,8 @@ impl Profile {
         }
         self.workspaces.validate().context("section `workspaces`")?;
         self.sampler.validate().context("section `sampler`")?;
+        self.model.validate().context("section `model`")?;
+        self.train.validate().context("section `train`")?;
         self.eval.validate().context("section `eval`")?;
         let d = &self.dataset;
         if d.num_workspaces == 0 {

@@ -61,12 +61,13 @@ fn main() {
     })
     .unwrap();
     println!(
-        "W={width} latent={} generated={} head={:.1}M points={points} pairs/ws={pairs} ws/step={wps} threads={}: {:.3} s/step, {:.0} pairs/s (run {:.1} s)",
+        "W={width} latent={} generated={} head={:.1}M points={points} pairs/ws={pairs} ws/step={wps} threads={}: {:.3} s/step wall, {:.3} CPU-s/step, {:.0} pairs/s (run {:.1} s)",
         model.latent(),
         model.generated_params(),
         (model.latent() * model.generated_params()) as f64 / 1e6,
         rayon::current_num_threads(),
         r.seconds_per_step,
+        r.cpu_seconds_per_step,
         r.pairs_per_second,
         t0.elapsed().as_secs_f64()
     );

@@ -29,7 +29,8 @@ pub use error::NetError;
 pub use features::{CostScale, FEATURE_ENCODING, FeatureEncoding, PAIR_FEATURES, POSE_FEATURES};
 pub use function::C2gFunction;
 pub use metrics::{
-    ErrorStats, EvalReport, FreeSpaceReport, HARD_RATIO, NEAR_RHO, evaluate, evaluate_free_space,
+    ErrorStats, EvalReport, FreeSpaceReport, HARD_RATIO, NEAR_RHO, Truth, evaluate,
+    evaluate_free_space,
 };
 pub use model::{MODEL_FORMAT_VERSION, Model, ModelCard, Provenance, SIDECAR_FILE, WEIGHTS_FILE};
 pub use train::{

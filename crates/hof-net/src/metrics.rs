@@ -129,6 +129,7 @@ pub(crate) fn load_validation(
     pairs: usize,
     seed: u64,
     model: &crate::ModelConfig,
+    rs_truth: bool,
 ) -> Result<Vec<ValWorkspace>, NetError> {
     let mut out = Vec::new();
     for (g, members) in source.groups().iter().enumerate() {
@@ -150,7 +151,22 @@ pub(crate) fn load_validation(
                 CostScale::WorkspaceDiagonal,
                 &source.name(),
             )?;
-            let truth: Vec<f64> = rows.iter().filter_map(|&r| ws.costs.get(r).copied()).collect();
+            let truth: Vec<f64> = if rs_truth {
+                let rs = ReedsShepp::new(ws.rho).map_err(|e| NetError::InvalidConfig {
+                    field: "rho",
+                    value: format!("{} ({e})", ws.rho),
+                    reason: "rs-curves refuses this turning radius",
+                })?;
+                rows.iter()
+                    .filter_map(|&r| ws.pairs.get(r))
+                    .map(|p| {
+                        rs.distance(&Pose::new(p[0], p[1], p[2]), &Pose::new(p[3], p[4], p[5]))
+                            .unwrap_or(f64::NAN)
+                    })
+                    .collect()
+            } else {
+                rows.iter().filter_map(|&r| ws.costs.get(r).copied()).collect()
+            };
             let euclid: Vec<f64> = rows
                 .iter()
                 .filter_map(|&r| ws.pairs.get(r))
@@ -184,15 +200,33 @@ pub(crate) fn collect(
     Ok(c)
 }
 
+/// What predictions are compared with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Truth {
+    /// The costs stored with the data.
+    Dataset,
+    /// The exact obstacle-free Reeds-Shepp length of each pair (the true cost-to-go in
+    /// obstacle-free workspaces).
+    ReedsShepp,
+}
+
 /// Evaluates `model` on up to `pairs_per_workspace` seeded pairs of every workspace of
-/// `source`, using the point clouds stored with the data.
+/// `source`, using the point clouds stored with the data, against `truth`.
 pub fn evaluate(
     model: &Model,
     source: &dyn SampleSource,
     pairs_per_workspace: usize,
     seed: u64,
+    truth: Truth,
 ) -> Result<EvalReport, NetError> {
-    let val = load_validation(source, None, pairs_per_workspace, seed, model.config())?;
+    let val = load_validation(
+        source,
+        None,
+        pairs_per_workspace,
+        seed,
+        model.config(),
+        truth == Truth::ReedsShepp,
+    )?;
     if val.is_empty() {
         return Err(NetError::NoData {
             what: "evaluation workspaces",

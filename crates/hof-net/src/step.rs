@@ -11,7 +11,6 @@ use rayon::prelude::*;
 
 use crate::adam::{AdamStep, fused_head_update, update};
 use crate::features::PAIR_FEATURES;
-use crate::gemm::{Mat, gemm};
 use crate::mlp::{self, BLOCK_ROWS, Layout, Scratch};
 use crate::params::Params;
 use crate::pointnet::{Acts, Plan, backward_batch, forward_batch};
@@ -288,10 +287,12 @@ fn l2(v: &[f32]) -> f64 {
 }
 
 /// Columns of the head computed per task of [`head_forward`].
-const HEAD_COLS: usize = 8192;
+const HEAD_COLS: usize = 2048;
 
 /// `Θ = bias + Z · H` for `nb` latent codes (`nb × latent`), in parallel over fixed column
-/// blocks. Returns `nb × P`, row-major.
+/// blocks. Each block streams its rows of `H` once and accumulates into all `nb` outputs
+/// (a general sgemm would first copy `H` into packed panels, doubling the memory traffic
+/// of what is a matrix-vector product for small `nb`). Returns `nb × P`, row-major.
 pub(crate) fn head_forward(params: &Params, z: &[f32], nb: usize) -> Vec<f32> {
     let (latent, p) = (params.latent, params.generated);
     let blocks: Vec<usize> = (0..p).step_by(HEAD_COLS).collect();
@@ -300,11 +301,16 @@ pub(crate) fn head_forward(params: &Params, z: &[f32], nb: usize) -> Vec<f32> {
         .map(|&start| {
             let n = HEAD_COLS.min(p - start);
             let mut out = vec![0.0f32; nb * n];
-            let hw = Mat { data: &params.head_w[start..], rows: latent, cols: n, rs: p, cs: 1 };
-            gemm(1.0, Mat::rows(z, nb, latent, latent), hw, 0.0, &mut out, n);
             for row in out.chunks_exact_mut(n) {
-                for (o, b) in row.iter_mut().zip(&params.head_b[start..start + n]) {
-                    *o += b;
+                row.copy_from_slice(&params.head_b[start..start + n]);
+            }
+            for i in 0..latent {
+                let h = &params.head_w[i * p + start..i * p + start + n];
+                for (b, row) in out.chunks_exact_mut(n).enumerate() {
+                    let zb = z[b * latent + i];
+                    for (o, hv) in row.iter_mut().zip(h) {
+                        *o += zb * hv;
+                    }
                 }
             }
             out

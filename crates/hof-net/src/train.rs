@@ -19,7 +19,7 @@ use crate::features::CostScale;
 use crate::metrics::{Collected, EvalReport, ValWorkspace, collect, load_validation};
 use crate::model::{Model, Provenance};
 use crate::params::{F32View, Params, read_file, to_safetensors, write_atomic};
-use crate::step::{AdamState, StepBatch, Trainable, predict_items};
+use crate::step::{AdamState, StepBatch, Trainable, cpu_seconds, predict_items};
 use crate::{ModelConfig, NetError, TrainConfig};
 
 /// The checkpoint format this build reads and writes.
@@ -87,6 +87,12 @@ pub struct TrainReport {
     pub seconds_per_step: f64,
     /// Training pairs per second over those steps.
     pub pairs_per_second: f64,
+    /// Process CPU seconds (all threads) per step, from `/proc/self/stat` (0 where it does
+    /// not exist). On a machine shared with other work this is the steadier figure; on an
+    /// otherwise idle machine with T cores the wall time per step is about this over T.
+    pub cpu_seconds_per_step: f64,
+    /// Threads of the pool the steps ran on.
+    pub threads: usize,
     /// Errors of the saved (best) model on the validation pairs.
     pub validation: Option<EvalReport>,
 }
@@ -326,9 +332,10 @@ pub fn train(
     let mut groups = train.groups();
     let all: Vec<u32> = groups.iter().flatten().copied().collect();
     let (val_set, held): (Vec<ValWorkspace>, Vec<u32>) = match val {
-        Some(v) => {
-            (load_validation(v, None, tc.val_pairs_per_workspace, seed, model_cfg)?, Vec::new())
-        }
+        Some(v) => (
+            load_validation(v, None, tc.val_pairs_per_workspace, seed, model_cfg, false)?,
+            Vec::new(),
+        ),
         None => {
             if all.len() < 2 {
                 return Err(NetError::NoData {
@@ -348,7 +355,14 @@ pub fn train(
                 .collect();
             held.sort_unstable();
             (
-                load_validation(train, Some(&held), tc.val_pairs_per_workspace, seed, model_cfg)?,
+                load_validation(
+                    train,
+                    Some(&held),
+                    tc.val_pairs_per_workspace,
+                    seed,
+                    model_cfg,
+                    false,
+                )?,
                 held,
             )
         }
@@ -454,12 +468,14 @@ pub fn train(
     }
 
     let b = tc.workspaces_per_step as u64;
-    let (mut step_seconds, mut step_pairs, mut steps_here) = (0.0f64, 0usize, 0u64);
+    let (mut step_seconds, mut step_pairs, mut steps_here, mut step_cpu) =
+        (0.0f64, 0usize, 0u64, 0.0f64);
     let mut last_val = None;
     let mut stop = StopReason::Finished;
     while st.step < tc.steps {
         let s = st.step;
         let t0 = Instant::now();
+        let c0 = cpu_seconds();
         let mut batch =
             StepBatch { clouds: Vec::new(), points: model_cfg.points_per_cloud, items: Vec::new() };
         for k in s * b..(s + 1) * b {
@@ -492,6 +508,7 @@ pub fn train(
             });
         }
         step_seconds += t0.elapsed().as_secs_f64();
+        step_cpu += cpu_seconds() - c0;
         step_pairs += stats.pairs;
         steps_here += 1;
         st.step += 1;
@@ -583,6 +600,8 @@ pub fn train(
         seconds: started.elapsed().as_secs_f64(),
         seconds_per_step: step_seconds / steps_here.max(1) as f64,
         pairs_per_second: step_pairs as f64 / step_seconds.max(1e-12),
+        cpu_seconds_per_step: step_cpu / steps_here.max(1) as f64,
+        threads: rayon::current_num_threads(),
         validation: Some(validation),
     };
     let text = ron::ser::to_string_pretty(&report, ron::ser::PrettyConfig::default())
