@@ -7,9 +7,14 @@ use crate::{Pose, RsError, RsPath, normalize_angle};
 /// formulas would lose all meaning (and eventually overflow).
 pub const MAX_RANGE: f64 = 1e100;
 
-/// Checks a turning radius.
+/// Checks a turning radius: finite, positive, and with a finite reciprocal (below about
+/// 5.6e-309 the goal's coordinates in units of ρ would be infinite or NaN).
 fn check_rho(rho: f64) -> Result<f64, RsError> {
-    if rho.is_finite() && rho > 0.0 { Ok(rho) } else { Err(RsError::InvalidRadius { rho }) }
+    if rho.is_finite() && rho > 0.0 && (1.0 / rho).is_finite() {
+        Ok(rho)
+    } else {
+        Err(RsError::InvalidRadius { rho })
+    }
 }
 
 /// The goal `b` in the frame of the start `a`, in units of `rho`.
