@@ -118,7 +118,10 @@ pub fn run_suites(
         .build()
         .map_err(|e| EvalError::upstream("rayon", e))?;
     let mut out: Vec<((usize, usize, usize), RunRecord)> = pool.install(|| {
+        // One run per rayon task: runs differ in length by orders of magnitude, and rayon's
+        // default splitting would leave a long run queued behind others on one thread.
         jobs.par_iter()
+            .with_max_len(1)
             .map(|job| {
                 let sp =
                     job.suite.problems.get(job.problem).ok_or_else(|| EvalError::Upstream {
