@@ -84,7 +84,27 @@ pub fn write(
     };
     let models: Vec<::eval::NamedModel> = loaded.iter().map(|(m, _)| m.clone()).collect();
     let mut notes = Vec::new();
+    let mut training = Vec::new();
     for (m, hof) in &loaded {
+        let path = hof.dir().join(hof_net::REPORT_FILE);
+        if let Some(r) = std::fs::read_to_string(&path)
+            .ok()
+            .and_then(|t| ron::from_str::<hof_net::TrainReport>(&t).ok())
+        {
+            training.push(::eval::TrainingRow {
+                model: m.label.clone(),
+                steps: r.steps,
+                stop: format!("{:?}", r.stop),
+                seconds: r.seconds,
+                seconds_per_step: r.seconds_per_step,
+                val_loss: (r.first_val, r.best_val),
+                median_rel: r
+                    .validation
+                    .as_ref()
+                    .map(|v| (v.all.median_rel, v.hard.median_rel, v.near.median_rel)),
+                p90_rel: r.validation.as_ref().map(|v| v.all.p90_rel),
+            });
+        }
         let card = hof.card();
         notes.push(format!(
             "Model `{}`: width {}, {:?} head, {} optimiser steps, validation loss {}, trained on {}.",
@@ -127,6 +147,7 @@ pub fn write(
         profile_origin: src.origin.clone(),
         profile_seed: src.profile.seed,
         stages: stages.to_vec(),
+        training,
         notes,
         figures,
     };

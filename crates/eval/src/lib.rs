@@ -31,8 +31,8 @@ pub use output::{
 };
 pub use planners::{CostModel, Lineup, NamedModel, PlannerKind, TrainedOn, run_one};
 pub use report::{
-    Headline, REPORT_FILE, ReportContext, ReportSummary, SUMMARY_FILE, StageTiming, headlines,
-    seconds, write_report,
+    Headline, REPORT_FILE, ReportContext, ReportSummary, SUMMARY_FILE, StageTiming, TrainingRow,
+    headlines, seconds, write_report,
 };
 pub use runner::{RunRecord, SuiteSummary, reference_label, run_suites, summarize_suites};
 pub use scenes::{

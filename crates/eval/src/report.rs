@@ -30,6 +30,27 @@ pub struct StageTiming {
     pub skipped: bool,
 }
 
+/// One trained model's training run, as the report shows it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainingRow {
+    /// The model's label (its folder name).
+    pub model: String,
+    /// Optimiser steps in total.
+    pub steps: u64,
+    /// Why training stopped (`Finished`, `EarlyStopped`, `TimeLimit`, ...).
+    pub stop: String,
+    /// Wall-clock seconds of the last training invocation.
+    pub seconds: f64,
+    /// Wall-clock seconds per step.
+    pub seconds_per_step: f64,
+    /// Validation loss (scaled MSE) at the first and at the best validation.
+    pub val_loss: (Option<f64>, Option<f64>),
+    /// Median relative error on held-out pairs: all, hard (cost/Euclid above 1.5), near (< 2ρ).
+    pub median_rel: Option<(f64, f64, f64)>,
+    /// 90th percentile of the relative error on all held-out pairs.
+    pub p90_rel: Option<f64>,
+}
+
 /// Everything the report shows besides the evaluation output.
 #[derive(Debug, Clone, Default)]
 pub struct ReportContext {
@@ -41,7 +62,9 @@ pub struct ReportContext {
     pub profile_seed: u64,
     /// Stage timings of the pipeline, in order.
     pub stages: Vec<StageTiming>,
-    /// Free-form lines (training losses, dataset sizes, ...), each a Markdown bullet.
+    /// The models' training runs.
+    pub training: Vec<TrainingRow>,
+    /// Free-form lines (dataset sizes, model architectures, ...), each a Markdown bullet.
     pub notes: Vec<String>,
     /// The figures, in order, with paths relative to the report folder where possible.
     pub figures: Vec<FigureEntry>,
@@ -93,6 +116,11 @@ fn paper_numbers(kind: SuiteKind, planner: &str) -> (Option<f64>, Option<f64>, O
 
 fn pct(x: f64) -> String {
     format!("{:.1} %", 100.0 * x)
+}
+
+/// A percentage, or `–` for a value that is not finite (an empty class of pairs).
+fn fpct(x: f64) -> String {
+    if x.is_finite() { pct(x) } else { "–".into() }
 }
 
 fn ratio(x: Option<f64>) -> String {
@@ -247,11 +275,12 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
     if let Some(uni) = uniform_c2g_label(out) {
         for kind in [SuiteKind::HardReversed, SuiteKind::HardParallel] {
             let name = kind.as_str().replace('_', " ");
-            for suffix in ["-noexp", ""] {
-                let (am, um) = (format!("{main}{suffix}"), format!("{uni}{suffix}"));
-                let (Some(a), Some(u)) = (find(out, kind, &am), find(out, kind, &um)) else {
-                    continue;
-                };
+            // Without the RS expansion when that variant ran: with it, a collision-free RS
+            // curve from the start ends every one of these obstacle-free problems at once.
+            let noexp = find(out, kind, &format!("{main}-noexp")).is_some();
+            let suffix = if noexp { "-noexp" } else { "" };
+            let (am, um) = (format!("{main}{suffix}"), format!("{uni}{suffix}"));
+            if let (Some(a), Some(u)) = (find(out, kind, &am), find(out, kind, &um)) {
                 let n = a.runs;
                 add(
                     format!("{name}: {am} successes of {n}"),
@@ -274,6 +303,10 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
                     "≥ 0",
                     Some(a.successes >= u.successes),
                 );
+                add(format!("{name}: {am} length / RS optimum"), a.length_ratio, None, "", None);
+                add(format!("{name}: {um} length / RS optimum"), u.length_ratio, None, "", None);
+                add(format!("{name}: {am} gear switches"), a.gear_switches_mean, None, "", None);
+                add(format!("{name}: {um} gear switches"), u.gear_switches_mean, None, "", None);
             }
         }
     }
@@ -374,6 +407,40 @@ pub fn write_report(
          says); `+floor` raises the network's prediction to at least the RS distance; `-lb` \
          models have the lower-bound head, RS × (1 + softplus).\n"
     );
+
+    if !ctx.training.is_empty() {
+        let _ = writeln!(md, "## Training\n");
+        let _ = writeln!(
+            md,
+            "| model | steps | stopped | seconds | s/step | val loss first → best | median rel. error (all / hard / near) | p90 rel. error |"
+        );
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+        let e = |v: Option<f64>| v.map_or_else(|| "–".into(), |v| format!("{v:.3e}"));
+        for t in &ctx.training {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {:.1} | {:.3} | {} → {} | {} | {} |",
+                t.model,
+                t.steps,
+                t.stop,
+                t.seconds,
+                t.seconds_per_step,
+                e(t.val_loss.0),
+                e(t.val_loss.1),
+                t.median_rel.map_or_else(
+                    || "–".into(),
+                    |(a, h, n)| format!("{} / {} / {}", fpct(a), fpct(h), fpct(n))
+                ),
+                t.p90_rel.map_or_else(|| "–".into(), fpct),
+            );
+        }
+        let _ = writeln!(
+            md,
+            "\nErrors are the network's predictions against the dataset's costs on the held-out \
+             workspaces of its own dataset (hard: cost above 1.5 × the Euclidean distance; near: \
+             closer than 2 ρ).\n"
+        );
+    }
 
     let _ = writeln!(md, "## Figures\n");
     for f in &ctx.figures {
