@@ -34,7 +34,9 @@ pub use report::{
     Headline, REPORT_FILE, ReportContext, ReportSummary, SUMMARY_FILE, StageTiming, TrainingRow,
     headlines, seconds, write_report,
 };
-pub use runner::{RunRecord, SuiteSummary, reference_label, run_suites, summarize_suites};
+pub use runner::{
+    RunRecord, SuiteSummary, failure_kind, reference_label, run_suites, summarize_suites,
+};
 pub use scenes::{
     FigureEntry, FigureInputs, cross_section, draw_figures, figures_dir, footprint_outline,
     main_c2g_label, rect, shapes_of, uniform_c2g_label,

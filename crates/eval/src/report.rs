@@ -177,6 +177,17 @@ fn suite_table(s: &SuiteSummary, md: &mut String) {
          planner and the reference solved (mean length / mean reference length); times are over all runs.",
         s.problems, s.unsolved_by_all
     );
+    if !s.failures.is_empty() {
+        let parts: Vec<String> = s
+            .failures
+            .iter()
+            .map(|(l, kinds)| {
+                let k: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} × {n}")).collect();
+                format!("{l}: {}", k.join(", "))
+            })
+            .collect();
+        let _ = writeln!(md, "Failures: {}.", parts.join("; "));
+    }
     if !s.setup_mean_s.is_empty() {
         let parts: Vec<String> =
             s.setup_mean_s.iter().map(|(l, t)| format!("{l} {}", seconds(Some(*t)))).collect();

@@ -65,6 +65,20 @@ pub struct SuiteSummary {
     /// Mean seconds to generate a network's cost-to-go for one workspace, per c2g planner
     /// label that uses a model.
     pub setup_mean_s: Vec<(String, f64)>,
+    /// Failures per planner, grouped by the kind of failure (the reason's leading words).
+    #[serde(default)]
+    pub failures: Vec<(String, Vec<(String, usize)>)>,
+}
+
+/// The kind of a failure: its reason up to the first detail (a step number, a pose, a colon).
+#[must_use]
+pub fn failure_kind(reason: &str) -> String {
+    let cut = [" at step", " at ", ":", " (", "{", " Pose"]
+        .iter()
+        .filter_map(|p| reason.find(p))
+        .min()
+        .unwrap_or(reason.len());
+    reason.get(..cut).unwrap_or(reason).trim().to_string()
 }
 
 /// Runs the lineup over the suites on `cfg.threads` threads (0: all cores). `progress` is
@@ -243,7 +257,25 @@ pub fn summarize_suites(suites: &[Suite], records: &[RunRecord]) -> Vec<SuiteSum
                     setup_mean_s.push((l.clone(), crate::metrics::mean(&v)));
                 }
             }
+            let mut failures = Vec::new();
+            for l in &labels {
+                let mut kinds: Vec<(String, usize)> = Vec::new();
+                for r in records
+                    .iter()
+                    .filter(|r| r.suite == s.kind && &r.planner == l && !r.result.success)
+                {
+                    let k = failure_kind(r.result.failure.as_deref().unwrap_or("unknown"));
+                    match kinds.iter_mut().find(|(name, _)| *name == k) {
+                        Some((_, n)) => *n += 1,
+                        None => kinds.push((k, 1)),
+                    }
+                }
+                if !kinds.is_empty() {
+                    failures.push((l.clone(), kinds));
+                }
+            }
             SuiteSummary {
+                failures,
                 kind: s.kind,
                 problems: n,
                 reference: ref_label.to_string(),
@@ -253,4 +285,26 @@ pub fn summarize_suites(suites: &[Suite], records: &[RunRecord]) -> Vec<SuiteSum
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::failure_kind;
+
+    #[test]
+    fn failure_kinds_drop_the_details() {
+        for (reason, kind) in [
+            ("stalled at step 217 at Pose { x: 4.2, y: 9.2, theta: -3.1 }: 100 steps", "stalled"),
+            (
+                "oscillation at step 12: pose Pose { x: 1.0 } visited 4 times (limit 3)",
+                "oscillation",
+            ),
+            ("the optimal RS curve collides", "the optimal RS curve collides"),
+            ("no feasible control at step 3 from Pose { x: 0.0 }", "no feasible control"),
+            ("goal pose Pose { x: 1.0, y: 2.0, theta: 0.0 } is in collision", "goal pose"),
+            ("", ""),
+        ] {
+            assert_eq!(failure_kind(reason), kind, "{reason}");
+        }
+    }
 }
