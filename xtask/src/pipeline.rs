@@ -19,8 +19,11 @@ use crate::profile::{Profile, ProfileSource};
 use crate::report;
 use crate::train;
 
+/// Bumped when the evaluation's output changes, so that old evaluations are rerun.
+const EVAL_VERSION: u32 = 2;
+
 /// Bumped when the report's content changes, so that old reports are redrawn.
-const REPORT_VERSION: u32 = 1;
+const REPORT_VERSION: u32 = 2;
 
 /// Arguments of `cargo xtask pipeline`.
 #[derive(clap::Args, Debug)]
@@ -302,7 +305,7 @@ pub fn pipeline(
 
     // After training: the models' fingerprints are part of the evaluation's key.
     let mk = models_key(root)?;
-    let ek = key_of(&(&p.eval, evaluation::planner_config(p)), &[&gk, &mk])?;
+    let ek = key_of(&(EVAL_VERSION, &p.eval, evaluation::planner_config(p)), &[&gk, &mk])?;
     let rk = key_of(&REPORT_VERSION, &[&ek])?;
     timings.push(run_stage(
         root,
