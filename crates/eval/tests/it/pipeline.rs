@@ -232,3 +232,26 @@ fn bench_rows_are_finite_and_positive() {
     let table = bench_table(&rows);
     assert!(table.contains("RS length only") && table.contains("network cost-to-go (untrained)"));
 }
+
+#[test]
+fn runs_are_the_same_on_one_and_two_threads_apart_from_times() {
+    let tmp = crate::tmp("threads");
+    let mut cfg = small_config();
+    cfg.rrt.budget = Budget::iterations(3000);
+    let ctx = context();
+    let lineup = Lineup {
+        models: vec![untrained_model(&tmp.0.join("model"))],
+        planner: planner::PlannerConfig::default(),
+    };
+    let run = |threads: usize| {
+        let cfg = EvalConfig { threads, ..cfg.clone() };
+        let suites = build_suites(&cfg, &ctx).unwrap();
+        let (_, mut full) = evaluate("test", 1.0, suites, &lineup, &cfg, &|_, _| {}).unwrap();
+        for r in &mut full {
+            r.result.planning_time_s = 0.0;
+            r.setup_s = 0.0;
+        }
+        full
+    };
+    assert_eq!(run(1), run(2));
+}
