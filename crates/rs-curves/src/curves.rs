@@ -7,10 +7,11 @@ use crate::{Pose, RsError, RsPath, normalize_angle};
 /// formulas would lose all meaning (and eventually overflow).
 pub const MAX_RANGE: f64 = 1e100;
 
-/// Checks a turning radius: finite, positive, and with a finite reciprocal (below about
-/// 5.6e-309 the goal's coordinates in units of ρ would be infinite or NaN).
+/// Checks a turning radius: finite, positive, with a finite reciprocal (below about
+/// 5.6e-309 the goal's coordinates in units of ρ would be infinite or NaN) and small enough
+/// that a path of a few turns still has a finite length in metres (up to about 2.8e306).
 fn check_rho(rho: f64) -> Result<f64, RsError> {
-    if rho.is_finite() && rho > 0.0 && (1.0 / rho).is_finite() {
+    if rho.is_finite() && rho > 0.0 && (1.0 / rho).is_finite() && (rho * 64.0).is_finite() {
         Ok(rho)
     } else {
         Err(RsError::InvalidRadius { rho })

@@ -4,8 +4,11 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum RsError {
-    /// The turning radius must be finite and strictly positive.
-    #[error("turning radius rho = {rho} is invalid: it must be finite and > 0")]
+    /// The turning radius must be finite and strictly positive (and neither subnormal nor
+    /// within a factor 64 of `f64::MAX`, where lengths in metres would overflow).
+    #[error(
+        "turning radius rho = {rho} is invalid: it must be finite and > 0 (between about 6e-309 and 3e306)"
+    )]
     InvalidRadius {
         /// The radius that was given.
         rho: f64,
