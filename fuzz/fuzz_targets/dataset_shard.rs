@@ -116,7 +116,7 @@ fuzz_target!(|input: &[u8]| {
                     if shard == t.shard {
                         assert_eq!(data, t.data, "the unchanged shard decoded differently");
                     }
-                    check_invariants(&data);
+                    check_read(t, &data);
                 }
                 Err(e) => {
                     assert!(shard != t.shard, "the unchanged shard was refused: {e}");
@@ -152,7 +152,7 @@ fuzz_target!(|input: &[u8]| {
                             );
                         }
                         match ds.read_shard(k) {
-                            Ok(data) => check_invariants(&data),
+                            Ok(data) => check_read(t, &data),
                             Err(e) => {
                                 assert!(names_work_file(&e, t), "error does not name the file: {e}")
                             }
@@ -165,19 +165,33 @@ fuzz_target!(|input: &[u8]| {
     }
 });
 
-/// What every decoded shard must satisfy.
-fn check_invariants(d: &ShardData) {
+/// What a shard that `read_shard` accepted must satisfy. `read_shard` checks the schema
+/// (shapes, dtypes, workspace range, cloud size), so those always hold; values are range-
+/// checked by `verify`, so a shard that `verify` also accepts must keep every value invariant
+/// and one it refuses must be refused with an error naming the file.
+fn check_read(t: &Template, d: &ShardData) {
     let n = d.pairs.len();
     assert!(
         d.costs.len() == n && d.workspace_index.len() == n && d.kind.len() == n,
         "ragged shard"
     );
+    for w in &d.workspaces {
+        assert_eq!(w.points.len(), POINTS as usize, "cloud size");
+    }
+    match dataset_io::verify(&t.work, &dataset_io::NoCheck) {
+        Ok(_) => check_values(d),
+        Err(e) => assert!(names_work_file(&e, t), "verify's error does not name the file: {e}"),
+    }
+}
+
+/// The value invariants `verify` guarantees.
+fn check_values(d: &ShardData) {
     for (p, c) in d.pairs.iter().zip(&d.costs) {
         assert!(p.iter().all(|v| v.is_finite()), "non-finite pair {p:?}");
         assert!(c.is_finite() && *c >= 0.0, "bad cost {c}");
     }
     for w in &d.workspaces {
-        assert_eq!(w.points.len(), POINTS as usize, "cloud size");
         assert!(w.rho.is_finite() && w.rho > 0.0, "rho {}", w.rho);
+        assert!(w.points.iter().flatten().all(|v| v.is_finite()), "non-finite cloud point");
     }
 }

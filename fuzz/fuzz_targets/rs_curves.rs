@@ -1,7 +1,7 @@
 //! Fuzzes Reeds-Shepp `distance` and `shortest_path` on arbitrary f64 poses and radii.
 //!
 //! Asserted for every input: no panic; a non-finite pose or a radius that is not finite and
-//! positive is an `Err`; for finite input with ρ > 0 the answer is a finite, non-negative
+//! positive (or so extreme that its reciprocal or a few turns overflow) is an `Err`; for finite input with ρ > 0 the answer is a finite, non-negative
 //! length (or the documented out-of-range error), the same from both queries and from the
 //! reversed query, never shorter than the straight line, and the path ends at the goal.
 #![no_main]
@@ -24,15 +24,18 @@ fn finite(p: &Pose) -> bool {
 }
 
 fn check(a: &Pose, b: &Pose, rho: f64) {
+    // A valid radius is finite and positive, with a finite reciprocal (not subnormal) and
+    // room for a few turns' length in metres.
+    let valid = rho.is_finite() && rho > 0.0 && (1.0 / rho).is_finite() && (rho * 64.0).is_finite();
     let rs = match ReedsShepp::new(rho) {
         Ok(rs) => rs,
         Err(e) => {
-            assert!(!(rho.is_finite() && rho > 0.0), "valid rho {rho} rejected: {e}");
+            assert!(!valid, "valid rho {rho} rejected: {e}");
             assert!(matches!(e, RsError::InvalidRadius { .. }), "rho {rho}: wrong error {e:?}");
             return;
         }
     };
-    assert!(rho.is_finite() && rho > 0.0, "invalid rho {rho} accepted");
+    assert!(valid, "invalid rho {rho} accepted");
     let d = rs.distance(a, b);
     let p = rs.shortest_path(a, b);
     if !(finite(a) && finite(b)) {
@@ -58,43 +61,48 @@ fn check(a: &Pose, b: &Pose, rho: f64) {
     }
 }
 
+/// The scale, in metres, that f64 resolves a query to: the turning radius, the coordinates
+/// and the length (the solver works in units of ρ relative to the start, so its rounding is
+/// relative to that scale: a centimetre offset is lost under a radius of 1e15 m).
+fn scale(a: &Pose, b: &Pose, rho: f64, len: f64) -> f64 {
+    rho + a.x.abs().max(a.y.abs()).max(b.x.abs()).max(b.y.abs()) + len
+}
+
 fn check_path(rs: &ReedsShepp, a: &Pose, b: &Pose, d: f64, p: &rs_curves::RsPath) {
     let rho = rs.rho();
-    assert!(d.is_finite() && d >= 0.0, "{a:?} -> {b:?} rho {rho}: distance {d}");
+    let q = format!("{a:?} -> {b:?} rho {rho:e}");
+    assert!(d.is_finite() && d >= 0.0, "{q}: distance {d}");
     let len = p.length();
-    assert!(len.is_finite() && len >= 0.0, "{a:?} -> {b:?} rho {rho}: path length {len}");
-    let scale = 1.0 + d.max(len);
-    assert!(
-        (d - len).abs() <= 1e-9 * scale,
-        "{a:?} -> {b:?} rho {rho}: distance {d} but path length {len} ({p})"
-    );
+    assert!(len.is_finite() && len >= 0.0, "{q}: path length {len}");
     for s in p.segments() {
-        assert!(s.length.is_finite(), "{a:?} -> {b:?} rho {rho}: segment {s:?}");
+        assert!(s.length.is_finite(), "{q}: segment {s:?}");
     }
+    let scale = scale(a, b, rho, d.max(len));
+    let tol = 1e-9 * scale;
+    assert!((d - len).abs() <= tol, "{q}: distance {d} but path length {len} ({p})");
     let euclid = a.distance(b);
+    assert!(len >= euclid - tol, "{q}: length {len} < straight line {euclid}");
+    // The reversed query has the same optimal length (drive the path backwards); near the
+    // range limit one direction may be in range and the other not.
+    let reach = euclid / rho;
+    match rs.distance(b, a) {
+        Ok(back) => assert!((back - d).abs() <= tol, "{q}: {d} forward but {back} backward"),
+        Err(RsError::OutOfRange { .. }) if reach > 0.5 * MAX_RANGE => {}
+        Err(e) => panic!("{q}: forward {d} but the reversed query failed: {e}"),
+    }
+    // The path ends on the goal, to the resolution of the scale.
+    let end = p.end(a);
     assert!(
-        len >= euclid * (1.0 - 1e-9) - 1e-9 * scale,
-        "{a:?} -> {b:?}: length {len} < straight line {euclid}"
+        end.x.is_finite() && end.y.is_finite() && end.theta.is_finite(),
+        "{q}: path {p} ends at {end:?}"
     );
-    // The reversed query has the same optimal length (drive the path backwards).
-    if let Ok(back) = rs.distance(b, a) {
-        assert!(
-            (back - d).abs() <= 1e-9 * scale,
-            "{a:?} -> {b:?} rho {rho}: {d} forward but {back} backward"
-        );
-    } else {
-        panic!("{a:?} -> {b:?} rho {rho}: forward {d} but the reversed query failed");
-    }
-    // Where f64 still resolves the geometry, the path must end at the goal.
-    let reach = (euclid / rho).max(1.0);
-    let coords = a.x.abs().max(a.y.abs()).max(b.x.abs()).max(b.y.abs()) / rho;
-    if reach < 1e6 && coords < 1e6 && rho > 1e-6 && rho < 1e6 {
-        let end = p.end(a);
-        let tol = 1e-7 * rho * (1.0 + reach + coords);
-        let dtheta = rs_curves::normalize_angle(end.theta - b.theta).abs();
-        assert!(
-            end.distance(b) <= tol && dtheta <= 1e-7 * (1.0 + len / rho),
-            "{a:?} -> {b:?} rho {rho}: path {p} ends at {end:?}"
-        );
-    }
+    // Headings may be huge (1e300): compare them after each is wrapped on its own.
+    let dtheta = rs_curves::normalize_angle(
+        rs_curves::normalize_angle(end.theta) - rs_curves::normalize_angle(b.theta),
+    )
+    .abs();
+    assert!(
+        end.distance(b) <= 1e-7 * scale && dtheta <= 1e-7 * (1.0 + len / rho),
+        "{q}: path {p} ends at {end:?}"
+    );
 }

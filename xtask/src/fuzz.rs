@@ -226,15 +226,24 @@ fn executions(log: &str) -> u64 {
 
 /// The lines of a log that say what went wrong.
 fn finding_lines(log: &str) -> Vec<String> {
-    log.lines()
-        .filter(|l| {
-            l.contains("panicked at")
-                || l.starts_with("==") && l.contains("ERROR: libFuzzer")
-                || l.contains("ERROR: AddressSanitizer")
-                || l.starts_with("SUMMARY:")
-        })
-        .map(|l| l.chars().take(400).collect())
-        .collect()
+    let mut out = Vec::new();
+    let mut lines = log.lines();
+    while let Some(l) = lines.next() {
+        if l.contains("panicked at") {
+            // The panic message is on the next line.
+            let msg = lines.next().unwrap_or_default();
+            let at = l.find("panicked at").map_or(l, |i| &l[i..]);
+            let line = format!("{at} {}", msg.chars().take(400).collect::<String>());
+            if !out.contains(&line) {
+                out.push(line);
+            }
+        } else if l.contains("ERROR: libFuzzer") && !l.contains("deadly signal")
+            || l.contains("ERROR: AddressSanitizer")
+        {
+            out.push(l.chars().take(400).collect());
+        }
+    }
+    out
 }
 
 fn list_files(dir: &Path) -> Vec<PathBuf> {
@@ -329,7 +338,6 @@ fn fuzz_target(
     report.seconds = start.elapsed().as_secs_f64();
     report.corpus = list_files(&corpus).len();
     report.findings = list_files(&artifacts).into_iter().filter(|p| !before.contains(p)).collect();
-    report.messages.dedup();
     let _ = std::fs::remove_dir_all(&tmp);
     Ok(report)
 }

@@ -14,3 +14,13 @@ fn gen_is_byte_identical_on_one_and_two_threads() {
     assert!(a.keys().any(|k| k.ends_with(".safetensors")), "the reference holds no shard");
     assert_same_tree(&a, &b, "1 thread vs 2 threads");
 }
+
+#[test]
+fn train_is_byte_identical_on_one_and_two_threads() {
+    let tmp = TempDir::new("det-train");
+    let two = tmp.path().join("two");
+    ok(crate::train_cmd(&two, 2, false));
+    let a = crate::model_bytes(crate::train_fixture());
+    assert!(a.contains_key(hof_net::WEIGHTS_FILE), "{:?}", a.keys());
+    assert_same_tree(&a, &crate::model_bytes(&two), "xtask train on 1 vs 2 threads");
+}

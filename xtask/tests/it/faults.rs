@@ -217,3 +217,60 @@ fn gen_into_another_profiles_folder_overwrites_nothing() {
     assert!(err.contains("manifest.ron") && err.contains("different dataset"), "{err}");
     assert_same_tree(&before, &tree(&out), "gen changed another profile's dataset");
 }
+
+/// The step of a checkpoint file, read from the counters RON in its safetensors header.
+fn checkpoint_step(path: &Path) -> Option<u64> {
+    let bytes = std::fs::read(path).ok()?;
+    let n = u64::from_le_bytes(bytes.get(..8)?.try_into().ok()?) as usize;
+    let header: serde_json::Value = serde_json::from_slice(bytes.get(8..8 + n)?).ok()?;
+    let state = header
+        .get("__metadata__")?
+        .as_object()?
+        .values()
+        .find_map(|v| v.as_str().filter(|s| s.contains("step")))?;
+    let at = state.find("step:")? + "step:".len();
+    state[at..].trim_start().split(|c: char| !c.is_ascii_digit()).next()?.parse().ok()
+}
+
+#[test]
+fn killed_train_resumes_from_its_checkpoint_and_ends_byte_identical() {
+    let tmp = TempDir::new("train-kill");
+    let (whole, killed) = (crate::train_fixture(), tmp.path().join("killed"));
+    let ckpt = killed.join(hof_net::CHECKPOINT_FILE);
+    let mut child = crate::train_cmd(&killed, 1, false).spawn().unwrap();
+    let t0 = Instant::now();
+    // Kill it with SIGKILL once a checkpoint past the first is on disk.
+    let at_kill = loop {
+        if let Some(s) = checkpoint_step(&ckpt).filter(|&s| s >= 20) {
+            break s;
+        }
+        assert!(child.try_wait().unwrap().is_none(), "train finished before it could be killed");
+        assert!(t0.elapsed() < Duration::from_secs(120), "train wrote no checkpoint");
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let on_disk = checkpoint_step(&ckpt).unwrap();
+    assert!(
+        on_disk >= at_kill && on_disk < crate::TRAIN_STEPS,
+        "checkpoint at step {on_disk} after the kill"
+    );
+    assert!(!killed.join(hof_net::REPORT_FILE).exists(), "train had finished when killed");
+
+    let text = ok(crate::train_cmd(&killed, 1, true));
+    let report: hof_net::TrainReport =
+        ron::from_str(&std::fs::read_to_string(killed.join(hof_net::REPORT_FILE)).unwrap())
+            .unwrap();
+    // The rerun started from the last checkpoint written before the kill: at most the steps
+    // since it (one checkpoint interval) were lost.
+    assert_eq!(report.start_step, on_disk, "{text}");
+    assert_eq!(report.steps, crate::TRAIN_STEPS);
+    let mut resumed = crate::model_bytes(&killed);
+    resumed.retain(|k, _| !k.rsplit('/').next().is_some_and(|n| n.starts_with('.')));
+    assert_same_tree(&crate::model_bytes(whole), &resumed, "resumed vs uninterrupted training");
+    eprintln!(
+        "train killed (SIGKILL) with its checkpoint at step {on_disk} of {}; the rerun resumed \
+         there and ended byte-identical",
+        crate::TRAIN_STEPS
+    );
+}

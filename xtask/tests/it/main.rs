@@ -7,6 +7,7 @@ mod determinism;
 mod faults;
 mod model;
 mod planner;
+mod regressions;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -67,15 +68,6 @@ pub fn ok(c: Command) -> String {
 pub fn profile(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
     let mut text = std::fs::read_to_string(root().join("datasets/tiny.ron")).unwrap();
     text = text.replacen("name: \"tiny\"", &format!("name: \"{name}\""), 1);
-    // tree-sampler's phase-2 minimum (default 10,000 iterations) must not exceed the tiny
-    // phase-2 budget; pin it here if the committed profile does not.
-    if !text.contains("phase2_min_iterations") {
-        text = text.replacen(
-            "phase2_iterations: 400,",
-            "phase2_iterations: 400,\n        phase2_min_iterations: 100,",
-            1,
-        );
-    }
     for (from, to) in edits {
         assert!(text.contains(from), "tiny.ron has no {from:?}");
         text = text.replacen(from, to, 1);
@@ -146,5 +138,56 @@ pub fn gen_fixture() -> &'static GenFixture {
         c.args(["gen", "--threads", "1", "--profile"]).arg(&profile).arg("--out").arg(&reference);
         ok(c);
         GenFixture { dir, profile, reference }
+    })
+}
+
+/// Training steps of the train fixture: long enough (about a second, a checkpoint every 10
+/// steps) for a test to kill the run between two checkpoints.
+pub const TRAIN_STEPS: u64 = 600;
+
+/// A model folder's files that must be identical between runs: everything but the report
+/// (wall-clock times, the step a run started from) and the loss curve's timing columns.
+pub fn model_bytes(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut t = tree(dir);
+    t.remove(hof_net::REPORT_FILE);
+    if let Some(csv) = t.get_mut(hof_net::LOSS_CSV) {
+        let text = String::from_utf8(std::mem::take(csv)).unwrap();
+        let kept: Vec<String> =
+            text.lines().map(|l| l.split(',').take(5).collect::<Vec<_>>().join(",")).collect();
+        *csv = kept.join("\n").into_bytes();
+    }
+    t
+}
+
+/// `xtask train` of the fixture's profile on its reference dataset into `out`.
+pub fn train_cmd(out: &Path, threads: usize, resume: bool) -> Command {
+    let f = gen_fixture();
+    let mut c = xtask(threads);
+    c.args([
+        "train",
+        "--threads",
+        &threads.to_string(),
+        "--steps",
+        &TRAIN_STEPS.to_string(),
+        "--profile",
+    ])
+    .arg(&f.profile)
+    .arg("--root")
+    .arg(&f.reference)
+    .arg("--out")
+    .arg(out);
+    if resume {
+        c.arg("--resume");
+    }
+    c
+}
+
+/// An uninterrupted one-thread training run on the reference dataset, made once.
+pub fn train_fixture() -> &'static Path {
+    static T: OnceLock<PathBuf> = OnceLock::new();
+    T.get_or_init(|| {
+        let out = gen_fixture().dir.path().join("trained");
+        ok(train_cmd(&out, 1, false));
+        out
     })
 }
