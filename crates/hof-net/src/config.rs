@@ -219,6 +219,11 @@ pub struct TrainConfig {
     /// clipping). Every other gradient is linear in it, so this clips the whole step.
     /// Default `None`.
     pub grad_clip: Option<f64>,
+    /// Penalty `λ · o²` per pair on the raw output `o` of the lower-bound head (ignored by the
+    /// plain head). Pairs whose cost equals the Reeds-Shepp bound push `o` down without
+    /// end, and below about −10 softplus' gradient vanishes and the head stops learning;
+    /// the penalty holds `o` near −7 for such pairs (softplus ≈ 0.1 % of RS). Default 1e-8.
+    pub lower_bound_penalty: f64,
     /// Validate every this many steps (and at the end). Default 200.
     pub val_every: u64,
     /// Pairs per validation workspace (a fixed seeded subset). Default 4096.
@@ -253,6 +258,7 @@ impl Default for TrainConfig {
             eps: 1e-8,
             weight_decay: 0.0,
             grad_clip: None,
+            lower_bound_penalty: 1e-8,
             val_every: 200,
             val_pairs_per_workspace: 4096,
             val_fraction: 0.1,
@@ -299,6 +305,13 @@ impl TrainConfig {
         }
         if !(self.eps.is_finite() && self.eps > 0.0) {
             return bad("train.eps", self.eps.to_string(), "must be finite and > 0");
+        }
+        if !(self.lower_bound_penalty.is_finite() && self.lower_bound_penalty >= 0.0) {
+            return bad(
+                "train.lower_bound_penalty",
+                self.lower_bound_penalty.to_string(),
+                "must be finite and ≥ 0",
+            );
         }
         if !(self.weight_decay.is_finite() && self.weight_decay >= 0.0) {
             return bad(

@@ -124,7 +124,7 @@ impl Trainable {
         let nb = batch.items.len();
         let (_, z) = self.encode(&batch.clouds, nb, batch.points)?;
         let theta = head_forward(&self.params, &z, nb);
-        let (loss, dtheta) = mlp_loss_grads(self.cfg.head, self.lay, &theta, &batch.items);
+        let (loss, dtheta) = mlp_loss_grads(self.cfg.head, self.lay, &theta, &batch.items, 0.0);
         Ok((loss, z, dtheta))
     }
 
@@ -134,7 +134,7 @@ impl Trainable {
         let nb = batch.items.len();
         let (acts, z) = self.encode(&batch.clouds, nb, batch.points)?;
         let theta = head_forward(&self.params, &z, nb);
-        let (loss, dtheta) = mlp_loss_grads(self.cfg.head, self.lay, &theta, &batch.items);
+        let (loss, dtheta) = mlp_loss_grads(self.cfg.head, self.lay, &theta, &batch.items, 0.0);
         let (latent, p) = (self.params.latent, self.params.generated);
         let mut g = self.params.clone();
         g.head_b.fill(0.0);
@@ -178,7 +178,8 @@ impl Trainable {
         prof.mark("encode");
         let theta = head_forward(&self.params, &z, nb);
         prof.mark("head_fwd");
-        let (loss, dtheta) = mlp_loss_grads(self.cfg.head, self.lay, &theta, &batch.items);
+        let penalty = tc.lower_bound_penalty as f32;
+        let (loss, dtheta) = mlp_loss_grads(self.cfg.head, self.lay, &theta, &batch.items, penalty);
         prof.mark("mlp");
         let grad_norm = l2(&dtheta);
         if !loss.is_finite() || !grad_norm.is_finite() {
@@ -341,13 +342,18 @@ fn tasks(items: &[WorkItem]) -> Vec<(usize, usize, usize)> {
 }
 
 /// Mean squared error over all pairs of all items and its gradient with respect to every
-/// workspace's generated weights (`nb × P`).
+/// workspace's generated weights (`nb × P`). `penalty` adds `penalty · o²` per pair on the
+/// lower-bound head's raw output `o` to the gradient (not to the returned loss): without
+/// it, pairs whose cost equals the Reeds-Shepp bound drive `o` towards −∞, where
+/// softplus' gradient vanishes (and underflows into slow subnormal arithmetic).
 pub(crate) fn mlp_loss_grads(
     head: HeadKind,
     lay: Layout,
     theta: &[f32],
     items: &[WorkItem],
+    penalty: f32,
 ) -> (f64, Vec<f32>) {
+    let penalty = if head == HeadKind::LowerBound { penalty } else { 0.0 };
     let p = lay.params();
     let total: usize = items.iter().map(WorkItem::len).sum();
     let inv = 1.0 / total.max(1) as f32;
@@ -368,7 +374,7 @@ pub(crate) fn mlp_loss_grads(
                     let rs = it.rs.get(start + r).copied().unwrap_or(0.0);
                     let e = mlp::predict(head, o, rs) - it.y[start + r];
                     loss += f64::from(e) * f64::from(e);
-                    *d = 2.0 * e * inv * mlp::predict_grad(head, o, rs);
+                    *d = 2.0 * inv * (e * mlp::predict_grad(head, o, rs) + penalty * o);
                 }
                 let mut g = vec![0.0f32; p];
                 mlp::backward(lay, th, x, rows, &dout, s, &mut g);

@@ -169,15 +169,24 @@ fn resume_after_an_interruption_continues_to_the_same_bytes() {
 
 #[test]
 fn a_small_network_learns_free_space_reeds_shepp_distances() {
-    let dir = TempDir::new("learn");
-    let model = ModelConfig { width: 32, ..tiny_model(HeadKind::Plain) };
-    let tc = TrainConfig { steps: 150, pairs_per_workspace: 200, val_every: 50, ..tiny_train(150) };
-    let r = run(&model, &tc, &dir.0, &TrainOptions { seed: 1, ..TrainOptions::default() }).unwrap();
-    let (first, best) = (r.first_val.unwrap(), r.best_val.unwrap());
-    println!("validation loss {first:.4} -> {best:.4} ({:.1}x)", first / best);
-    assert!(best < first / 5.0, "validation loss {first} -> {best}");
-    let v = r.validation.unwrap();
-    assert!(v.all.median_rel < 0.35, "{v:?}");
+    for (head, factor, median) in [(HeadKind::Plain, 5.0, 0.35), (HeadKind::LowerBound, 5.0, 0.02)]
+    {
+        let dir = TempDir::new("learn");
+        let model = ModelConfig { width: 32, ..tiny_model(head) };
+        let tc =
+            TrainConfig { steps: 150, pairs_per_workspace: 200, val_every: 50, ..tiny_train(150) };
+        let r =
+            run(&model, &tc, &dir.0, &TrainOptions { seed: 1, ..TrainOptions::default() }).unwrap();
+        let (first, best) = (r.first_val.unwrap(), r.best_val.unwrap());
+        let v = r.validation.unwrap();
+        println!(
+            "{head:?}: validation loss {first:.3e} -> {best:.3e} ({:.1}x), {v:?}",
+            first / best
+        );
+        assert!(best < first / factor, "{head:?}: validation loss {first} -> {best}");
+        // The lower-bound head starts 13 % above the exact bound and must not saturate.
+        assert!(v.all.median_rel < median, "{head:?}: {v:?}");
+    }
 }
 
 #[test]
