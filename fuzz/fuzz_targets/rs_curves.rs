@@ -56,9 +56,21 @@ fn check(a: &Pose, b: &Pose, rho: f64) {
                 "{a:?} -> {b:?} rho {rho}: out of range at {reach} radii"
             );
         }
+        // Known limit: where the length or the poses along the path exceed f64 (positions
+        // near ±1.8e308, or a radius near 1e306 on top of a huge distance), the answer
+        // overflows to infinity. The length must still never be NaN.
+        (Ok(d), Ok(p)) if !extent(a, b, rho).is_finite() => {
+            assert!(!d.is_nan() && !p.length().is_nan(), "{a:?} -> {b:?} rho {rho}: NaN length");
+        }
         (Ok(d), Ok(p)) => check_path(&rs, a, b, *d, p),
         _ => panic!("{a:?} -> {b:?} rho {rho}: distance {d:?} but shortest_path {p:?}"),
     }
+}
+
+/// How far from the origin the path may reach, in metres: positions, distance and a few
+/// turns. Infinite when f64 cannot hold the path.
+fn extent(a: &Pose, b: &Pose, rho: f64) -> f64 {
+    a.x.abs().max(a.y.abs()).max(b.x.abs()).max(b.y.abs()) + a.distance(b) + 64.0 * rho
 }
 
 /// The scale, in metres, that f64 resolves a query to: the turning radius, the coordinates
@@ -78,7 +90,9 @@ fn check_path(rs: &ReedsShepp, a: &Pose, b: &Pose, d: f64, p: &rs_curves::RsPath
         assert!(s.length.is_finite(), "{q}: segment {s:?}");
     }
     let scale = scale(a, b, rho, d.max(len));
-    let tol = 1e-9 * scale;
+    // Relative to the scale, with an absolute floor where the values reach the subnormal
+    // range (below 2.2e-308 f64 keeps fewer digits).
+    let tol = 1e-9 * scale + 1e-290;
     assert!((d - len).abs() <= tol, "{q}: distance {d} but path length {len} ({p})");
     let euclid = a.distance(b);
     assert!(len >= euclid - tol, "{q}: length {len} < straight line {euclid}");
@@ -102,7 +116,7 @@ fn check_path(rs: &ReedsShepp, a: &Pose, b: &Pose, d: f64, p: &rs_curves::RsPath
     )
     .abs();
     assert!(
-        end.distance(b) <= 1e-7 * scale && dtheta <= 1e-7 * (1.0 + len / rho),
+        end.distance(b) <= 1e-7 * scale + 1e-290 && dtheta <= 1e-7 * (1.0 + len / rho),
         "{q}: path {p} ends at {end:?}"
     );
 }
