@@ -40,6 +40,16 @@ pub struct EvalConfig {
     /// (`expand_every = 0`): the RS curve then only finishes the path near the goal, as in
     /// the paper, so the network alone must bring the car there. Default true.
     pub no_expansion_variant: bool,
+    /// Run each plain network, and the RS oracle, also with the planner's best-first search
+    /// fallback (beyond the paper; labels `c2g-<model>+search`, `c2g-oracle+search`): where
+    /// the greedy descent stalls, oscillates, hits the step cap or runs out of controls, a
+    /// weighted A* over the same controls takes over, with at most `search_expansions` node
+    /// expansions. The analytic RS expansion stays on, the prediction is not floored.
+    /// Default true.
+    pub search_variant: bool,
+    /// Node-expansion budget of the `+search` variants (`PlannerConfig::search_expansions`),
+    /// in 1..=1,000,000. Default 2000.
+    pub search_expansions: usize,
     /// Also train (in `cargo xtask pipeline`) and evaluate an adaptive-data model with the
     /// lower-bound head, cost = RS × (1 + softplus). Default false.
     pub lower_bound_variant: bool,
@@ -71,6 +81,8 @@ impl Default for EvalConfig {
             baselines_in_free_space: true,
             floored_variant: true,
             no_expansion_variant: true,
+            search_variant: true,
+            search_expansions: 2000,
             lower_bound_variant: false,
             uniform_on_all_suites: true,
             threads: 0,
@@ -114,6 +126,15 @@ impl EvalConfig {
                     "x and y are fractions in [0, 1], θ is finite",
                 );
             }
+        }
+        if self.search_expansions > 1_000_000
+            || (self.search_variant && self.search_expansions == 0)
+        {
+            return bad(
+                "search_expansions",
+                self.search_expansions.to_string(),
+                "must lie in 1..=1000000 (with search_variant; <= 1000000 without)",
+            );
         }
         if self.cluttered_workspaces > 0 && self.problems_per_workspace == 0 {
             return bad(

@@ -1,6 +1,7 @@
 //! The planners under test and how one run of one planner on one problem is made: the
 //! optimal Reeds-Shepp curve, RRT, RRT*, and the c2g planner over a cost-to-go (the exact
-//! RS oracle, or a trained network, plain or floored by RS).
+//! RS oracle, or a trained network, plain or floored by RS), greedy as in the paper or with
+//! the best-first search fallback.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -84,7 +85,12 @@ pub enum PlannerKind {
     /// RRT* with RS steering (best path at the time budget).
     RrtStar,
     /// The c2g planner following the exact RS distance (the free-space oracle).
-    C2gOracle,
+    C2gOracle {
+        /// Whether the best-first search fallback runs where the greedy descent fails
+        /// (`EvalConfig::search_expansions`); absent in records written before it existed.
+        #[serde(default, skip_serializing_if = "is_false")]
+        search: bool,
+    },
     /// The c2g planner following model `model` (an index into [`Lineup::models`]).
     C2g {
         /// Index of the model.
@@ -96,7 +102,16 @@ pub enum PlannerKind {
         /// planner; the network has to bring the car there).
         #[serde(default)]
         no_expansion: bool,
+        /// Whether the best-first search fallback runs where the greedy descent fails
+        /// (`EvalConfig::search_expansions`); absent in records written before it existed.
+        #[serde(default, skip_serializing_if = "is_false")]
+        search: bool,
     },
+}
+
+/// Leaves a `false` search flag out of the records, so that they read as before it existed.
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// Everything needed to run the comparison.
@@ -110,19 +125,23 @@ pub struct Lineup {
 
 impl Lineup {
     /// The label of a planner in tables and files: `RS`, `RRT`, `RRT*`, `c2g-oracle`,
-    /// `c2g-<model>`, `c2g-<model>+floor`.
+    /// `c2g-oracle+search`, `c2g-<model>`, `c2g-<model>-noexp`, `c2g-<model>+floor`,
+    /// `c2g-<model>+search`.
     #[must_use]
     pub fn label(&self, kind: &PlannerKind) -> String {
         match kind {
             PlannerKind::ReedsShepp => "RS".into(),
             PlannerKind::Rrt => "RRT".into(),
             PlannerKind::RrtStar => "RRT*".into(),
-            PlannerKind::C2gOracle => "c2g-oracle".into(),
-            PlannerKind::C2g { model, floored, no_expansion } => {
+            PlannerKind::C2gOracle { search } => {
+                format!("c2g-oracle{}", if *search { "+search" } else { "" })
+            }
+            PlannerKind::C2g { model, floored, no_expansion, search } => {
                 let name = self.models.get(*model).map_or("?", |m| m.label.as_str());
                 let floor = if *floored { "+floor" } else { "" };
                 let noexp = if *no_expansion { "-noexp" } else { "" };
-                format!("c2g-{name}{noexp}{floor}")
+                let search = if *search { "+search" } else { "" };
+                format!("c2g-{name}{noexp}{floor}{search}")
             }
         }
     }
@@ -136,15 +155,27 @@ impl Lineup {
             if !main && !kind.is_hard() && !cfg.uniform_on_all_suites {
                 continue;
             }
-            out.push(PlannerKind::C2g { model: i, floored: false, no_expansion: false });
+            let c2g = |floored, no_expansion, search| PlannerKind::C2g {
+                model: i,
+                floored,
+                no_expansion,
+                search,
+            };
+            out.push(c2g(false, false, false));
             if cfg.floored_variant && !m.lower_bound_head {
-                out.push(PlannerKind::C2g { model: i, floored: true, no_expansion: false });
+                out.push(c2g(true, false, false));
             }
             if cfg.no_expansion_variant && !m.lower_bound_head {
-                out.push(PlannerKind::C2g { model: i, floored: false, no_expansion: true });
+                out.push(c2g(false, true, false));
+            }
+            if cfg.search_variant && !m.lower_bound_head {
+                out.push(c2g(false, false, true));
             }
         }
-        out.push(PlannerKind::C2gOracle);
+        out.push(PlannerKind::C2gOracle { search: false });
+        if cfg.search_variant {
+            out.push(PlannerKind::C2gOracle { search: true });
+        }
         out.push(PlannerKind::ReedsShepp);
         let baselines =
             !kind.is_hard() && (kind != SuiteKind::FreeSpace || cfg.baselines_in_free_space);
@@ -237,14 +268,21 @@ pub fn run_one(
             let out = RrtStar::new(cfg.rrt_star, checker).and_then(|p| p.plan(&start, &goal, seed));
             Ok((tree_record(problem, &label, out, t0.elapsed().as_secs_f64(), rho), 0.0))
         }
-        PlannerKind::C2gOracle => {
+        PlannerKind::C2gOracle { search } => {
+            let mut config = lineup.planner.clone();
+            if *search {
+                config.search_expansions = cfg.search_expansions;
+            }
             let mut cost = RsCost::new(rho).map_err(|e| EvalError::upstream("planner", e))?;
-            Ok((c2g_record(problem, &label, &lineup.planner, checker, &mut cost), 0.0))
+            Ok((c2g_record(problem, &label, &config, checker, &mut cost), 0.0))
         }
-        PlannerKind::C2g { model, floored, no_expansion } => {
+        PlannerKind::C2g { model, floored, no_expansion, search } => {
             let mut config = lineup.planner.clone();
             if *no_expansion {
                 config.expand_every = 0;
+            }
+            if *search {
+                config.search_expansions = cfg.search_expansions;
             }
             let m = lineup.models.get(*model).ok_or_else(|| EvalError::Upstream {
                 stage: "eval",
@@ -313,5 +351,60 @@ fn tree_record(
         waypoints: sol.waypoints(WAYPOINT_STEP_RHO * rho).iter().map(pose3).collect(),
         failure: None,
         gear_switches: Some(sol.gear_switches() as u32),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+
+    #[test]
+    fn search_variants_are_labelled_and_records_read_as_before() {
+        let lineup = Lineup { models: Vec::new(), planner: PlannerConfig::default() };
+        let oracle = PlannerKind::C2gOracle { search: true };
+        assert_eq!(lineup.label(&oracle), "c2g-oracle+search");
+        assert_eq!(lineup.label(&PlannerKind::C2gOracle { search: false }), "c2g-oracle");
+        let kind = PlannerKind::C2g { model: 0, floored: false, no_expansion: false, search: true };
+        assert_eq!(lineup.label(&kind), "c2g-?+search");
+        // Without a model only the oracle gets a search variant, after the plain oracle.
+        let cfg = EvalConfig::default();
+        let kinds = lineup.planners_for(SuiteKind::FiveObstacles, &cfg);
+        assert_eq!(kinds[..2], [PlannerKind::C2gOracle { search: false }, oracle.clone()]);
+        let off = EvalConfig { search_variant: false, ..EvalConfig::default() };
+        assert!(!lineup.planners_for(SuiteKind::FiveObstacles, &off).contains(&oracle));
+        // Records without the flag (written before it existed) parse; records without
+        // search serialize exactly as before.
+        let old: PlannerKind = serde_json::from_str(r#"{"kind":"c2g_oracle"}"#).unwrap();
+        assert_eq!(old, PlannerKind::C2gOracle { search: false });
+        let text = r#"{"kind":"c2g","model":1,"floored":true,"no_expansion":false}"#;
+        let old: PlannerKind = serde_json::from_str(text).unwrap();
+        assert_eq!(
+            old,
+            PlannerKind::C2g { model: 1, floored: true, no_expansion: false, search: false }
+        );
+        assert_eq!(serde_json::to_string(&old).unwrap(), text);
+        let new = serde_json::to_string(&kind).unwrap();
+        assert_eq!(serde_json::from_str::<PlannerKind>(&new).unwrap(), kind);
+        // The budget is checked.
+        let zero = EvalConfig { search_expansions: 0, ..EvalConfig::default() };
+        assert!(zero.validate().unwrap_err().to_string().contains("search_expansions"));
+        let huge = EvalConfig { search_expansions: 2_000_000, ..off.clone() };
+        assert!(huge.validate().is_err());
+        assert!(EvalConfig { search_expansions: 0, ..off }.validate().is_ok());
+        // An exhausted search counts as one failure kind, whatever its numbers.
+        let greedy = planner::PlanError::Stalled {
+            step: 120,
+            pose: Pose::new(1.0, 2.0, 0.5),
+            best_cost: 3.0,
+            stall_steps: 100,
+        };
+        let e = planner::PlanError::SearchExhausted {
+            expansions: 17,
+            budget: 2000,
+            greedy: Box::new(greedy),
+        };
+        assert_eq!(crate::runner::failure_kind(&e.to_string()), "search exhausted", "{e}");
     }
 }

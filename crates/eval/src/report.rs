@@ -98,7 +98,7 @@ pub struct ReportSummary {
 
 /// The paper's numbers (§VI) for a suite and planner family: (success, length ratio, time s).
 fn paper_numbers(kind: SuiteKind, planner: &str) -> (Option<f64>, Option<f64>, Option<f64>) {
-    let c2g = planner.starts_with("c2g") && planner != "c2g-oracle";
+    let c2g = planner.starts_with("c2g") && !planner.starts_with("c2g-oracle");
     match (kind, planner) {
         (SuiteKind::FreeSpace, _) if c2g => (Some(1.0), Some(1.001), None),
         // "50 % less than RRT": RRT ≈ 1.001 / 0.5.
@@ -264,6 +264,16 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
                 None,
             );
         }
+        let searched = format!("{main}+search");
+        if let Some(p) = find(out, kind, &searched) {
+            add(
+                format!("{name}: {searched} success rate (beyond the paper)"),
+                Some(p.success_rate),
+                None,
+                "",
+                None,
+            );
+        }
         if let Some(p) = find(out, kind, "RRT") {
             add(
                 format!("{name}: RRT median time (s)"),
@@ -416,7 +426,12 @@ pub fn write_report(
          steps, so that the RS curve only finishes the path near the goal, as in the paper (without \
          it, a collision-free RS curve from the start ends the search at once, whatever the network \
          says); `+floor` raises the network's prediction to at least the RS distance; `-lb` \
-         models have the lower-bound head, RS × (1 + softplus).\n"
+         models have the lower-bound head, RS × (1 + softplus). `+search` (beyond the paper) \
+         keeps the greedy descent and, only where it stalls, oscillates, hits the step cap or runs \
+         out of controls, runs a weighted A* over the same controls from the start (priority \
+         driven length + `search_weight` × c2g, 1.5 by default; exact RS finish tried at every \
+         node; at most `eval.search_expansions` nodes), so it changes nothing where the greedy \
+         planner succeeds and its times include the failed descent.\n"
     );
 
     if !ctx.training.is_empty() {

@@ -4,6 +4,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::PlanError;
 
+/// Upper bound of `PlannerConfig::search_expansions`: each expansion can store up to K
+/// nodes, so this bounds the search's memory.
+const MAX_SEARCH_EXPANSIONS: usize = 1_000_000;
+
 /// Settings of the c2g planner. Lengths are in units of the turning radius ρ, so one config
 /// fits every car; every field has a documented default.
 ///
@@ -60,6 +64,19 @@ pub struct PlannerConfig {
     /// Spacing of the dense trajectory samples, in units of ρ (5 cm at ρ = 1 m).
     /// Default 0.05.
     pub sample_step_rho: f64,
+    /// Budget of the best-first search fallback (beyond the paper), in node expansions;
+    /// 0 switches it off, so that the planner is the paper's greedy descent. When the greedy
+    /// descent fails with `Stalled`, `Oscillation`, `StepCap` or `NoFeasibleControl`, a
+    /// weighted A* search runs from the start over the same control lattice (the K controls,
+    /// every arc checked exactly), ordered by `g + search_weight · c2g` with g the length
+    /// driven, duplicates merged on the revisit guard's cells (the lowest g kept), the exact
+    /// Reeds-Shepp finish tried at every node it pops (with `expand_every = 0` only where a
+    /// stop rule fires), and at most this many nodes popped. At most 1,000,000. Default 0.
+    pub search_expansions: usize,
+    /// Weight of the cost-to-go in the search's priority `g + weight · c2g` (weighted A*:
+    /// 1 is plain A*, larger trades length for fewer expansions); finite and >= 1.
+    /// Default 1.5.
+    pub search_weight: f64,
 }
 
 impl Default for PlannerConfig {
@@ -80,6 +97,8 @@ impl Default for PlannerConfig {
             max_revisits: 3,
             stall_steps: 100,
             sample_step_rho: 0.05,
+            search_expansions: 0,
+            search_weight: 1.5,
         }
     }
 }
@@ -141,6 +160,12 @@ impl PlannerConfig {
         }
         if self.max_revisits == 0 {
             return Err(bad("max_revisits", self.max_revisits, "must be >= 1"));
+        }
+        if self.search_expansions > MAX_SEARCH_EXPANSIONS {
+            return Err(bad("search_expansions", self.search_expansions, "must be <= 1000000"));
+        }
+        if !(self.search_weight.is_finite() && self.search_weight >= 1.0) {
+            return Err(bad("search_weight", self.search_weight, "must be finite and >= 1"));
         }
         Ok(())
     }

@@ -4,9 +4,9 @@ use rs_curves::Pose;
 
 /// Why the planner could not produce a trajectory.
 ///
-/// Planning failures (no feasible control, oscillation, step cap) are variants like any
-/// other, so that a caller can report the reason (the `failure` field of world's
-/// `PlanResult`) and count failures by kind.
+/// Planning failures (no feasible control, oscillation, stall, step cap, an exhausted
+/// search) are variants like any other, so that a caller can report the reason (the
+/// `failure` field of world's `PlanResult`) and count failures by kind.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum PlanError {
@@ -121,6 +121,22 @@ pub enum PlanError {
         /// Absolute heading difference to the goal, radians.
         heading_error: f64,
     },
+    /// The greedy descent failed and the best-first search fallback
+    /// (`PlannerConfig::search_expansions`) found no path either: it popped its whole budget
+    /// of nodes, or every lattice cell it could reach, without a collision-free finish.
+    #[error(
+        "search exhausted: the best-first search found no path in {expansions} expansions \
+         (budget {budget}{}) after the greedy descent failed: {greedy}",
+        exhausted_how(.expansions, .budget)
+    )]
+    SearchExhausted {
+        /// Nodes the search popped.
+        expansions: usize,
+        /// `PlannerConfig::search_expansions`.
+        budget: usize,
+        /// Why the greedy descent failed before the search ran.
+        greedy: Box<PlanError>,
+    },
     /// The network refused to generate a cost-to-go for this workspace (a model trained on
     /// workspaces of another size, a broken model file, ...).
     #[error("network: {0}")]
@@ -128,6 +144,11 @@ pub enum PlanError {
     /// Reeds-Shepp curves rejected an input (a bug if it happens after validation).
     #[error("Reeds-Shepp: {0}")]
     Rs(#[from] rs_curves::RsError),
+}
+
+/// What ended an exhausted search: the budget, or an empty open list.
+fn exhausted_how(expansions: &usize, budget: &usize) -> &'static str {
+    if expansions < budget { ", every reachable lattice cell tried" } else { "" }
 }
 
 impl PlanError {
@@ -139,6 +160,7 @@ impl PlanError {
             | PlanError::Oscillation { step, .. }
             | PlanError::Stalled { step, .. } => Some(*step),
             PlanError::StepCap { max_steps, .. } => Some(*max_steps),
+            PlanError::SearchExhausted { greedy, .. } => greedy.steps(),
             _ => None,
         }
     }
@@ -157,6 +179,7 @@ impl PlanError {
             PlanError::Oscillation { .. } => "oscillation",
             PlanError::Stalled { .. } => "stalled",
             PlanError::StepCap { .. } => "step_cap",
+            PlanError::SearchExhausted { .. } => "search_exhausted",
             PlanError::Network(_) => "network",
             PlanError::Rs(_) => "reeds_shepp",
         }

@@ -1,5 +1,8 @@
 //! `Planner`: drives the car one sampled control at a time down a cost-to-go, with an exact
-//! Reeds-Shepp finish, a revisit guard against oscillation and a step cap.
+//! Reeds-Shepp finish, a revisit guard against oscillation and a step cap, and an optional
+//! best-first search over the same controls where that greedy descent fails (`search`).
+
+mod search;
 
 use std::collections::HashMap;
 use std::time::Instant;
@@ -56,6 +59,8 @@ pub struct Planner {
     arcs: Vec<Arc>,
     /// Configurations evaluated in the current plan.
     evaluations: u64,
+    /// Nodes, open list and cell table of the search fallback, kept between plans.
+    search: search::Buffers,
 }
 
 impl Planner {
@@ -92,6 +97,7 @@ impl Planner {
             visits: HashMap::with_capacity(config.max_steps + 1),
             arcs: Vec::with_capacity(config.max_steps + 8),
             evaluations: 0,
+            search: search::Buffers::default(),
             config,
         })
     }
@@ -118,7 +124,10 @@ impl Planner {
     ///
     /// The result is always collision-free under `checker` (every arc and the finish are
     /// checked exactly). Failures are typed: invalid or blocked start and goal, a cost-to-go
-    /// for another ρ, no feasible control, oscillation, step cap.
+    /// for another ρ, no feasible control, oscillation, stall, step cap. Where the greedy
+    /// descent fails in one of the last four ways and `PlannerConfig::search_expansions` is
+    /// not 0, a best-first search from the start takes over (its trajectory has
+    /// `search_expansions > 0`; its failure is `SearchExhausted`, naming the greedy one).
     pub fn plan<C: CostToGo + ?Sized>(
         &mut self,
         checker: &CollisionChecker,
@@ -169,6 +178,24 @@ impl Planner {
             ));
         }
         cost.set_goal(&goal);
+        match self.greedy(checker, cost, &start, &goal) {
+            Err(e) if self.config.search_expansions > 0 && search::takes_over(&e) => {
+                self.search(checker, cost, &start, &goal, e)
+            }
+            done => done,
+        }
+    }
+
+    /// The paper's greedy descent from `start`, once the goal is set on `cost`.
+    fn greedy<C: CostToGo + ?Sized>(
+        &mut self,
+        checker: &CollisionChecker,
+        cost: &mut C,
+        start: &Pose,
+        goal: &Pose,
+    ) -> Result<Trajectory, PlanError> {
+        let (start, goal) = (*start, *goal);
+        let sample_step = self.config.sample_step_rho * self.rho;
         let mut current = start;
         let mut current_cost = self.cost_of(cost, &current);
         let (mut best_cost, mut since_best) = (current_cost, 0usize);

@@ -89,10 +89,17 @@ pub struct Trajectory {
     pub length: f64,
     /// Number of changes between forward and reverse along the arcs.
     pub gear_switches: u32,
-    /// Planner steps (controls chosen by the cost-to-go).
+    /// Planner steps (controls chosen by the cost-to-go): the greedy descent's steps, or the
+    /// depth in the control lattice of the search node the trajectory finishes from.
     pub steps: usize,
-    /// Configurations whose cost-to-go was evaluated.
+    /// Configurations whose cost-to-go was evaluated (the greedy descent's and, where it
+    /// ran, the search's).
     pub cost_evaluations: u64,
+    /// Which mode produced the trajectory: 0 for the paper's greedy descent, otherwise the
+    /// nodes the best-first search fallback popped (`PlannerConfig::search_expansions`; at
+    /// least 1). Absent in JSON written before the search existed, and read as 0 there.
+    #[serde(default)]
+    pub search_expansions: usize,
     /// How the goal was reached.
     pub finish: Finish,
     /// Wall-clock planning time, s.
@@ -123,6 +130,7 @@ impl Trajectory {
             gear_switches,
             steps,
             cost_evaluations: 0,
+            search_expansions: 0,
             finish,
             planning_time_s: 0.0,
         }

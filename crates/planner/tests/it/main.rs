@@ -49,6 +49,9 @@ mod counting {
     }
 }
 
+/// The best-first search fallback: five-obstacle problems, exhaustion, determinism.
+mod search;
+
 #[global_allocator]
 static GLOBAL: counting::Counting = counting::Counting;
 

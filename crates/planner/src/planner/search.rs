@@ -1,0 +1,260 @@
+//! The best-first search fallback (beyond the paper): weighted A* over the planner's control
+//! lattice, run from the start when the greedy descent fails.
+//!
+//! A node is a pose reached from the start by a chain of lattice controls, each arc checked
+//! exactly with `CollisionChecker::arc_free`; g is the length driven, the priority
+//! `g + search_weight · c2g`. Popping a node tries the exact Reeds-Shepp finish (under the
+//! greedy descent's rule: at every node whose depth is a multiple of `expand_every`, or where
+//! a stop rule fires) and, failing that, expands it: all K controls rolled out, the
+//! collision-free ones costed in one batch. Duplicates are merged on the revisit guard's
+//! cells, the lowest g winning; a superseded node stays in the open list and is skipped when
+//! popped. Every returned trajectory is therefore collision-free under exact arc checks, as
+//! the greedy one is.
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+
+use rs_curves::Pose;
+use world::CollisionChecker;
+
+use super::{Cell, Planner, cell};
+use crate::trajectory::{Arc, Finish, Trajectory, heading_error, rs_arcs};
+use crate::{CostToGo, PlanError};
+
+/// Parent index of the root node: no node has it, so `nodes.get(NO_PARENT)` is `None`.
+const NO_PARENT: usize = usize::MAX;
+
+/// Whether a greedy failure is one the search may repair: a local minimum, a cycle, the step
+/// cap or a dead end (not an invalid input, which the search would meet again).
+pub(super) fn takes_over(e: &PlanError) -> bool {
+    matches!(
+        e,
+        PlanError::Stalled { .. }
+            | PlanError::Oscillation { .. }
+            | PlanError::StepCap { .. }
+            | PlanError::NoFeasibleControl { .. }
+    )
+}
+
+/// One search node.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    /// The pose reached.
+    pose: Pose,
+    /// Length driven from the start, m.
+    g: f64,
+    /// Cost-to-go of `pose`.
+    h: f64,
+    /// Index of the node this one was reached from; `NO_PARENT` for the start.
+    parent: usize,
+    /// Curvature of the control from the parent.
+    curvature: f64,
+    /// Signed length of the control from the parent.
+    length: f64,
+    /// Controls from the start.
+    depth: usize,
+}
+
+/// An open-list entry: `BinaryHeap` pops the greatest, so the order is reversed — lowest
+/// priority first, and on equal priorities the node created first (its index is its
+/// insertion order), which makes the search deterministic.
+#[derive(Debug, Clone, Copy)]
+struct Open {
+    f: f64,
+    node: usize,
+}
+
+impl Ord for Open {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.f.total_cmp(&self.f).then_with(|| other.node.cmp(&self.node))
+    }
+}
+
+impl PartialOrd for Open {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl PartialEq for Open {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+
+impl Eq for Open {}
+
+/// The search's storage, kept in the `Planner` so that later searches reuse its capacity.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Buffers {
+    nodes: Vec<Node>,
+    open: BinaryHeap<Open>,
+    /// The node with the lowest g of each cell reached.
+    best: HashMap<Cell, usize>,
+}
+
+impl Planner {
+    /// Weighted A* from `start` to `goal` (already set on `cost`), after the greedy descent
+    /// failed with `greedy`. At most `search_expansions` nodes are popped.
+    pub(super) fn search<C: CostToGo + ?Sized>(
+        &mut self,
+        checker: &CollisionChecker,
+        cost: &mut C,
+        start: &Pose,
+        goal: &Pose,
+        greedy: PlanError,
+    ) -> Result<Trajectory, PlanError> {
+        let budget = self.config.search_expansions;
+        let weight = self.config.search_weight;
+        let sample_step = self.config.sample_step_rho * self.rho;
+        let stop_cost = self.config.stop_cost_rho * self.rho;
+        let stop_position = self.config.stop_position_rho * self.rho;
+        // A child replaces a cell's node only when it is shorter by more than rounding.
+        let tie = 1e-9 * self.rho;
+        self.search.nodes.clear();
+        self.search.open.clear();
+        self.search.best.clear();
+        let h = self.cost_of(cost, start);
+        self.search.nodes.push(Node {
+            pose: *start,
+            g: 0.0,
+            h,
+            parent: NO_PARENT,
+            curvature: 0.0,
+            length: 0.0,
+            depth: 0,
+        });
+        self.search.best.insert(cell(&self.config, self.rho, start), 0);
+        self.search.open.push(Open { f: weight * h, node: 0 });
+        let mut expansions = 0;
+        while let Some(Open { node: index, .. }) = self.search.open.pop() {
+            let Some(&node) = self.search.nodes.get(index) else { continue };
+            if self.search.best.get(&cell(&self.config, self.rho, &node.pose)) != Some(&index) {
+                // Superseded by a shorter way into the same cell.
+                continue;
+            }
+            expansions += 1;
+            let position_error = node.pose.distance(goal);
+            let heading = heading_error(node.pose.theta, goal.theta);
+            let near = position_error < stop_position && heading < self.config.stop_heading_rad;
+            let expand =
+                self.config.expand_every > 0 && node.depth.is_multiple_of(self.config.expand_every);
+            if near || node.h < stop_cost || expand {
+                if let Some(path) = self.free_finish(checker, &node.pose, goal) {
+                    self.chain(index);
+                    let mut arcs = Vec::with_capacity(self.arcs.len() + path.segments().len());
+                    arcs.extend_from_slice(&self.arcs);
+                    rs_arcs(&node.pose, &path, &mut arcs);
+                    let finish = Finish::ReedsShepp {
+                        length: path.length(),
+                        word: path.word().to_string(),
+                        after_steps: node.depth,
+                    };
+                    let mut t = Trajectory::from_arcs(
+                        *start,
+                        *goal,
+                        self.rho,
+                        arcs,
+                        sample_step,
+                        node.depth,
+                        finish,
+                    );
+                    t.search_expansions = expansions;
+                    return Ok(t);
+                }
+                if near {
+                    self.chain(index);
+                    let finish = Finish::WithinTolerance { position_error, heading_error: heading };
+                    let mut t = Trajectory::from_arcs(
+                        *start,
+                        *goal,
+                        self.rho,
+                        self.arcs.clone(),
+                        sample_step,
+                        node.depth,
+                        finish,
+                    );
+                    t.search_expansions = expansions;
+                    return Ok(t);
+                }
+            }
+            if expansions >= budget {
+                break;
+            }
+            self.expand(checker, cost, index, &node, weight, tie);
+        }
+        Err(PlanError::SearchExhausted { expansions, budget, greedy: Box::new(greedy) })
+    }
+
+    /// Rolls out every control from `node`, costs the collision-free ones in one batch and
+    /// opens those that reach a new cell or an old one by a shorter way.
+    fn expand<C: CostToGo + ?Sized>(
+        &mut self,
+        checker: &CollisionChecker,
+        cost: &mut C,
+        index: usize,
+        node: &Node,
+        weight: f64,
+        tie: f64,
+    ) {
+        self.candidates.clear();
+        self.candidate_controls.clear();
+        for (i, u) in self.controls.iter().enumerate() {
+            if checker.arc_free(&node.pose, u.curvature, u.length) {
+                self.candidates.push(rs_curves::advance(&node.pose, u.curvature, u.length));
+                self.candidate_controls.push(i);
+            }
+        }
+        let n = self.candidates.len();
+        let Some(costs) = self.costs.get_mut(..n) else { return };
+        if n == 0 {
+            return;
+        }
+        cost.costs(&self.candidates, costs);
+        self.evaluations += n as u64;
+        for ((&h, q), &k) in costs.iter().zip(&self.candidates).zip(&self.candidate_controls) {
+            let Some(u) = self.controls.get(k) else { continue };
+            if !h.is_finite() {
+                continue;
+            }
+            let g = node.g + u.length.abs();
+            let c = cell(&self.config, self.rho, q);
+            let child = self.search.nodes.len();
+            match self.search.best.get_mut(&c) {
+                Some(b) => {
+                    if self.search.nodes.get(*b).is_some_and(|old| old.g <= g + tie) {
+                        continue;
+                    }
+                    *b = child;
+                }
+                None => {
+                    self.search.best.insert(c, child);
+                }
+            }
+            self.search.nodes.push(Node {
+                pose: *q,
+                g,
+                h,
+                parent: index,
+                curvature: u.curvature,
+                length: u.length,
+                depth: node.depth + 1,
+            });
+            self.search.open.push(Open { f: g + weight * h, node: child });
+        }
+    }
+
+    /// Fills `self.arcs` with the arcs from the start to node `index`, in driving order.
+    fn chain(&mut self, index: usize) {
+        self.arcs.clear();
+        let nodes = &self.search.nodes;
+        let mut k = index;
+        // Parents are created before their children, so the walk ends at the root.
+        while let Some(n) = nodes.get(k) {
+            let Some(parent) = nodes.get(n.parent) else { break };
+            self.arcs.push(Arc { start: parent.pose, curvature: n.curvature, length: n.length });
+            k = n.parent;
+        }
+        self.arcs.reverse();
+    }
+}

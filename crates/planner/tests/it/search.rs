@@ -1,0 +1,317 @@
+//! The best-first search fallback (`PlannerConfig::search_expansions`): where the greedy
+//! descent stalls on the five-obstacle map it finds collision-free paths, it is off by
+//! default and then changes nothing, its failures are typed, and it is deterministic.
+
+use planner::{EuclideanCost, Finish, PlanError, Planner, PlannerConfig, RsCost, Trajectory};
+use rs_curves::{Pose, ReedsShepp};
+use world::CollisionChecker;
+
+use super::{BOXES5, check_trajectory, counting, problem, workspace};
+
+/// The 16 five-obstacle problems of the quick profile's evaluation, on boxes5.
+const FIVE_OBSTACLES: &str = include_str!("../data/five_obstacles.json");
+
+fn five_obstacles() -> Vec<(String, Pose, Pose)> {
+    let v: serde_json::Value = serde_json::from_str(FIVE_OBSTACLES).unwrap();
+    let pose = |a: &serde_json::Value| {
+        let a: [f64; 3] = serde_json::from_value(a.clone()).unwrap();
+        Pose::new(a[0], a[1], a[2])
+    };
+    v["problems"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p["name"].as_str().unwrap().to_string(), pose(&p["start"]), pose(&p["goal"])))
+        .collect()
+}
+
+fn five(name: &str) -> (Pose, Pose) {
+    let (_, s, g) = five_obstacles().into_iter().find(|(n, _, _)| n == name).unwrap();
+    (s, g)
+}
+
+fn with_search(expansions: usize) -> PlannerConfig {
+    PlannerConfig { search_expansions: expansions, ..PlannerConfig::default() }
+}
+
+/// Checks the footprint every `step` metres along every arc with `pose_free`, independently
+/// of the exact arc checks the planner made; returns the number of poses checked.
+fn dense_check(checker: &CollisionChecker, t: &Trajectory, step: f64) -> usize {
+    let mut n = 0;
+    for a in &t.arcs {
+        let k = ((a.length.abs() / step).ceil() as usize).max(1);
+        for i in 0..=k {
+            let s = a.length * i as f64 / k as f64;
+            let q = rs_curves::advance(&a.start, a.curvature, s);
+            assert!(checker.pose_free(&q), "pose {q:?} on arc {a:?} collides");
+            n += 1;
+        }
+    }
+    for s in &t.samples {
+        assert!(checker.pose_free(&s.pose), "sample {s:?} collides");
+    }
+    n
+}
+
+/// Fingerprint of a trajectory's geometry: FNV-1a over every arc's bits and the sample count.
+fn digest(t: &Trajectory) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: f64| {
+        for b in v.to_bits().to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for a in &t.arcs {
+        for v in [a.start.x, a.start.y, a.start.theta, a.curvature, a.length] {
+            eat(v);
+        }
+    }
+    eat(t.samples.len() as f64);
+    h
+}
+
+fn strip_time(mut t: Trajectory) -> Trajectory {
+    t.planning_time_s = 0.0;
+    t
+}
+
+#[test]
+fn search_gets_past_the_walls_where_greedy_stalls() {
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let rs = ReedsShepp::new(p.rho).unwrap();
+    for name in ["five-004", "five-007", "five-008"] {
+        let (s, g) = five(name);
+        let mut greedy = Planner::new(PlannerConfig::default(), p.rho).unwrap();
+        let e = greedy.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &g).unwrap_err();
+        assert!(matches!(e, PlanError::Stalled { .. }), "{name}: greedy gave {e}");
+
+        let mut planner = Planner::new(with_search(5000), p.rho).unwrap();
+        let t = planner.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &g).unwrap();
+        check_trajectory(&t, &checker, &s, &g);
+        assert!(matches!(t.finish, Finish::ReedsShepp { .. }), "{name}: {:?}", t.finish);
+        assert!(t.end().distance(&g) < 1e-6);
+        assert!(rs_curves::normalize_angle(t.end().theta - g.theta).abs() < 1e-6);
+        assert!(dense_check(&checker, &t, 0.01) > 100);
+        assert!(t.search_expansions > 0 && t.search_expansions <= 5000);
+        assert!(t.length >= rs.distance(&s, &g).unwrap() - 1e-9);
+        // The evaluations of the failed greedy descent (at least 100 stalled steps) count.
+        assert!(t.cost_evaluations > 100, "{} evaluations", t.cost_evaluations);
+        assert!(t.planning_time_s > 0.0);
+        // The record says how it was made and round-trips.
+        let back: Trajectory = serde_json::from_str(&t.to_json().unwrap()).unwrap();
+        assert_eq!(back, t);
+    }
+}
+
+#[test]
+fn five_obstacle_suite_with_the_oracle() {
+    // The oracle's greedy descent stalls on 4 of the 16 problems; the search solves all 16.
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let problems = five_obstacles();
+    assert_eq!(problems.len(), 16);
+    let mut greedy = Planner::new(PlannerConfig::default(), p.rho).unwrap();
+    let mut search = Planner::new(with_search(2000), p.rho).unwrap();
+    let mut cost = RsCost::new(p.rho).unwrap();
+    let (mut greedy_ok, mut search_ok, mut searched) = (0, 0, 0);
+    for (name, s, g) in &problems {
+        let a = greedy.plan(&checker, &mut cost, s, g);
+        let b = search.plan(&checker, &mut cost, s, g).unwrap();
+        check_trajectory(&b, &checker, s, g);
+        dense_check(&checker, &b, 0.02);
+        assert!(b.reaches_goal_exactly(), "{name}");
+        search_ok += 1;
+        match a {
+            Ok(a) => {
+                greedy_ok += 1;
+                assert_eq!(strip_time(a), strip_time(b), "{name}: greedy succeeded, search ran");
+            }
+            Err(e) => {
+                assert_eq!(e.kind(), "stalled", "{name}");
+                assert!(b.search_expansions > 0, "{name}");
+                searched += 1;
+                eprintln!(
+                    "{name}: greedy {}, search {:.3} m in {} expansions, {} gear switches",
+                    e.kind(),
+                    b.length,
+                    b.search_expansions,
+                    b.gear_switches
+                );
+            }
+        }
+    }
+    assert_eq!((greedy_ok, search_ok, searched), (12, 16, 4));
+}
+
+#[test]
+fn search_off_by_default_keeps_the_greedy_trajectories() {
+    assert_eq!(PlannerConfig::default().search_expansions, 0);
+    assert_eq!(PlannerConfig::default().search_weight, 1.5);
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    // Digest, length bits, steps and cost evaluations of the greedy planner before the
+    // search existed (default config, RS oracle).
+    let golden: [(&str, u64, u64, usize, u64); 4] = [
+        ("boxes5", 0xc0f4_cad6_3431_e12f, 0x403b_e063_2690_4ee6, 80, 2276),
+        ("five-000", 0x9b55_0c06_2f06_b6b6, 0x4046_771d_7357_1912, 126, 3470),
+        ("five-009", 0xc05d_4497_204c_1dd5, 0x4029_efa9_5903_f0a5, 41, 1199),
+        ("five-015", 0x4411_f51d_d2b7_0a63, 0x4027_d0ad_3830_5804, 22, 632),
+    ];
+    let mut planner = Planner::new(PlannerConfig::default(), p.rho).unwrap();
+    let mut searching = Planner::new(with_search(5000), p.rho).unwrap();
+    let mut cost = RsCost::new(p.rho).unwrap();
+    for (name, d, len, steps, evals) in golden {
+        let (s, g) = if name == "boxes5" { (p.start, p.goal) } else { five(name) };
+        let t = planner.plan(&checker, &mut cost, &s, &g).unwrap();
+        assert_eq!(
+            (digest(&t), t.length.to_bits(), t.steps, t.cost_evaluations),
+            (d, len, steps, evals),
+            "{name}: the default planner drives differently"
+        );
+        assert_eq!(t.search_expansions, 0);
+        // Switching the search on changes nothing where the greedy descent succeeds.
+        let u = searching.plan(&checker, &mut cost, &s, &g).unwrap();
+        assert_eq!(strip_time(u), strip_time(t), "{name}");
+    }
+    // Without expansion too (the `-noexp` variant of the evaluation).
+    let noexp = PlannerConfig { expand_every: 0, ..PlannerConfig::default() };
+    let t = Planner::new(noexp, p.rho).unwrap().plan(&checker, &mut cost, &p.start, &p.goal);
+    let t = t.unwrap();
+    assert_eq!((digest(&t), t.steps), (0xf02c_4387_76af_f0ce, 85));
+    // Where the greedy descent stalls, the default still reports the stall.
+    let (s, g) = five("five-004");
+    let e = planner.plan(&checker, &mut cost, &s, &g).unwrap_err();
+    assert!(matches!(e, PlanError::Stalled { step: 191, .. }), "{e}");
+    // JSON written before the field existed reads as a greedy trajectory.
+    let t = planner.plan(&checker, &mut cost, &p.start, &p.goal).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&t.to_json().unwrap()).unwrap();
+    assert!(v.as_object_mut().unwrap().remove("search_expansions").is_some());
+    let old: Trajectory = serde_json::from_value(v).unwrap();
+    assert_eq!(old, t);
+}
+
+#[test]
+fn an_exhausted_search_is_a_typed_failure() {
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let (s, g) = five("five-005");
+    // five-005 needs about 900 expansions; 10 are not enough.
+    let mut planner = Planner::new(with_search(10), p.rho).unwrap();
+    let e = planner.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &g).unwrap_err();
+    let PlanError::SearchExhausted { expansions, budget, greedy } = &e else {
+        panic!("expected SearchExhausted, got {e}")
+    };
+    assert_eq!((*expansions, *budget), (10, 10));
+    assert!(matches!(**greedy, PlanError::Stalled { .. }), "{greedy}");
+    assert_eq!(e.kind(), "search_exhausted");
+    assert_eq!(e.steps(), greedy.steps());
+    let text = e.to_string();
+    assert!(text.contains("10 expansions") && text.contains("stalled"), "{text}");
+    let r = planner::plan_result(&p, "c2g-oracle+search", &Err(e), 0.1);
+    assert!(!r.success && r.failure.as_deref() == Some(text.as_str()));
+
+    // A wall across the whole workspace: the goal cannot be reached, and the search stops
+    // when every lattice cell on the start's side has been popped, within its budget.
+    let ws = workspace(
+        r#"{"name": "split", "bounds": [0, 4, 0, 4], "robot": {"type": "point"},
+            "obstacles": [{"type": "box", "min": [1.9, 0], "max": [2.1, 4]}]}"#,
+    );
+    let checker = CollisionChecker::new(&ws, 1.0).unwrap();
+    let (s, g) = (Pose::new(1.0, 2.0, 0.0), Pose::new(3.0, 2.0, 0.0));
+    let mut planner = Planner::new(with_search(100_000), 1.0).unwrap();
+    let e = planner.plan(&checker, &mut RsCost::new(1.0).unwrap(), &s, &g).unwrap_err();
+    match &e {
+        PlanError::SearchExhausted { expansions, budget: 100_000, .. } => {
+            assert!((100..100_000).contains(expansions), "{expansions} expansions")
+        }
+        other => panic!("expected SearchExhausted, got {other}"),
+    }
+    assert!(e.to_string().contains("every reachable lattice cell tried"), "{e}");
+
+    // A car boxed in so tightly that no control is feasible: one node popped, no children.
+    let pocket = workspace(
+        r#"{"name": "pocket", "bounds": [0, 10, 0, 10], "robot": {"type": "point"},
+            "obstacles": [{"type": "box", "min": [0, 0], "max": [10, 4.9]},
+                          {"type": "box", "min": [0, 5.1], "max": [10, 10]},
+                          {"type": "box", "min": [0, 4.8], "max": [4.85, 5.2]},
+                          {"type": "box", "min": [5.15, 4.8], "max": [10, 5.2]}]}"#,
+    );
+    let checker = CollisionChecker::new(&pocket, 1.0).unwrap();
+    let e = Planner::new(with_search(50), 1.0)
+        .unwrap()
+        .plan(
+            &checker,
+            &mut EuclideanCost::new(),
+            &Pose::new(5.0, 5.0, 0.0),
+            &Pose::new(5.0, 5.0, 1.0),
+        )
+        .unwrap_err();
+    match &e {
+        PlanError::SearchExhausted { expansions: 1, budget: 50, greedy } => {
+            assert!(matches!(**greedy, PlanError::NoFeasibleControl { step: 0, .. }), "{greedy}")
+        }
+        other => panic!("expected SearchExhausted, got {other}"),
+    }
+    // Input errors are not the search's business.
+    let mut planner = Planner::new(with_search(50), 1.0).unwrap();
+    let e = planner
+        .plan(&checker, &mut EuclideanCost::new(), &Pose::new(1.0, 1.0, 0.0), &g)
+        .unwrap_err();
+    assert_eq!(e.kind(), "in_collision");
+}
+
+#[test]
+fn search_is_deterministic() {
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let (s, g) = five("five-008");
+    let mut reused = Planner::new(with_search(5000), p.rho).unwrap();
+    let mut cost = RsCost::new(p.rho).unwrap();
+    let first = strip_time(reused.plan(&checker, &mut cost, &s, &g).unwrap());
+    assert!(first.search_expansions > 0);
+    // Another search in between, so that the reused buffers hold other state.
+    let (s2, g2) = five("five-004");
+    assert!(reused.plan(&checker, &mut cost, &s2, &g2).unwrap().search_expansions > 0);
+    let before = counting::allocations();
+    let again = strip_time(reused.plan(&checker, &mut cost, &s, &g).unwrap());
+    // With its buffers grown by the same search before, a search allocates only the
+    // trajectory's vectors, not once per expansion.
+    let allocations = counting::allocations() - before;
+    assert!(
+        allocations <= 8,
+        "{allocations} allocations in {} expansions",
+        again.search_expansions
+    );
+    let fresh = strip_time(
+        Planner::new(with_search(5000), p.rho).unwrap().plan(&checker, &mut cost, &s, &g).unwrap(),
+    );
+    assert_eq!(first, again, "a reused planner searched differently");
+    assert_eq!(first, fresh, "a fresh planner searched differently");
+}
+
+#[test]
+fn search_config_checks_name_the_field() {
+    let bad: Vec<(PlannerConfig, &str)> = vec![
+        (PlannerConfig { search_weight: 0.5, ..Default::default() }, "search_weight"),
+        (PlannerConfig { search_weight: f64::NAN, ..Default::default() }, "search_weight"),
+        (PlannerConfig { search_weight: f64::INFINITY, ..Default::default() }, "search_weight"),
+        (PlannerConfig { search_expansions: 1_000_001, ..Default::default() }, "search_expansions"),
+    ];
+    for (config, field) in bad {
+        match Planner::new(config, 1.0) {
+            Err(PlanError::InvalidConfig { field: f, .. }) => assert_eq!(f, field),
+            other => panic!("{field}: expected InvalidConfig, got {other:?}"),
+        }
+    }
+    let edge =
+        PlannerConfig { search_expansions: 1_000_000, search_weight: 1.0, ..Default::default() };
+    assert!(Planner::new(edge, 1.0).is_ok());
+    // serde: both default when omitted, unknown fields are still refused.
+    let c: PlannerConfig = serde_json::from_str(r#"{"search_expansions": 300}"#).unwrap();
+    assert_eq!(c, PlannerConfig { search_expansions: 300, ..Default::default() });
+    let c: PlannerConfig = serde_json::from_str(r#"{"search_weight": 2.0}"#).unwrap();
+    assert_eq!((c.search_expansions, c.search_weight), (0, 2.0));
+    assert!(serde_json::from_str::<PlannerConfig>(r#"{"search_expansion": 3}"#).is_err());
+}
