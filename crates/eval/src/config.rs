@@ -41,15 +41,19 @@ pub struct EvalConfig {
     /// the paper, so the network alone must bring the car there. Default true.
     pub no_expansion_variant: bool,
     /// Run each plain network, and the RS oracle, also with the planner's best-first search
-    /// fallback (beyond the paper; labels `c2g-<model>+search`, `c2g-oracle+search`): where
-    /// the greedy descent stalls, oscillates, hits the step cap or runs out of controls, a
-    /// weighted A* over the same controls takes over, with at most `search_expansions` node
-    /// expansions. The analytic RS expansion stays on, the prediction is not floored.
-    /// Default true.
+    /// (beyond the paper; labels `c2g-<model>+search`, `c2g-oracle+search`): a weighted A*
+    /// over the same controls with the cost-to-go as its heuristic, with at most
+    /// `search_expansions` node expansions. The analytic RS expansion stays on, the
+    /// prediction is not floored. Default true.
     pub search_variant: bool,
     /// Node-expansion budget of the `+search` variants (`PlannerConfig::search_expansions`),
-    /// in 1..=1,000,000. Default 2000.
+    /// in 1..=1,000,000. Default 5000.
     pub search_expansions: usize,
+    /// Whether the `+search` variants search from the start at once
+    /// (`PlannerConfig::search_first`) rather than only where the greedy descent fails.
+    /// Default true: a greedy run that succeeds can still end with a long path along a wall,
+    /// which the fallback keeps.
+    pub search_first: bool,
     /// Also train (in `cargo xtask pipeline`) and evaluate an adaptive-data model with the
     /// lower-bound head, cost = RS × (1 + softplus). Default false.
     pub lower_bound_variant: bool,
@@ -82,7 +86,8 @@ impl Default for EvalConfig {
             floored_variant: true,
             no_expansion_variant: true,
             search_variant: true,
-            search_expansions: 2000,
+            search_expansions: 5000,
+            search_first: true,
             lower_bound_variant: false,
             uniform_on_all_suites: true,
             threads: 0,

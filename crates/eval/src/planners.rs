@@ -272,6 +272,7 @@ pub fn run_one(
             let mut config = lineup.planner.clone();
             if *search {
                 config.search_expansions = cfg.search_expansions;
+                config.search_first = cfg.search_first;
             }
             let mut cost = RsCost::new(rho).map_err(|e| EvalError::upstream("planner", e))?;
             Ok((c2g_record(problem, &label, &config, checker, &mut cost), 0.0))
@@ -283,6 +284,7 @@ pub fn run_one(
             }
             if *search {
                 config.search_expansions = cfg.search_expansions;
+                config.search_first = cfg.search_first;
             }
             let m = lineup.models.get(*model).ok_or_else(|| EvalError::Upstream {
                 stage: "eval",
@@ -403,7 +405,7 @@ mod tests {
         let e = planner::PlanError::SearchExhausted {
             expansions: 17,
             budget: 2000,
-            greedy: Box::new(greedy),
+            greedy: Some(Box::new(greedy)),
         };
         assert_eq!(crate::runner::failure_kind(&e.to_string()), "search exhausted", "{e}");
     }

@@ -427,11 +427,11 @@ pub fn write_report(
          it, a collision-free RS curve from the start ends the search at once, whatever the network \
          says); `+floor` raises the network's prediction to at least the RS distance; `-lb` \
          models have the lower-bound head, RS × (1 + softplus). `+search` (beyond the paper) \
-         keeps the greedy descent and, only where it stalls, oscillates, hits the step cap or runs \
-         out of controls, runs a weighted A* over the same controls from the start (priority \
-         driven length + `search_weight` × c2g, 1.5 by default; exact RS finish tried at every \
-         node; at most `eval.search_expansions` nodes), so it changes nothing where the greedy \
-         planner succeeds and its times include the failed descent.\n"
+         runs a weighted A* over the same controls from the start, the cost-to-go as its \
+         heuristic (priority driven length + `search_weight` × c2g, 1.5 by default; exact RS \
+         finish tried at every node; at most `eval.search_expansions` nodes), instead of the \
+         greedy descent (with `eval.search_first = false` only where the descent stalls, \
+         oscillates, hits the step cap or runs out of controls).\n"
     );
 
     if !ctx.training.is_empty() {

@@ -77,6 +77,12 @@ pub struct PlannerConfig {
     /// 1 is plain A*, larger trades length for fewer expansions); finite and >= 1.
     /// Default 1.5.
     pub search_weight: f64,
+    /// Run the search from the start at once instead of as the greedy descent's fallback:
+    /// a Hybrid-A*-like planner over the same lattice with the cost-to-go as its heuristic.
+    /// It costs more network calls than a greedy run that succeeds, and it avoids the long,
+    /// gear-switching paths a greedy run can end with along a wall. Needs
+    /// `search_expansions > 0`. Default false.
+    pub search_first: bool,
 }
 
 impl Default for PlannerConfig {
@@ -99,6 +105,7 @@ impl Default for PlannerConfig {
             sample_step_rho: 0.05,
             search_expansions: 0,
             search_weight: 1.5,
+            search_first: false,
         }
     }
 }

@@ -121,21 +121,24 @@ pub enum PlanError {
         /// Absolute heading difference to the goal, radians.
         heading_error: f64,
     },
-    /// The greedy descent failed and the best-first search fallback
-    /// (`PlannerConfig::search_expansions`) found no path either: it popped its whole budget
-    /// of nodes, or every lattice cell it could reach, without a collision-free finish.
+    /// The best-first search (`PlannerConfig::search_expansions`) found no path: it popped
+    /// its whole budget of nodes, or every lattice cell it could reach, without a
+    /// collision-free finish. As a fallback it names the greedy descent's failure; run first
+    /// (`PlannerConfig::search_first`) it has none.
     #[error(
         "search exhausted: the best-first search found no path in {expansions} expansions \
-         (budget {budget}{}) after the greedy descent failed: {greedy}",
-        exhausted_how(.expansions, .budget)
+         (budget {budget}{}){}",
+        exhausted_how(.expansions, .budget),
+        after_greedy(.greedy)
     )]
     SearchExhausted {
         /// Nodes the search popped.
         expansions: usize,
         /// `PlannerConfig::search_expansions`.
         budget: usize,
-        /// Why the greedy descent failed before the search ran.
-        greedy: Box<PlanError>,
+        /// Why the greedy descent failed before the search ran; `None` when the search ran
+        /// first (`PlannerConfig::search_first`).
+        greedy: Option<Box<PlanError>>,
     },
     /// The network refused to generate a cost-to-go for this workspace (a model trained on
     /// workspaces of another size, a broken model file, ...).
@@ -147,6 +150,13 @@ pub enum PlanError {
 }
 
 /// What ended an exhausted search: the budget, or an empty open list.
+fn after_greedy(greedy: &Option<Box<PlanError>>) -> String {
+    match greedy {
+        Some(g) => format!(" after the greedy descent failed: {g}"),
+        None => String::new(),
+    }
+}
+
 fn exhausted_how(expansions: &usize, budget: &usize) -> &'static str {
     if expansions < budget { ", every reachable lattice cell tried" } else { "" }
 }
@@ -160,7 +170,7 @@ impl PlanError {
             | PlanError::Oscillation { step, .. }
             | PlanError::Stalled { step, .. } => Some(*step),
             PlanError::StepCap { max_steps, .. } => Some(*max_steps),
-            PlanError::SearchExhausted { greedy, .. } => greedy.steps(),
+            PlanError::SearchExhausted { greedy, .. } => greedy.as_ref().and_then(|g| g.steps()),
             _ => None,
         }
     }

@@ -178,9 +178,12 @@ impl Planner {
             ));
         }
         cost.set_goal(&goal);
+        if self.config.search_expansions > 0 && self.config.search_first {
+            return self.search(checker, cost, &start, &goal, None);
+        }
         match self.greedy(checker, cost, &start, &goal) {
             Err(e) if self.config.search_expansions > 0 && search::takes_over(&e) => {
-                self.search(checker, cost, &start, &goal, e)
+                self.search(checker, cost, &start, &goal, Some(e))
             }
             done => done,
         }

@@ -201,6 +201,7 @@ fn dense_check_catches_a_colliding_trajectory() {
         gear_switches: 0,
         steps: 1,
         cost_evaluations: 0,
+        search_expansions: 0,
         finish: Finish::WithinTolerance { position_error: 0.0, heading_error: 0.0 },
         planning_time_s: 0.0,
     };

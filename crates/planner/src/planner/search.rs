@@ -95,14 +95,15 @@ pub(super) struct Buffers {
 
 impl Planner {
     /// Weighted A* from `start` to `goal` (already set on `cost`), after the greedy descent
-    /// failed with `greedy`. At most `search_expansions` nodes are popped.
+    /// failed with `greedy` (`None`: the search runs first). At most `search_expansions`
+    /// nodes are popped.
     pub(super) fn search<C: CostToGo + ?Sized>(
         &mut self,
         checker: &CollisionChecker,
         cost: &mut C,
         start: &Pose,
         goal: &Pose,
-        greedy: PlanError,
+        greedy: Option<PlanError>,
     ) -> Result<Trajectory, PlanError> {
         let budget = self.config.search_expansions;
         let weight = self.config.search_weight;
@@ -183,7 +184,7 @@ impl Planner {
             }
             self.expand(checker, cost, index, &node, weight, tie);
         }
-        Err(PlanError::SearchExhausted { expansions, budget, greedy: Box::new(greedy) })
+        Err(PlanError::SearchExhausted { expansions, budget, greedy: greedy.map(Box::new) })
     }
 
     /// Rolls out every control from `node`, costs the collision-free ones in one batch and

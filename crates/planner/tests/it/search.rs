@@ -146,6 +146,42 @@ fn five_obstacle_suite_with_the_oracle() {
 }
 
 #[test]
+fn search_first_solves_the_suite_with_shorter_paths_than_greedy() {
+    // Run first, the search never follows the greedy descent along a wall: every problem is
+    // solved, and where greedy succeeds too the search's paths are no longer in total.
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let mut greedy = Planner::new(PlannerConfig::default(), p.rho).unwrap();
+    let first = PlannerConfig { search_first: true, ..with_search(2000) };
+    let mut search = Planner::new(first, p.rho).unwrap();
+    let mut cost = RsCost::new(p.rho).unwrap();
+    let (mut greedy_len, mut search_len, mut both) = (0.0, 0.0, 0);
+    for (name, s, g) in &five_obstacles() {
+        let b = search.plan(&checker, &mut cost, s, g).unwrap();
+        check_trajectory(&b, &checker, s, g);
+        dense_check(&checker, &b, 0.02);
+        assert!(b.reaches_goal_exactly(), "{name}");
+        let rs = ReedsShepp::new(p.rho).unwrap().distance(s, g).unwrap();
+        assert!(b.length >= rs - 1e-9, "{name}: {} below the RS bound {rs}", b.length);
+        if let Ok(a) = greedy.plan(&checker, &mut cost, s, g) {
+            greedy_len += a.length;
+            search_len += b.length;
+            both += 1;
+        }
+    }
+    assert_eq!(both, 12);
+    eprintln!("12 problems both solve: greedy {greedy_len:.2} m, search first {search_len:.2} m");
+    assert!(search_len <= greedy_len + 1e-9, "search {search_len} vs greedy {greedy_len}");
+
+    // Exhausted when run first, the failure names no greedy descent.
+    let tiny = PlannerConfig { search_first: true, ..with_search(1) };
+    let (s, g) = five("five-005");
+    let e = Planner::new(tiny, p.rho).unwrap().plan(&checker, &mut cost, &s, &g).unwrap_err();
+    assert!(matches!(e, PlanError::SearchExhausted { greedy: None, .. }), "{e}");
+    assert!(!e.to_string().contains("greedy"), "{e}");
+}
+
+#[test]
 fn search_off_by_default_keeps_the_greedy_trajectories() {
     assert_eq!(PlannerConfig::default().search_expansions, 0);
     assert_eq!(PlannerConfig::default().search_weight, 1.5);
@@ -200,7 +236,7 @@ fn an_exhausted_search_is_a_typed_failure() {
     // five-005 needs about 900 expansions; 10 are not enough.
     let mut planner = Planner::new(with_search(10), p.rho).unwrap();
     let e = planner.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &g).unwrap_err();
-    let PlanError::SearchExhausted { expansions, budget, greedy } = &e else {
+    let PlanError::SearchExhausted { expansions, budget, greedy: Some(greedy) } = &e else {
         panic!("expected SearchExhausted, got {e}")
     };
     assert_eq!((*expansions, *budget), (10, 10));
@@ -249,7 +285,7 @@ fn an_exhausted_search_is_a_typed_failure() {
         )
         .unwrap_err();
     match &e {
-        PlanError::SearchExhausted { expansions: 1, budget: 50, greedy } => {
+        PlanError::SearchExhausted { expansions: 1, budget: 50, greedy: Some(greedy) } => {
             assert!(matches!(**greedy, PlanError::NoFeasibleControl { step: 0, .. }), "{greedy}")
         }
         other => panic!("expected SearchExhausted, got {other}"),
