@@ -1,6 +1,6 @@
 //! `ReedsShepp` and `Dubins`: the public queries over the word search in `solver`.
 
-use crate::solver::{self, All, Best, Goal, Shortest};
+use crate::solver::{self, All, Best, Goal, Shortest, Sink};
 use crate::{Pose, RsError, RsPath, normalize_angle};
 
 /// Largest supported distance between the poses, in units of ρ. Beyond it the squares in the
@@ -66,37 +66,18 @@ impl ReedsShepp {
 
     /// Length of the shortest path from `a` to `b`, in metres. Builds no paths.
     pub fn distance(&self, a: &Pose, b: &Pose) -> Result<f64, RsError> {
-        let g = normalise(a, b, self.rho)?;
-        let mut sink = Shortest(f64::INFINITY);
-        solver::reeds_shepp(g, &mut sink);
-        if sink.0.is_finite() {
-            Ok(sink.0 * self.rho)
-        } else {
-            Err(RsError::NoPath { x: g.x, y: g.y, phi: g.phi })
-        }
+        distance::<RsWords>(a, b, self.rho)
     }
 
     /// The shortest path from `a` to `b` (the first word found among equally short ones).
     pub fn shortest_path(&self, a: &Pose, b: &Pose) -> Result<RsPath, RsError> {
-        let g = normalise(a, b, self.rho)?;
-        let mut sink = Best::new();
-        solver::reeds_shepp(g, &mut sink);
-        match sink.best {
-            Some(c) => Ok(RsPath::from_candidate(&c, self.rho)),
-            None => Err(RsError::NoPath { x: g.x, y: g.y, phi: g.phi }),
-        }
+        shortest_path::<RsWords>(a, b, self.rho)
     }
 
     /// Every feasible word from `a` to `b`, shortest first (at most 44 paths; a word whose
     /// free arc can take either gear counts once per evaluation that solves it).
     pub fn candidates(&self, a: &Pose, b: &Pose) -> Result<Vec<RsPath>, RsError> {
-        let g = normalise(a, b, self.rho)?;
-        let mut sink = All(Vec::with_capacity(48));
-        solver::reeds_shepp(g, &mut sink);
-        let mut out: Vec<RsPath> =
-            sink.0.iter().map(|c| RsPath::from_candidate(c, self.rho)).collect();
-        out.sort_by(|p, q| p.length().total_cmp(&q.length()));
-        Ok(out)
+        candidates::<RsWords>(a, b, self.rho, 48)
     }
 }
 
@@ -130,37 +111,75 @@ impl Dubins {
 
     /// Length of the shortest forward path from `a` to `b`, in metres. Builds no paths.
     pub fn distance(&self, a: &Pose, b: &Pose) -> Result<f64, RsError> {
-        let g = normalise(a, b, self.rho)?;
-        let mut sink = Shortest(f64::INFINITY);
-        solver::dubins(g, &mut sink);
-        if sink.0.is_finite() {
-            Ok(sink.0 * self.rho)
-        } else {
-            Err(RsError::NoPath { x: g.x, y: g.y, phi: g.phi })
-        }
+        distance::<DubinsWords>(a, b, self.rho)
     }
 
     /// The shortest forward path from `a` to `b`.
     pub fn shortest_path(&self, a: &Pose, b: &Pose) -> Result<RsPath, RsError> {
-        let g = normalise(a, b, self.rho)?;
-        let mut sink = Best::new();
-        solver::dubins(g, &mut sink);
-        match sink.best {
-            Some(c) => Ok(RsPath::from_candidate(&c, self.rho)),
-            None => Err(RsError::NoPath { x: g.x, y: g.y, phi: g.phi }),
-        }
+        shortest_path::<DubinsWords>(a, b, self.rho)
     }
 
     /// Every feasible Dubins word from `a` to `b`, shortest first.
     pub fn candidates(&self, a: &Pose, b: &Pose) -> Result<Vec<RsPath>, RsError> {
-        let g = normalise(a, b, self.rho)?;
-        let mut sink = All(Vec::with_capacity(8));
-        solver::dubins(g, &mut sink);
-        let mut out: Vec<RsPath> =
-            sink.0.iter().map(|c| RsPath::from_candidate(c, self.rho)).collect();
-        out.sort_by(|p, q| p.length().total_cmp(&q.length()));
-        Ok(out)
+        candidates::<DubinsWords>(a, b, self.rho, 8)
     }
+}
+
+/// A family of words (Reeds-Shepp's 48 or Dubins' 6) fed to a sink; the three queries of both
+/// solvers are written once over it.
+trait Words {
+    fn solve<S: Sink>(g: Goal, sink: &mut S);
+}
+
+struct RsWords;
+
+impl Words for RsWords {
+    fn solve<S: Sink>(g: Goal, sink: &mut S) {
+        solver::reeds_shepp(g, sink);
+    }
+}
+
+struct DubinsWords;
+
+impl Words for DubinsWords {
+    fn solve<S: Sink>(g: Goal, sink: &mut S) {
+        solver::dubins(g, sink);
+    }
+}
+
+fn distance<W: Words>(a: &Pose, b: &Pose, rho: f64) -> Result<f64, RsError> {
+    let g = normalise(a, b, rho)?;
+    let mut sink = Shortest(f64::INFINITY);
+    W::solve(g, &mut sink);
+    if sink.0.is_finite() {
+        Ok(sink.0 * rho)
+    } else {
+        Err(RsError::NoPath { x: g.x, y: g.y, phi: g.phi })
+    }
+}
+
+fn shortest_path<W: Words>(a: &Pose, b: &Pose, rho: f64) -> Result<RsPath, RsError> {
+    let g = normalise(a, b, rho)?;
+    let mut sink = Best::new();
+    W::solve(g, &mut sink);
+    match sink.best {
+        Some(c) => Ok(RsPath::from_candidate(&c, rho)),
+        None => Err(RsError::NoPath { x: g.x, y: g.y, phi: g.phi }),
+    }
+}
+
+fn candidates<W: Words>(
+    a: &Pose,
+    b: &Pose,
+    rho: f64,
+    capacity: usize,
+) -> Result<Vec<RsPath>, RsError> {
+    let g = normalise(a, b, rho)?;
+    let mut sink = All(Vec::with_capacity(capacity));
+    W::solve(g, &mut sink);
+    let mut out: Vec<RsPath> = sink.0.iter().map(|c| RsPath::from_candidate(c, rho)).collect();
+    out.sort_by(|p, q| p.length().total_cmp(&q.length()));
+    Ok(out)
 }
 
 #[cfg(test)]
