@@ -42,6 +42,14 @@ pub struct Args {
     /// iterations/s, first-solution time and length, and length at 1 s and at the limit.
     #[arg(long, value_name = "N")]
     pub seeds: Option<u64>,
+    /// c2g planner: instead of the paper's greedy descent, a best-first search over the same
+    /// controls with the cost-to-go as heuristic, popping at most N nodes (beyond the paper;
+    /// 0, the default, is the greedy descent).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub search: usize,
+    /// With `--search N`: run the search only where the greedy descent fails.
+    #[arg(long, requires = "search")]
+    pub search_fallback: bool,
 }
 
 /// Runs `cargo xtask plan`.
@@ -144,7 +152,12 @@ fn c2g_planner(args: &Args, problem: &Problem) -> Result<()> {
 
     let rho = problem.rho;
     let checker = CollisionChecker::new(&problem.workspace, rho)?;
-    let config = PlannerConfig { sample_step_rho: args.step / rho, ..PlannerConfig::default() };
+    let config = PlannerConfig {
+        sample_step_rho: args.step / rho,
+        search_expansions: args.search,
+        search_first: !args.search_fallback,
+        ..PlannerConfig::default()
+    };
     let mut planner = Planner::new(config, rho)?;
     let mut cost: Box<dyn CostToGo> = match args.cost.as_str() {
         "rs" => Box::new(RsCost::new(rho)?),
@@ -167,8 +180,11 @@ fn c2g_planner(args: &Args, problem: &Problem) -> Result<()> {
         }
         other => bail!("unknown cost `{other}`: expected network, floored, rs or euclid"),
     };
-    let name =
+    let mut name =
         if args.cost == "network" { "c2g".to_string() } else { format!("c2g_{}", args.cost) };
+    if args.search > 0 {
+        name.push_str("+search");
+    }
     let t = std::time::Instant::now();
     let outcome = planner.plan(&checker, &mut cost, &problem.start, &problem.goal);
     let elapsed_s = t.elapsed().as_secs_f64();

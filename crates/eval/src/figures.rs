@@ -170,7 +170,8 @@ pub struct FigureFiles {
 }
 
 /// The colour of a planner in every figure: RRT blue, RRT* orange, c2g magenta (as in the
-/// paper), RS green, other c2g variants in related shades.
+/// paper), RS green, the best-first search (`+search`) teal, other c2g variants in related
+/// shades.
 #[must_use]
 pub fn planner_color(label: &str) -> RGBColor {
     let l = label.to_ascii_lowercase();
@@ -180,6 +181,8 @@ pub fn planner_color(label: &str) -> RGBColor {
         RGBColor(31, 119, 180)
     } else if l.starts_with("rs") || l.contains("reeds") {
         RGBColor(44, 160, 44)
+    } else if l.contains("+search") {
+        RGBColor(23, 190, 207)
     } else if l.contains("uniform") {
         RGBColor(148, 103, 189)
     } else if l.contains("floor") {

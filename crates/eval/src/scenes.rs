@@ -328,7 +328,13 @@ pub fn draw_figures(
             v.push("RS".into());
             v
         } else {
-            vec!["RRT".into(), "RRT*".into(), "RS".into(), main.clone()]
+            let mut v = vec!["RRT".into(), "RRT*".into(), "RS".into(), main.clone()];
+            // The best-first search (beyond the paper) next to the greedy descent.
+            let searched = format!("{main}+search");
+            if out.records.iter().any(|r| r.suite == s.kind && r.planner == searched) {
+                v.push(searched);
+            }
+            v
         };
         let panels: Vec<TrajectoryPanel> = s
             .problems

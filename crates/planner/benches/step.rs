@@ -330,17 +330,24 @@ fn main() {
         Ok(model) => {
             for p in [&open10, &boxes5] {
                 let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
-                let mut planner = Planner::new(config.clone(), p.rho).unwrap();
                 let Ok(net) = NetworkCost::new(&model, &p.workspace, p.rho) else {
                     eprintln!("model in {} does not fit {}", dir.display(), p.name);
                     continue;
                 };
                 let w = net.function().width();
                 let mut floored = Floored::new(net.clone(), p.rho).unwrap();
+                let mut searched = net.clone();
                 let mut net = net;
-                let variants: [(&str, &mut dyn CostToGo); 2] =
-                    [("network", &mut net), ("floored", &mut floored)];
-                for (name, cost) in variants {
+                // The best-first search (beyond the paper) from the start, as eval's `+search`.
+                let search =
+                    PlannerConfig { search_expansions: 5000, search_first: true, ..config.clone() };
+                let variants: [(&str, &mut dyn CostToGo, PlannerConfig); 3] = [
+                    ("network", &mut net, config.clone()),
+                    ("floored", &mut floored, config.clone()),
+                    ("network+search", &mut searched, search),
+                ];
+                for (name, cost, cfg) in variants {
+                    let mut planner = Planner::new(cfg, p.rho).unwrap();
                     c.bench_function(&format!("trajectory/quick-W{w}-{name}/{}", p.name), |b| {
                         b.iter(|| {
                             black_box(
@@ -357,7 +364,10 @@ fn main() {
                         let r = planner.plan(&checker, &mut *cost, &p.start, &p.goal);
                         let desc = r.map_or_else(
                             |e| e.kind().to_string(),
-                            |t| format!("{} steps, {:.3} m", t.steps, t.length),
+                            |t| match t.search_expansions {
+                                0 => format!("{} steps, {:.3} m", t.steps, t.length),
+                                n => format!("{n} expansions, {:.3} m", t.length),
+                            },
                         );
                         traj_rows.push(format!(
                             "| quick W{w} {name} | {} | {:.3} | {desc} |",

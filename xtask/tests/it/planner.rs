@@ -231,3 +231,30 @@ fn the_same_problem_gives_the_same_trajectory() {
     assert_eq!(first, third, "a fresh planner drove differently");
     assert_eq!(first.to_json().unwrap(), third.to_json().unwrap());
 }
+
+#[test]
+fn plan_command_searches_on_request() {
+    // `cargo xtask plan --planner c2g --cost rs` on boxes5: the greedy descent reaches the
+    // goal along the walls; `--search N` plans with the best-first search instead and
+    // prints a shorter, successful result; a search without budget is refused by clap.
+    let file = crate::root().join("fuzz/seeds/problem_json/boxes5.json");
+    let run = |extra: &[&str]| {
+        let mut c = crate::xtask(1);
+        c.args(["plan", "--planner", "c2g", "--cost", "rs", "--problem"]).arg(&file).args(extra);
+        let out = crate::ok(c);
+        let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        assert_eq!(v["success"], true, "{out}");
+        (v["planner"].as_str().unwrap().to_string(), v["length"].as_f64().unwrap())
+    };
+    let (greedy_name, greedy) = run(&[]);
+    let (search_name, search) = run(&["--search", "3000"]);
+    let (_, fallback) = run(&["--search", "3000", "--search-fallback"]);
+    assert_eq!((greedy_name.as_str(), search_name.as_str()), ("c2g_rs", "c2g_rs+search"));
+    assert!(search < 0.8 * greedy, "search {search} vs greedy {greedy}");
+    // The greedy descent succeeds here, so the fallback never runs.
+    assert_eq!(fallback.to_bits(), greedy.to_bits());
+    let mut c = crate::xtask(1);
+    c.args(["plan", "--planner", "c2g", "--cost", "rs", "--search-fallback", "--problem"])
+        .arg(&file);
+    assert!(!crate::output(c).status.success());
+}
