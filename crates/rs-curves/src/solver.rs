@@ -501,9 +501,14 @@ fn tau_omega(u: f64, v: f64, xi: f64, eta: f64, phi: f64) -> (f64, f64) {
 #[inline(always)]
 fn lrlr_up(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
     let (xi, eta, d) = g.opposite();
-    // u = acos((2 + √(4 + d)) / 4), written as 2 asin(√((1 - cos u) / 2)) so that it stays
-    // exact for the small u of nearly touching circles.
-    let one_minus_cos = -d / (4.0 * (2.0 + (4.0 + d).max(0.0).sqrt()));
+    // u = acos((2 + r) / 4) with r = √(ξ² + η²) the distance between the circle centres,
+    // written as 2 asin(√((1 - cos u) / 2)) with 1 - cos u = (2 - r) / 4 = -d / (4 (2 + r)) so
+    // that it stays exact for the small u of nearly touching circles (r ≈ 2, d ≈ 0). At the
+    // other end, nearly coincident circles (r ≈ 0, u ≈ π/3), r must come from ξ and η
+    // directly: as √(4 + d) the rounding of d ≈ -4 (1e-15) would become a centre distance of
+    // 3e-8, and the word would come out O(√ε) short and miss the goal.
+    let r = (xi * xi + eta * eta).sqrt();
+    let one_minus_cos = -d / (4.0 * (2.0 + r));
     if one_minus_cos < -FEAS {
         return None;
     }
