@@ -264,7 +264,10 @@ fn killed_train_resumes_from_its_checkpoint_and_ends_byte_identical() {
     // The rerun started from the last checkpoint written before the kill: at most the steps
     // since it (one checkpoint interval) were lost.
     assert_eq!(report.start_step, on_disk, "{text}");
-    assert_eq!(report.steps, crate::TRAIN_STEPS);
+    // It ends where the uninterrupted run ended (the step cap, or early stopping).
+    let whole_report: hof_net::TrainReport =
+        ron::from_str(&std::fs::read_to_string(whole.join(hof_net::REPORT_FILE)).unwrap()).unwrap();
+    assert_eq!((report.steps, report.stop), (whole_report.steps, whole_report.stop), "{text}");
     let mut resumed = crate::model_bytes(&killed);
     resumed.retain(|k, _| !k.rsplit('/').next().is_some_and(|n| n.starts_with('.')));
     assert_same_tree(&crate::model_bytes(whole), &resumed, "resumed vs uninterrupted training");
