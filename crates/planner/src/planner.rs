@@ -198,7 +198,6 @@ impl Planner {
         goal: &Pose,
     ) -> Result<Trajectory, PlanError> {
         let (start, goal) = (*start, *goal);
-        let sample_step = self.config.sample_step_rho * self.rho;
         let mut current = start;
         let mut current_cost = self.cost_of(cost, &current);
         let (mut best_cost, mut since_best) = (current_cost, 0usize);
@@ -211,38 +210,9 @@ impl Planner {
             let near = position_error < stop_position && heading < self.config.stop_heading_rad;
             let expand =
                 self.config.expand_every > 0 && step.is_multiple_of(self.config.expand_every);
-            if near || current_cost < stop_cost || expand || step == self.config.max_steps {
-                if let Some(path) = self.free_finish(checker, &current, &goal) {
-                    let finish = Finish::ReedsShepp {
-                        length: path.length(),
-                        word: path.word().to_string(),
-                        after_steps: step,
-                    };
-                    let mut arcs = Vec::with_capacity(self.arcs.len() + path.segments().len());
-                    arcs.extend_from_slice(&self.arcs);
-                    rs_arcs(&current, &path, &mut arcs);
-                    return Ok(Trajectory::from_arcs(
-                        start,
-                        goal,
-                        self.rho,
-                        arcs,
-                        sample_step,
-                        step,
-                        finish,
-                    ));
-                }
-                if near {
-                    let finish = Finish::WithinTolerance { position_error, heading_error: heading };
-                    return Ok(Trajectory::from_arcs(
-                        start,
-                        goal,
-                        self.rho,
-                        self.arcs.clone(),
-                        sample_step,
-                        step,
-                        finish,
-                    ));
-                }
+            let stop = near || current_cost < stop_cost || expand || step == self.config.max_steps;
+            if stop && let Some(t) = self.finished(checker, &start, &goal, &current, step, near) {
+                return Ok(t);
             }
             if step == self.config.max_steps {
                 return Err(PlanError::StepCap {
@@ -320,21 +290,11 @@ impl Planner {
         from: &Pose,
         penalise_revisits: bool,
     ) -> Option<Step> {
-        self.candidates.clear();
-        self.candidate_controls.clear();
-        for (i, u) in self.controls.iter().enumerate() {
-            if checker.arc_free(from, u.curvature, u.length) {
-                self.candidates.push(advance(from, u.curvature, u.length));
-                self.candidate_controls.push(i);
-            }
-        }
-        let n = self.candidates.len();
+        let n = self.roll_out(checker, cost, from);
         if n == 0 {
             return None;
         }
-        cost.costs(&self.candidates, &mut self.costs[..n]);
-        self.evaluations += n as u64;
-        let costs = &self.costs[..n];
+        let costs = self.costs.get(..n)?;
         let penalty = self.config.revisit_penalty_rho * self.rho;
         let mut best: Option<(f64, usize)> = None;
         for (j, (&c, q)) in costs.iter().zip(&self.candidates).enumerate() {
@@ -363,6 +323,64 @@ impl Planner {
             cost: *self.costs.get(j)?,
             feasible: n,
         })
+    }
+
+    /// Rolls every control out from `from`, keeps those whose arc is collision-free and
+    /// inside the bounds in `candidates` (their controls' indices in `candidate_controls`),
+    /// and writes their costs-to-go, evaluated in one batch, into `costs[..n]`; returns n.
+    /// Shared by the greedy step and the search's expansion.
+    fn roll_out<C: CostToGo + ?Sized>(
+        &mut self,
+        checker: &CollisionChecker,
+        cost: &mut C,
+        from: &Pose,
+    ) -> usize {
+        self.candidates.clear();
+        self.candidate_controls.clear();
+        for (i, u) in self.controls.iter().enumerate() {
+            if checker.arc_free(from, u.curvature, u.length) {
+                self.candidates.push(advance(from, u.curvature, u.length));
+                self.candidate_controls.push(i);
+            }
+        }
+        let n = self.candidates.len();
+        // `costs` holds one slot per control, so it always has room for the candidates.
+        let Some(out) = self.costs.get_mut(..n) else { return 0 };
+        if n > 0 {
+            cost.costs(&self.candidates, out);
+            self.evaluations += n as u64;
+        }
+        n
+    }
+
+    /// Ends a plan at `at`, with `self.arcs` driven from `start` and `steps` planner steps
+    /// taken: by the exact RS finish when it is collision-free, else, when `near`, within the
+    /// stop tolerances; `None` when neither applies. Shared by the greedy descent and the
+    /// search.
+    fn finished(
+        &self,
+        checker: &CollisionChecker,
+        start: &Pose,
+        goal: &Pose,
+        at: &Pose,
+        steps: usize,
+        near: bool,
+    ) -> Option<Trajectory> {
+        let sample_step = self.config.sample_step_rho * self.rho;
+        let (arcs, finish) = if let Some(path) = self.free_finish(checker, at, goal) {
+            let mut arcs = Vec::with_capacity(self.arcs.len() + path.segments().len());
+            arcs.extend_from_slice(&self.arcs);
+            rs_arcs(at, &path, &mut arcs);
+            let word = path.word().to_string();
+            (arcs, Finish::ReedsShepp { length: path.length(), word, after_steps: steps })
+        } else if near {
+            let position_error = at.distance(goal);
+            let heading_error = heading_error(at.theta, goal.theta);
+            (self.arcs.clone(), Finish::WithinTolerance { position_error, heading_error })
+        } else {
+            return None;
+        };
+        Some(Trajectory::from_arcs(*start, *goal, self.rho, arcs, sample_step, steps, finish))
     }
 
     fn cost_of<C: CostToGo + ?Sized>(&mut self, cost: &mut C, q: &Pose) -> f64 {

@@ -18,7 +18,7 @@ use rs_curves::Pose;
 use world::CollisionChecker;
 
 use super::{Cell, Planner, cell};
-use crate::trajectory::{Arc, Finish, Trajectory, heading_error, rs_arcs};
+use crate::trajectory::{Arc, Trajectory, heading_error};
 use crate::{CostToGo, PlanError};
 
 /// Parent index of the root node: no node has it, so `nodes.get(NO_PARENT)` is `None`.
@@ -107,7 +107,6 @@ impl Planner {
     ) -> Result<Trajectory, PlanError> {
         let budget = self.config.search_expansions;
         let weight = self.config.search_weight;
-        let sample_step = self.config.sample_step_rho * self.rho;
         let stop_cost = self.config.stop_cost_rho * self.rho;
         let stop_position = self.config.stop_position_rho * self.rho;
         // A child replaces a cell's node only when it is shorter by more than rounding.
@@ -141,40 +140,10 @@ impl Planner {
             let expand =
                 self.config.expand_every > 0 && node.depth.is_multiple_of(self.config.expand_every);
             if near || node.h < stop_cost || expand {
-                if let Some(path) = self.free_finish(checker, &node.pose, goal) {
-                    self.chain(index);
-                    let mut arcs = Vec::with_capacity(self.arcs.len() + path.segments().len());
-                    arcs.extend_from_slice(&self.arcs);
-                    rs_arcs(&node.pose, &path, &mut arcs);
-                    let finish = Finish::ReedsShepp {
-                        length: path.length(),
-                        word: path.word().to_string(),
-                        after_steps: node.depth,
-                    };
-                    let mut t = Trajectory::from_arcs(
-                        *start,
-                        *goal,
-                        self.rho,
-                        arcs,
-                        sample_step,
-                        node.depth,
-                        finish,
-                    );
-                    t.search_expansions = expansions;
-                    return Ok(t);
-                }
-                if near {
-                    self.chain(index);
-                    let finish = Finish::WithinTolerance { position_error, heading_error: heading };
-                    let mut t = Trajectory::from_arcs(
-                        *start,
-                        *goal,
-                        self.rho,
-                        self.arcs.clone(),
-                        sample_step,
-                        node.depth,
-                        finish,
-                    );
+                self.chain(index);
+                if let Some(mut t) =
+                    self.finished(checker, start, goal, &node.pose, node.depth, near)
+                {
                     t.search_expansions = expansions;
                     return Ok(t);
                 }
@@ -198,21 +167,8 @@ impl Planner {
         weight: f64,
         tie: f64,
     ) {
-        self.candidates.clear();
-        self.candidate_controls.clear();
-        for (i, u) in self.controls.iter().enumerate() {
-            if checker.arc_free(&node.pose, u.curvature, u.length) {
-                self.candidates.push(rs_curves::advance(&node.pose, u.curvature, u.length));
-                self.candidate_controls.push(i);
-            }
-        }
-        let n = self.candidates.len();
-        let Some(costs) = self.costs.get_mut(..n) else { return };
-        if n == 0 {
-            return;
-        }
-        cost.costs(&self.candidates, costs);
-        self.evaluations += n as u64;
+        let n = self.roll_out(checker, cost, &node.pose);
+        let Some(costs) = self.costs.get(..n) else { return };
         for ((&h, q), &k) in costs.iter().zip(&self.candidates).zip(&self.candidate_controls) {
             let Some(u) = self.controls.get(k) else { continue };
             if !h.is_finite() {
