@@ -58,31 +58,11 @@ pub fn run(args: Args) -> Result<()> {
             writeln!(out, "{},cost", COLUMNS.join(","))?;
             header_done = true;
         }
-        if fields.len() < COLUMNS.len() {
-            bail!(
-                "{}:{lineno}: expected at least {} columns ({}), found {}",
-                path.display(),
-                COLUMNS.len(),
-                COLUMNS.join(","),
-                fields.len()
-            );
-        }
-        let mut v = [0.0f64; 6];
-        for (k, (slot, field)) in v.iter_mut().zip(&fields).enumerate() {
-            *slot = field.parse().map_err(|e| {
-                anyhow::anyhow!(
-                    "{}:{lineno}: column `{}` = {field:?} is not a number ({e})",
-                    path.display(),
-                    COLUMNS[k]
-                )
-            })?;
-            if !slot.is_finite() {
-                bail!(
-                    "{}:{lineno}: column `{}` = {field:?} is not finite",
-                    path.display(),
-                    COLUMNS[k]
-                );
-            }
+        let v = crate::rs::numbers(path, lineno, &fields, &COLUMNS)?;
+        if let Some((name, field)) =
+            COLUMNS.iter().zip(&fields).zip(&v).find_map(|(nf, x)| (!x.is_finite()).then_some(nf))
+        {
+            bail!("{}:{lineno}: column `{name}` = {field:?} is not finite", path.display());
         }
         f.set_goal(&Pose::new(v[3], v[4], v[5]));
         let mut cost = [0.0f64];

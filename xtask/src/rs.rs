@@ -62,25 +62,7 @@ fn csv(path: &PathBuf) -> anyhow::Result<()> {
         if i == 0 && fields.first().is_some_and(|f| f.parse::<f64>().is_err()) {
             continue;
         }
-        if fields.len() < COLUMNS.len() {
-            bail!(
-                "{}:{lineno}: expected at least {} columns ({}), found {}",
-                path.display(),
-                COLUMNS.len(),
-                COLUMNS.join(","),
-                fields.len()
-            );
-        }
-        let mut v = [0.0f64; 7];
-        for (k, (slot, field)) in v.iter_mut().zip(&fields).enumerate() {
-            *slot = field.parse().map_err(|e| {
-                anyhow::anyhow!(
-                    "{}:{lineno}: column `{}` = {field:?} is not a number ({e})",
-                    path.display(),
-                    COLUMNS[k]
-                )
-            })?;
-        }
+        let v = numbers(path, lineno, &fields, &COLUMNS)?;
         let at = |e: rs_curves::RsError| anyhow::anyhow!("{}:{lineno}: {e}", path.display());
         let rs = ReedsShepp::new(v[6]).map_err(at)?;
         let a = Pose { x: v[0], y: v[1], theta: v[2] };
@@ -183,4 +165,32 @@ fn bench(n: usize, seed: u64, rho: f64) -> anyhow::Result<()> {
 fn thread_cpu_ns() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
     text.split_whitespace().next()?.parse().ok()
+}
+
+/// The first `N` fields of CSV line `lineno` of `path` as numbers, named by `columns` in the
+/// errors (too few columns, a field that is not a number). Shared by `rs --csv` and `c2g`.
+pub fn numbers<const N: usize>(
+    path: &std::path::Path,
+    lineno: usize,
+    fields: &[&str],
+    columns: &[&str; N],
+) -> anyhow::Result<[f64; N]> {
+    if fields.len() < N {
+        bail!(
+            "{}:{lineno}: expected at least {N} columns ({}), found {}",
+            path.display(),
+            columns.join(","),
+            fields.len()
+        );
+    }
+    let mut v = [0.0f64; N];
+    for ((slot, field), name) in v.iter_mut().zip(fields).zip(columns) {
+        *slot = field.parse().map_err(|e| {
+            anyhow::anyhow!(
+                "{}:{lineno}: column `{name}` = {field:?} is not a number ({e})",
+                path.display()
+            )
+        })?;
+    }
+    Ok(v)
 }
