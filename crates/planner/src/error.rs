@@ -175,6 +175,20 @@ impl PlanError {
         }
     }
 
+    /// Whether the planner ran and found no path (a dead end, a cycle, a local minimum, the
+    /// step cap, an exhausted search), as opposed to an input or a configuration it refused.
+    #[must_use]
+    pub fn is_planning_failure(&self) -> bool {
+        matches!(
+            self,
+            PlanError::NoFeasibleControl { .. }
+                | PlanError::Oscillation { .. }
+                | PlanError::Stalled { .. }
+                | PlanError::StepCap { .. }
+                | PlanError::SearchExhausted { .. }
+        )
+    }
+
     /// A short stable name of the failure kind (`"no_feasible_control"`, ...), for counting.
     #[must_use]
     pub fn kind(&self) -> &'static str {

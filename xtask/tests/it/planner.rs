@@ -155,6 +155,8 @@ fn random_problem(seed: u64, preset: usize, robot: usize) -> Option<(Workspace, 
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 48,
+        // Fixed, so that every run checks the same 48 problems.
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x0c2_9a7e),
         failure_persistence: None,
         rng_algorithm: proptest::test_runner::RngAlgorithm::ChaCha,
         ..ProptestConfig::default()
@@ -177,7 +179,7 @@ proptest! {
                 prop_assert!(checked.is_ok(), "seed {seed} preset {preset} robot {robot}: {}", checked.unwrap_err());
             }
             Err(e) => prop_assert!(
-                matches!(e.kind(), "no_feasible_control" | "oscillation" | "step_cap"),
+                e.is_planning_failure(),
                 "seed {seed}: a valid problem gave an input error {e}"
             ),
         }

@@ -27,13 +27,7 @@ const NO_PARENT: usize = usize::MAX;
 /// Whether a greedy failure is one the search may repair: a local minimum, a cycle, the step
 /// cap or a dead end (not an invalid input, which the search would meet again).
 pub(super) fn takes_over(e: &PlanError) -> bool {
-    matches!(
-        e,
-        PlanError::Stalled { .. }
-            | PlanError::Oscillation { .. }
-            | PlanError::StepCap { .. }
-            | PlanError::NoFeasibleControl { .. }
-    )
+    e.is_planning_failure() && !matches!(e, PlanError::SearchExhausted { .. })
 }
 
 /// One search node.
