@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use dataset_io::{Dataset, DatasetKind};
 use hof_net::{
-    EvalReport, HeadKind, Model, Progress, Provenance, SampleSource, TrainOptions, TrainReport,
+    EvalReport, HeadKind, Loss, Model, Progress, Provenance, SampleSource, TrainOptions, TrainReport,
     Truth,
 };
 use indicatif::{ProgressBar, ProgressStyle};
@@ -185,7 +185,8 @@ pub fn train_profile(src: &ProfileSource, opts: &Options) -> Result<(TrainReport
     if !opts.quiet {
         eprintln!(
             "train: profile {} ({}), {} dataset {} → {}; W = {}, latent {}, {} generated \
-             weights, head {:.1} M; {} steps of {} × {} pairs on {} threads",
+             weights, head {:.1} M; {} steps of {} × {} pairs on {} threads, {:?} loss, \
+             peak lr {:e}",
             p.name,
             src.origin,
             opts.dataset.as_str(),
@@ -199,6 +200,8 @@ pub fn train_profile(src: &ProfileSource, opts: &Options) -> Result<(TrainReport
             tc.workspaces_per_step,
             tc.pairs_per_workspace,
             rayon::current_num_threads(),
+            tc.loss,
+            tc.peak_lr(model_cfg.head),
         );
     }
     let bar = if opts.quiet { ProgressBar::hidden() } else { ProgressBar::new(tc.steps) };
@@ -220,19 +223,19 @@ pub fn train_profile(src: &ProfileSource, opts: &Options) -> Result<(TrainReport
         .with_context(|| format!("training into {}", dir.display()))?;
     bar.finish_and_clear();
     let model = Model::load(&dir)?;
-    let mut text = training_summary(&report, &model_cfg.head);
+    let mut text = training_summary(&report, &model_cfg.head, tc.loss);
     text.push_str(&evaluation_table(p, &opts.root, &model, &dir)?);
     Ok((report, text))
 }
 
-fn training_summary(r: &TrainReport, head: &HeadKind) -> String {
+fn training_summary(r: &TrainReport, head: &HeadKind, loss: Loss) -> String {
     let factor = match (r.first_val, r.best_val) {
         (Some(a), Some(b)) if b > 0.0 => format!("{:.1}×", a / b),
         _ => "-".into(),
     };
     format!(
         "trained {:?} head: steps {}..{} ({:?}), {:.1} s; {:.4} s/step wall, {:.4} CPU-s/step, \
-         {:.0} pairs/s on {} threads\nvalidation loss (scaled MSE) {:.4e} → {:.4e} (best at \
+         {:.0} pairs/s on {} threads\nvalidation loss ({loss:?}) {:.4e} → {:.4e} (best at \
          step {}, {factor} lower); {} training and {} validation workspaces\n",
         head,
         r.start_step,

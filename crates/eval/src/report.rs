@@ -318,7 +318,7 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
                     None,
                 );
                 add(
-                    format!("{name}: {am} succeeds at least as often as {um}"),
+                    format!("{name}: {am} successes minus {um} successes"),
                     Some((a.successes as f64) - (u.successes as f64)),
                     None,
                     "≥ 0",

@@ -7,13 +7,13 @@ use candle_nn::VarBuilder;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
-use crate::data::{Prepared, choose};
+use crate::data::{Prepared, choose, loss_floor};
 use crate::encoder::{HofHead, PointNetEncoder};
 use crate::features::{CostScale, PAIR_FEATURES};
 use crate::mlp::Layout;
 use crate::params::Params;
-use crate::step::{AdamState, StepBatch, Trainable};
-use crate::{HeadKind, ModelConfig, NetError, WorkspaceSamples};
+use crate::step::{AdamState, StepBatch, Trainable, pair_weight};
+use crate::{HeadKind, Loss, ModelConfig, NetError, WorkspaceSamples};
 
 /// How well the training gradients agree with two independent references.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -30,14 +30,16 @@ pub struct GradientCheck {
     pub max_autograd_error: f64,
 }
 
-/// Compares the gradients of a model initialised from `seed` on all pairs of `samples` (one
-/// workspace each) with finite differences at `probes` seeded parameters and with candle's
-/// autograd. Meant for small configurations: it rebuilds the model for every probe.
+/// Compares the gradients of `loss` for a model initialised from `seed` on all pairs of
+/// `samples` (one workspace each) with finite differences at `probes` seeded parameters and
+/// with candle's autograd. Meant for small configurations: it rebuilds the model for every
+/// probe.
 pub fn check_gradients(
     cfg: &ModelConfig,
     seed: u64,
     samples: &[WorkspaceSamples],
     probes: usize,
+    loss: Loss,
 ) -> Result<GradientCheck, NetError> {
     cfg.validate()?;
     let params = Params::init(cfg, seed);
@@ -53,7 +55,9 @@ pub fn check_gradients(
             "check",
         )?;
         batch.clouds.extend_from_slice(&p.cloud);
-        batch.items.push(p.item);
+        let mut item = p.item;
+        item.floor = loss_floor(loss, &p.enc);
+        batch.items.push(item);
     }
     let t = Trainable::new(cfg, params.clone(), AdamState::zeros(&params))?;
     let (loss, grads) = t.gradients(&batch)?;
@@ -176,7 +180,9 @@ fn autograd(
             }
         };
         let y = Tensor::from_slice(&it.y, it.len(), &dev)?;
-        loss = (loss + (pred - y)?.sqr()?.sum_all()?)?;
+        let w: Vec<f32> = it.y.iter().map(|&y| pair_weight(y, it.floor)).collect();
+        let w = Tensor::from_slice(&w, it.len(), &dev)?;
+        loss = (loss + (pred - y)?.sqr()?.mul(&w)?.sum_all()?)?;
     }
     let loss = (loss / total.max(1) as f64)?;
     let grads = loss.backward()?;

@@ -16,6 +16,22 @@ pub enum HeadKind {
     LowerBound,
 }
 
+/// The training loss over a step's pairs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub enum Loss {
+    /// Mean squared error of the scaled costs, the paper's loss.
+    #[default]
+    Mse,
+    /// Mean squared relative error, `((prediction − cost) / max(cost, floor))²` with
+    /// `floor` in metres. Every pair counts by its relative error, so the short pairs, whose
+    /// costs are small and whose absolute errors MSE barely sees, get the same attention as
+    /// the long ones; `floor` keeps pairs next to the goal (cost → 0) from dominating.
+    Relative {
+        /// Costs below this many metres are weighted as if they were this long.
+        floor: f64,
+    },
+}
+
 /// The architecture: PointNet encoder, linear higher-order-function head and the generated
 /// c2g MLP `8 → W → W → W → 1` (ReLU).
 ///
@@ -203,8 +219,16 @@ pub struct TrainConfig {
     /// Pairs drawn from each workspace per step (all of them when it has fewer). Default
     /// 4096.
     pub pairs_per_workspace: usize,
-    /// Peak learning rate of Adam. Default 1e-3.
+    /// The loss. Default [`Loss::Mse`]; validation, early stopping and the best checkpoint
+    /// use the same loss.
+    pub loss: Loss,
+    /// Peak learning rate of Adam for the plain head. Default 1e-3.
     pub lr: f64,
+    /// Peak learning rate of Adam when the model has the lower-bound head (`None`: `lr`).
+    /// That head is steeper: at the plain head's 1e-3 its validation loss can stop falling
+    /// after a hundred steps, at 3e-4 it trains to the end (measured on `quick`). Default
+    /// `Some(3e-4)`.
+    pub lower_bound_lr: Option<f64>,
     /// Learning-rate schedule. Default cosine with 100 warm-up steps down to 5 %.
     pub schedule: LrSchedule,
     /// Adam's β₁. Default 0.9.
@@ -251,7 +275,9 @@ impl Default for TrainConfig {
             time_limit_s: None,
             workspaces_per_step: 4,
             pairs_per_workspace: 4096,
+            loss: Loss::Mse,
             lr: 1e-3,
+            lower_bound_lr: Some(3e-4),
             schedule: LrSchedule::Cosine { warmup_steps: 100, final_fraction: 0.05 },
             beta1: 0.9,
             beta2: 0.999,
@@ -297,6 +323,16 @@ impl TrainConfig {
         }
         if !(self.lr.is_finite() && self.lr > 0.0) {
             return bad("train.lr", self.lr.to_string(), "must be finite and > 0");
+        }
+        if let Loss::Relative { floor } = self.loss
+            && !(floor.is_finite() && floor > 0.0)
+        {
+            return bad("train.loss.floor", floor.to_string(), "must be finite and > 0 metres");
+        }
+        if let Some(lr) = self.lower_bound_lr
+            && !(lr.is_finite() && lr > 0.0)
+        {
+            return bad("train.lower_bound_lr", lr.to_string(), "must be finite and > 0 (or None)");
         }
         for (field, v) in [("train.beta1", self.beta1), ("train.beta2", self.beta2)] {
             if !(0.0..1.0).contains(&v) {
@@ -363,9 +399,18 @@ impl TrainConfig {
         Ok(())
     }
 
-    /// The learning rate of 0-based `step`.
+    /// The peak learning rate for a model with `head`.
     #[must_use]
-    pub fn lr_at(&self, step: u64) -> f64 {
-        self.lr * self.schedule.factor(step, self.steps)
+    pub fn peak_lr(&self, head: HeadKind) -> f64 {
+        match head {
+            HeadKind::Plain => self.lr,
+            HeadKind::LowerBound => self.lower_bound_lr.unwrap_or(self.lr),
+        }
+    }
+
+    /// The learning rate of 0-based `step` for a model with `head`.
+    #[must_use]
+    pub fn lr_at(&self, step: u64, head: HeadKind) -> f64 {
+        self.peak_lr(head) * self.schedule.factor(step, self.steps)
     }
 }

@@ -12,7 +12,7 @@ use rs_curves::{Pose, ReedsShepp};
 
 use crate::features::{CostScale, FeatureEncoding, PAIR_FEATURES};
 use crate::step::WorkItem;
-use crate::{HeadKind, NetError};
+use crate::{HeadKind, Loss, NetError};
 
 /// One workspace with its pairs, as a data source provides it.
 #[derive(Clone, Debug, PartialEq)]
@@ -192,6 +192,7 @@ impl Prepared {
             x: Vec::with_capacity(rows.len() * PAIR_FEATURES),
             y: Vec::with_capacity(rows.len()),
             rs: Vec::new(),
+            floor: 0.0,
         };
         for &r in rows {
             let (Some(p), Some(&c)) = (ws.pairs.get(r), ws.costs.get(r)) else { continue };
@@ -328,13 +329,23 @@ impl<'a> GroupCache<'a> {
     }
 }
 
-/// The pairs of workspace `p` chosen for one visit: `k` rows seeded by `seed`.
-pub(crate) fn visit(p: &Prepared, k: usize, seed: u64) -> WorkItem {
+/// The relative loss's floor in `enc`'s scaled costs (0 for the mean squared error).
+pub(crate) fn loss_floor(loss: Loss, enc: &FeatureEncoding) -> f32 {
+    match loss {
+        Loss::Mse => 0.0,
+        Loss::Relative { floor } => enc.scale_cost(floor),
+    }
+}
+
+/// The pairs of workspace `p` chosen for one visit, `k` rows seeded by `seed`, to be
+/// trained with `loss`.
+pub(crate) fn visit(p: &Prepared, k: usize, seed: u64, loss: Loss) -> WorkItem {
     let rows = choose(p.item.len(), k, seed);
     let mut it = WorkItem {
         x: Vec::with_capacity(rows.len() * PAIR_FEATURES),
         y: Vec::with_capacity(rows.len()),
         rs: Vec::new(),
+        floor: loss_floor(loss, &p.enc),
     };
     for &r in &rows {
         it.x.extend_from_slice(&p.item.x[r * PAIR_FEATURES..(r + 1) * PAIR_FEATURES]);

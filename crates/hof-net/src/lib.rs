@@ -22,7 +22,7 @@ mod step;
 mod train;
 
 pub use check::{GradientCheck, check_gradients};
-pub use config::{HeadKind, LrSchedule, ModelConfig, TrainConfig};
+pub use config::{HeadKind, Loss, LrSchedule, ModelConfig, TrainConfig};
 pub use data::{MemorySource, SampleSource, WorkspaceSamples};
 pub use encoder::{HofHead, PointNetEncoder};
 pub use error::NetError;

@@ -12,7 +12,7 @@ use crate::data::{Prepared, SampleSource, choose, mix};
 use crate::features::CostScale;
 use crate::mlp::Layout;
 use crate::step::predict_items;
-use crate::{Model, NetError};
+use crate::{Loss, Model, NetError};
 
 /// Ratio of cost to Euclidean distance above which a pair counts as hard.
 pub const HARD_RATIO: f64 = 1.5;
@@ -108,6 +108,23 @@ impl Collected {
             hard: pick(&|i| self.truth[i] > HARD_RATIO * self.euclid[i]),
             near: pick(&|i| self.euclid[i] < NEAR_RHO * self.rho[i]),
             scaled_mse: self.scaled_se / self.pred.len().max(1) as f64,
+        }
+    }
+
+    /// The value of `loss` over these pairs: the scaled MSE, or the mean squared relative
+    /// error against the truth.
+    pub fn loss(&self, loss: Loss) -> f64 {
+        match loss {
+            Loss::Mse => self.scaled_se / self.pred.len().max(1) as f64,
+            Loss::Relative { floor } => {
+                let se: f64 = self
+                    .pred
+                    .iter()
+                    .zip(&self.truth)
+                    .map(|(p, t)| ((p - t) / t.max(floor)).powi(2))
+                    .sum();
+                se / self.pred.len().max(1) as f64
+            }
         }
     }
 }

@@ -23,6 +23,8 @@ pub(crate) struct WorkItem {
     pub x: Vec<f32>,
     pub y: Vec<f32>,
     pub rs: Vec<f32>,
+    /// The relative loss's floor as a scaled cost; 0 for the mean squared error.
+    pub floor: f32,
 }
 
 impl WorkItem {
@@ -372,9 +374,11 @@ pub(crate) fn mlp_loss_grads(
                 for (r, d) in dout.iter_mut().enumerate() {
                     let o = s.out[r];
                     let rs = it.rs.get(start + r).copied().unwrap_or(0.0);
-                    let e = mlp::predict(head, o, rs) - it.y[start + r];
-                    loss += f64::from(e) * f64::from(e);
-                    *d = 2.0 * inv * (e * mlp::predict_grad(head, o, rs) + penalty * o);
+                    let y = it.y[start + r];
+                    let w = pair_weight(y, it.floor);
+                    let e = mlp::predict(head, o, rs) - y;
+                    loss += f64::from(w) * f64::from(e) * f64::from(e);
+                    *d = 2.0 * inv * (w * e * mlp::predict_grad(head, o, rs) + penalty * o);
                 }
                 let mut g = vec![0.0f32; p];
                 mlp::backward(lay, th, x, rows, &dout, s, &mut g);
@@ -391,6 +395,17 @@ pub(crate) fn mlp_loss_grads(
         }
     }
     (loss / total.max(1) as f64, dtheta)
+}
+
+/// The loss weight of a pair with scaled cost `y`: 1 for the mean squared error
+/// (`floor` 0), `1 / max(y, floor)²` for the relative loss.
+pub(crate) fn pair_weight(y: f32, floor: f32) -> f32 {
+    if floor > 0.0 {
+        let d = y.max(floor);
+        1.0 / (d * d)
+    } else {
+        1.0
+    }
 }
 
 /// Predicted scaled costs of every item's pairs with their generated weights.

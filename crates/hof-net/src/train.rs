@@ -70,7 +70,7 @@ pub struct TrainReport {
     pub start_step: u64,
     /// Why it stopped.
     pub stop: StopReason,
-    /// Validation loss of the initial weights (scaled MSE).
+    /// Validation loss of the initial weights (the training loss, `train.loss`).
     pub first_val: Option<f64>,
     /// Best validation loss.
     pub best_val: Option<f64>,
@@ -104,7 +104,7 @@ pub struct Progress {
     pub step: u64,
     /// Steps planned.
     pub steps: u64,
-    /// This step's training loss (scaled MSE).
+    /// This step's training loss (`train.loss`).
     pub loss: f64,
     /// This step's learning rate.
     pub lr: f64,
@@ -452,7 +452,7 @@ pub fn train(
         Model::trained(model_cfg, t.params.clone(), &prov, step, Some(v))?.save(dir)
     };
     if st.first_val.is_none() {
-        let v = validate(&t, &val_set)?.report().scaled_mse;
+        let v = validate(&t, &val_set)?.loss(tc.loss);
         st.first_val = Some(v);
         st.best_val = Some(v);
         save_best(&t, 0, v)?;
@@ -491,9 +491,9 @@ pub fn train(
                 });
             };
             batch.clouds.extend_from_slice(&p.cloud);
-            batch.items.push(visit(p, tc.pairs_per_workspace, mix(seed, 3 + e, u64::from(w))));
+            batch.items.push(visit(p, tc.pairs_per_workspace, mix(seed, 3 + e, u64::from(w)), tc.loss));
         }
-        let lr = tc.lr_at(s);
+        let lr = tc.lr_at(s, model_cfg.head);
         let stats = t.step(&batch, tc, lr)?;
         if !stats.loss.is_finite() {
             let last = if ckpt_path.exists() {
@@ -521,7 +521,7 @@ pub fn train(
 
         let mut val_now = None;
         if st.step % tc.val_every == 0 || done || time_up {
-            let v = validate(&t, &val_set)?.report().scaled_mse;
+            let v = validate(&t, &val_set)?.loss(tc.loss);
             val_now = Some(v);
             last_val = Some(v);
             let improved = st.best_val.is_none_or(|best| v < best * (1.0 - tc.min_improvement));

@@ -4,9 +4,10 @@
 //! matmul rate, the floor of a step), and whole trajectories on the reference problems.
 //!
 //! After criterion's own report the bench prints a table of step time over floor, where the
-//! floor is 2 × generated parameters × K flops at the measured sgemm rate. A trained model
-//! in `datasets/quick/models/adaptive/` (or `C2G_MODEL_DIR`) adds trajectories planned by
-//! it; without one the W-sized trajectory figure is a timing proxy (see `Proxy`).
+//! floor is 2 × generated parameters × K flops at the measured sgemm rate. The trained
+//! models in `datasets/{quick,standard}/models/adaptive/` (or `C2G_MODEL_DIR`) add
+//! trajectories planned by them; without one the W-sized trajectory figure is a timing proxy
+//! (see `Proxy`).
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
@@ -200,11 +201,14 @@ fn micros(d: Duration) -> f64 {
     d.as_secs_f64() * 1e6
 }
 
-/// Where a trained quick model would be.
-fn quick_model_dir() -> PathBuf {
-    std::env::var_os("C2G_MODEL_DIR").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../datasets/quick/models/adaptive")
-    })
+/// Where trained models would be: `C2G_MODEL_DIR`, else the adaptive models of the
+/// `quick` (W = 128) and `standard` (W = 256) profiles.
+fn trained_model_dirs() -> Vec<PathBuf> {
+    if let Some(d) = std::env::var_os("C2G_MODEL_DIR") {
+        return vec![PathBuf::from(d)];
+    }
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../datasets");
+    ["quick", "standard"].iter().map(|p| root.join(p).join("models/adaptive")).collect()
 }
 
 fn main() {
@@ -324,64 +328,73 @@ fn main() {
         }
     }
 
-    // Whole trajectories with a trained model, when one exists.
-    let dir = quick_model_dir();
-    match Model::load(&dir) {
-        Ok(model) => {
-            for p in [&open10, &boxes5] {
-                let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
-                let Ok(net) = NetworkCost::new(&model, &p.workspace, p.rho) else {
-                    eprintln!("model in {} does not fit {}", dir.display(), p.name);
-                    continue;
-                };
-                let w = net.function().width();
-                let mut floored = Floored::new(net.clone(), p.rho).unwrap();
-                let mut searched = net.clone();
-                let mut net = net;
-                // The best-first search (beyond the paper) from the start, as eval's `+search`.
-                let search =
-                    PlannerConfig { search_expansions: 5000, search_first: true, ..config.clone() };
-                let variants: [(&str, &mut dyn CostToGo, PlannerConfig); 3] = [
-                    ("network", &mut net, config.clone()),
-                    ("floored", &mut floored, config.clone()),
-                    ("network+search", &mut searched, search),
-                ];
-                for (name, cost, cfg) in variants {
-                    let mut planner = Planner::new(cfg, p.rho).unwrap();
-                    c.bench_function(&format!("trajectory/quick-W{w}-{name}/{}", p.name), |b| {
-                        b.iter(|| {
-                            black_box(
-                                planner
-                                    .plan(&checker, &mut *cost, &p.start, &p.goal)
-                                    .map(|t| t.steps),
-                            )
-                        })
-                    });
-                    if !test_mode {
-                        let t = median_time(|| {
-                            black_box(planner.plan(&checker, &mut *cost, &p.start, &p.goal).ok());
-                        });
-                        let r = planner.plan(&checker, &mut *cost, &p.start, &p.goal);
-                        let desc = r.map_or_else(
-                            |e| e.kind().to_string(),
-                            |t| match t.search_expansions {
-                                0 => format!("{} steps, {:.3} m", t.steps, t.length),
-                                n => format!("{n} expansions, {:.3} m", t.length),
+    // Whole trajectories with each trained model that exists.
+    for dir in trained_model_dirs() {
+        match Model::load(&dir) {
+            Ok(model) => {
+                for p in [&open10, &boxes5] {
+                    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+                    let Ok(net) = NetworkCost::new(&model, &p.workspace, p.rho) else {
+                        eprintln!("model in {} does not fit {}", dir.display(), p.name);
+                        continue;
+                    };
+                    let w = net.function().width();
+                    let mut floored = Floored::new(net.clone(), p.rho).unwrap();
+                    let mut searched = net.clone();
+                    let mut net = net;
+                    // The best-first search (beyond the paper) from the start, as eval's `+search`.
+                    let search = PlannerConfig {
+                        search_expansions: 5000,
+                        search_first: true,
+                        ..config.clone()
+                    };
+                    let variants: [(&str, &mut dyn CostToGo, PlannerConfig); 3] = [
+                        ("network", &mut net, config.clone()),
+                        ("floored", &mut floored, config.clone()),
+                        ("network+search", &mut searched, search),
+                    ];
+                    for (name, cost, cfg) in variants {
+                        let mut planner = Planner::new(cfg, p.rho).unwrap();
+                        c.bench_function(
+                            &format!("trajectory/trained-W{w}-{name}/{}", p.name),
+                            |b| {
+                                b.iter(|| {
+                                    black_box(
+                                        planner
+                                            .plan(&checker, &mut *cost, &p.start, &p.goal)
+                                            .map(|t| t.steps),
+                                    )
+                                })
                             },
                         );
-                        traj_rows.push(format!(
-                            "| quick W{w} {name} | {} | {:.3} | {desc} |",
-                            p.name,
-                            t.as_secs_f64() * 1e3
-                        ));
+                        if !test_mode {
+                            let t = median_time(|| {
+                                black_box(
+                                    planner.plan(&checker, &mut *cost, &p.start, &p.goal).ok(),
+                                );
+                            });
+                            let r = planner.plan(&checker, &mut *cost, &p.start, &p.goal);
+                            let desc = r.map_or_else(
+                                |e| e.kind().to_string(),
+                                |t| match t.search_expansions {
+                                    0 => format!("{} steps, {:.3} m", t.steps, t.length),
+                                    n => format!("{n} expansions, {:.3} m", t.length),
+                                },
+                            );
+                            traj_rows.push(format!(
+                                "| trained W{w} {name} | {} | {:.3} | {desc} |",
+                                p.name,
+                                t.as_secs_f64() * 1e3
+                            ));
+                        }
                     }
                 }
             }
+            Err(e) => eprintln!(
+                "no trained model at {} ({e}); network trajectories use the timing proxy",
+                dir.display()
+            ),
         }
-        Err(e) => eprintln!(
-            "no trained model at {} ({e}); network trajectories use the timing proxy",
-            dir.display()
-        ),
     }
     c.final_summary();
 

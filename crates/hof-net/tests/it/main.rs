@@ -59,12 +59,15 @@ fn tiny_model(head: HeadKind) -> ModelConfig {
 
 #[test]
 fn gradients_match_finite_differences_and_autograd() {
-    for head in [HeadKind::Plain, HeadKind::LowerBound] {
+    let losses = [Loss::Mse, Loss::Relative { floor: 0.5 }];
+    for (head, loss) in
+        [HeadKind::Plain, HeadKind::LowerBound].into_iter().flat_map(|h| losses.map(|l| (h, l)))
+    {
         let samples = free_samples(3, 11, 1);
-        let c = check_gradients(&tiny_model(head), 3, &samples, 40).unwrap();
-        println!("{head:?}: {c:?}");
-        assert!(c.max_autograd_error < 1e-4, "{head:?}: {c:?}");
-        assert!(c.max_fd_error < 2e-2, "{head:?}: {c:?}");
+        let c = check_gradients(&tiny_model(head), 3, &samples, 40, loss).unwrap();
+        println!("{head:?} {loss:?}: {c:?}");
+        assert!(c.max_autograd_error < 1e-4, "{head:?} {loss:?}: {c:?}");
+        assert!(c.max_fd_error < 2e-2, "{head:?} {loss:?}: {c:?}");
     }
 }
 
@@ -366,10 +369,29 @@ fn invalid_configurations_name_the_field() {
             TrainConfig { workspaces_per_step: 0, ..TrainConfig::default() },
             "train.workspaces_per_step",
         ),
+        (
+            TrainConfig { lower_bound_lr: Some(f64::NAN), ..TrainConfig::default() },
+            "train.lower_bound_lr",
+        ),
+        (
+            TrainConfig { loss: Loss::Relative { floor: 0.0 }, ..TrainConfig::default() },
+            "train.loss.floor",
+        ),
     ] {
         let e = tc.validate().unwrap_err();
         assert!(e.to_string().starts_with(field), "{e}");
     }
+    // Each head trains at its own peak learning rate; `None` falls back to `lr`.
+    let tc = TrainConfig { lr: 1e-3, lower_bound_lr: Some(3e-4), ..TrainConfig::default() };
+    assert_eq!(tc.peak_lr(HeadKind::Plain), 1e-3);
+    assert_eq!(tc.peak_lr(HeadKind::LowerBound), 3e-4);
+    let tc = TrainConfig { lower_bound_lr: None, ..tc };
+    assert_eq!(tc.peak_lr(HeadKind::LowerBound), 1e-3);
+    let lb: TrainConfig =
+        ron::from_str("(lower_bound_lr: Some(1e-4), loss: Relative(floor: 0.5))").unwrap();
+    let (a, b) = (lb.lr_at(100, HeadKind::LowerBound), lb.lr_at(100, HeadKind::Plain));
+    assert!(a > 0.0 && (a - b / 10.0).abs() < 1e-12 * b, "{a} {b}");
+    assert_eq!(lb.loss, Loss::Relative { floor: 0.5 });
     let text = "(width: 8, colour: 3)";
     assert!(ron::from_str::<ModelConfig>(text).unwrap_err().to_string().contains("colour"));
 }
