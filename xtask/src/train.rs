@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use dataset_io::{Dataset, DatasetKind};
 use hof_net::{
-    EvalReport, HeadKind, Loss, Model, Progress, Provenance, SampleSource, TrainOptions, TrainReport,
-    Truth,
+    EvalReport, HeadKind, Loss, Model, Progress, Provenance, SampleSource, TrainOptions,
+    TrainReport, Truth,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 

@@ -491,7 +491,12 @@ pub fn train(
                 });
             };
             batch.clouds.extend_from_slice(&p.cloud);
-            batch.items.push(visit(p, tc.pairs_per_workspace, mix(seed, 3 + e, u64::from(w)), tc.loss));
+            batch.items.push(visit(
+                p,
+                tc.pairs_per_workspace,
+                mix(seed, 3 + e, u64::from(w)),
+                tc.loss,
+            ));
         }
         let lr = tc.lr_at(s, model_cfg.head);
         let stats = t.step(&batch, tc, lr)?;
