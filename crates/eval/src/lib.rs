@@ -1,6 +1,6 @@
-//! Evaluation of the c2g planner against RRT, RRT* and exact Reeds-Shepp curves: scenario
-//! suites, runners, metrics, figures, the Markdown report and the JSON export of every
-//! problem and result (the paper's §VI).
+//! Evaluation of the c2g planner against RRT, RRT* and exact Reeds-Shepp curves (the paper's
+//! §VI); the crate documentation is its README below.
+#![doc = include_str!("../README.md")]
 
 mod bench;
 mod config;
