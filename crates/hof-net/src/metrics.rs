@@ -107,15 +107,20 @@ impl Collected {
             all: pick(&|_| true),
             hard: pick(&|i| self.truth[i] > HARD_RATIO * self.euclid[i]),
             near: pick(&|i| self.euclid[i] < NEAR_RHO * self.rho[i]),
-            scaled_mse: self.scaled_se / self.pred.len().max(1) as f64,
+            scaled_mse: self.scaled_mse(),
         }
+    }
+
+    /// Mean squared error of the scaled costs (the MSE training loss).
+    fn scaled_mse(&self) -> f64 {
+        self.scaled_se / self.pred.len().max(1) as f64
     }
 
     /// The value of `loss` over these pairs: the scaled MSE, or the mean squared relative
     /// error against the truth.
     pub fn loss(&self, loss: Loss) -> f64 {
         match loss {
-            Loss::Mse => self.scaled_se / self.pred.len().max(1) as f64,
+            Loss::Mse => self.scaled_mse(),
             Loss::Relative { floor } => {
                 let se: f64 = self
                     .pred

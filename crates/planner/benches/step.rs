@@ -330,70 +330,62 @@ fn main() {
 
     // Whole trajectories with each trained model that exists.
     for dir in trained_model_dirs() {
-        match Model::load(&dir) {
-            Ok(model) => {
-                for p in [&open10, &boxes5] {
-                    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
-                    let Ok(net) = NetworkCost::new(&model, &p.workspace, p.rho) else {
-                        eprintln!("model in {} does not fit {}", dir.display(), p.name);
-                        continue;
-                    };
-                    let w = net.function().width();
-                    let mut floored = Floored::new(net.clone(), p.rho).unwrap();
-                    let mut searched = net.clone();
-                    let mut net = net;
-                    // The best-first search (beyond the paper) from the start, as eval's `+search`.
-                    let search = PlannerConfig {
-                        search_expansions: 5000,
-                        search_first: true,
-                        ..config.clone()
-                    };
-                    let variants: [(&str, &mut dyn CostToGo, PlannerConfig); 3] = [
-                        ("network", &mut net, config.clone()),
-                        ("floored", &mut floored, config.clone()),
-                        ("network+search", &mut searched, search),
-                    ];
-                    for (name, cost, cfg) in variants {
-                        let mut planner = Planner::new(cfg, p.rho).unwrap();
-                        c.bench_function(
-                            &format!("trajectory/trained-W{w}-{name}/{}", p.name),
-                            |b| {
-                                b.iter(|| {
-                                    black_box(
-                                        planner
-                                            .plan(&checker, &mut *cost, &p.start, &p.goal)
-                                            .map(|t| t.steps),
-                                    )
-                                })
-                            },
-                        );
-                        if !test_mode {
-                            let t = median_time(|| {
-                                black_box(
-                                    planner.plan(&checker, &mut *cost, &p.start, &p.goal).ok(),
-                                );
-                            });
-                            let r = planner.plan(&checker, &mut *cost, &p.start, &p.goal);
-                            let desc = r.map_or_else(
-                                |e| e.kind().to_string(),
-                                |t| match t.search_expansions {
-                                    0 => format!("{} steps, {:.3} m", t.steps, t.length),
-                                    n => format!("{n} expansions, {:.3} m", t.length),
-                                },
-                            );
-                            traj_rows.push(format!(
-                                "| trained W{w} {name} | {} | {:.3} | {desc} |",
-                                p.name,
-                                t.as_secs_f64() * 1e3
-                            ));
-                        }
-                    }
+        let model = match Model::load(&dir) {
+            Ok(m) => m,
+            Err(e) => {
+                eprintln!(
+                    "no trained model at {} ({e}); network trajectories use the timing proxy",
+                    dir.display()
+                );
+                continue;
+            }
+        };
+        for p in [&open10, &boxes5] {
+            let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+            let Ok(net) = NetworkCost::new(&model, &p.workspace, p.rho) else {
+                eprintln!("model in {} does not fit {}", dir.display(), p.name);
+                continue;
+            };
+            let w = net.function().width();
+            let mut floored = Floored::new(net.clone(), p.rho).unwrap();
+            let mut searched = net.clone();
+            let mut net = net;
+            // The best-first search (beyond the paper) from the start, as eval's `+search`.
+            let search =
+                PlannerConfig { search_expansions: 5000, search_first: true, ..config.clone() };
+            let variants: [(&str, &mut dyn CostToGo, PlannerConfig); 3] = [
+                ("network", &mut net, config.clone()),
+                ("floored", &mut floored, config.clone()),
+                ("network+search", &mut searched, search),
+            ];
+            for (name, cost, cfg) in variants {
+                let mut planner = Planner::new(cfg, p.rho).unwrap();
+                c.bench_function(&format!("trajectory/trained-W{w}-{name}/{}", p.name), |b| {
+                    b.iter(|| {
+                        black_box(
+                            planner.plan(&checker, &mut *cost, &p.start, &p.goal).map(|t| t.steps),
+                        )
+                    })
+                });
+                if !test_mode {
+                    let t = median_time(|| {
+                        black_box(planner.plan(&checker, &mut *cost, &p.start, &p.goal).ok());
+                    });
+                    let r = planner.plan(&checker, &mut *cost, &p.start, &p.goal);
+                    let desc = r.map_or_else(
+                        |e| e.kind().to_string(),
+                        |t| match t.search_expansions {
+                            0 => format!("{} steps, {:.3} m", t.steps, t.length),
+                            n => format!("{n} expansions, {:.3} m", t.length),
+                        },
+                    );
+                    traj_rows.push(format!(
+                        "| trained W{w} {name} | {} | {:.3} | {desc} |",
+                        p.name,
+                        t.as_secs_f64() * 1e3
+                    ));
                 }
             }
-            Err(e) => eprintln!(
-                "no trained model at {} ({e}); network trajectories use the timing proxy",
-                dir.display()
-            ),
         }
     }
     c.final_summary();

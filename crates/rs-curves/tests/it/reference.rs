@@ -1,18 +1,16 @@
-//! Every row of `shared/reference/reeds_shepp.csv` must match its optimal length.
+//! Every row of the reference table (`tests/data/reeds_shepp.csv`, a copy of
+//! `shared/reference/`) must match its optimal length.
 
 use std::path::PathBuf;
 
 use rs_curves::{Pose, ReedsShepp};
 
-/// Where the reference table is: `$C2G_REFERENCE_DIR/reeds_shepp.csv`, or `shared/` beside
-/// the repository (where CI puts it).
+/// Where the reference table is: `$C2G_REFERENCE_DIR/reeds_shepp.csv`, else the copy in
+/// `tests/data/` (so that a fresh clone anywhere runs this test).
 fn reference_csv() -> PathBuf {
     match std::env::var_os("C2G_REFERENCE_DIR") {
         Some(dir) => PathBuf::from(dir).join("reeds_shepp.csv"),
-        None => PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/reference/reeds_shepp.csv"
-        )),
+        None => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/reeds_shepp.csv")),
     }
 }
 
@@ -30,7 +28,7 @@ fn load() -> Vec<Row> {
     let path = reference_csv();
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
         panic!(
-            "the reference table {} cannot be read ({e}); put shared/ beside the repository \
+            "the reference table {} cannot be read ({e}); restore tests/data/ \
              or set C2G_REFERENCE_DIR to the folder holding reeds_shepp.csv",
             path.display()
         )
