@@ -260,6 +260,7 @@ struct Totals {
     coverage_min: f64,
     retried: usize,
     cross_shortfall: u64,
+    shortcut: u64,
 }
 
 /// What a generation did.
@@ -287,6 +288,8 @@ pub struct Summary {
     pub retried: usize,
     /// Cross-vertex pairs wanted but not found, replaced by same-branch pairs.
     pub cross_shortfall: u64,
+    /// Same-branch costs lowered to the RS length (`sampler.shortcut`).
+    pub shortcut: u64,
     /// Each dataset folder with its manifest (final or slice) and, for whole datasets, its
     /// ratio histogram.
     pub datasets: Vec<(PathBuf, Manifest, Option<Histogram>)>,
@@ -320,12 +323,13 @@ impl std::fmt::Display for Summary {
             writeln!(
                 f,
                 "  trees: {:.0} vertices per workspace, coverage mean {:.3} min {:.3}; {} workspaces redrawn; \
-                 cross-vertex shortfall {}",
+                 cross-vertex shortfall {}; same-branch costs shortcut to RS {}",
                 self.mean_vertices,
                 self.coverage[0],
                 self.coverage[1],
                 self.retried,
-                self.cross_shortfall
+                self.cross_shortfall,
+                self.shortcut
             )?;
         }
         for (dir, m, _) in &self.datasets {
@@ -455,6 +459,7 @@ pub fn generate(src: &ProfileSource, opts: &Options) -> Result<Summary> {
                 t.coverage_min = t.coverage_min.min(o.stats.min_coverage);
                 t.retried += usize::from(o.attempt > 0);
                 t.cross_shortfall += o.stats.cross_shortfall as u64;
+                t.shortcut += o.stats.sampler.costs_shortcut;
             }
             let full = {
                 let mut buf = buffers
@@ -516,6 +521,7 @@ pub fn generate(src: &ProfileSource, opts: &Options) -> Result<Summary> {
         ],
         retried: totals.retried,
         cross_shortfall: totals.cross_shortfall,
+        shortcut: totals.shortcut,
         datasets,
     })
 }

@@ -50,6 +50,11 @@ pub struct Args {
     /// With `--search N`: run the search only where the greedy descent fails.
     #[arg(long, requires = "search")]
     pub search_fallback: bool,
+    /// c2g planner with a network: threads that share each step's batch of candidates
+    /// (same costs and path, sooner at W = 256). 1, the default, times a trajectory on one
+    /// core, as eval does.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub threads: usize,
 }
 
 /// Runs `cargo xtask plan`.
@@ -169,7 +174,8 @@ fn c2g_planner(args: &Args, problem: &Problem) -> Result<()> {
             let model = hof_net::Model::load(dir)
                 .with_context(|| format!("loading model {}", dir.display()))?;
             let t = std::time::Instant::now();
-            let net = NetworkCost::new(&model, &problem.workspace, rho)?;
+            let mut net = NetworkCost::new(&model, &problem.workspace, rho)?;
+            net.set_lanes(args.threads);
             tracing::info!(
                 width = net.function().width(),
                 generated_params = net.function().generated_params(),

@@ -11,14 +11,33 @@ use crate::mlp::{self, Layout};
 /// Configurations evaluated per block; the scratch buffers hold one block.
 const BLOCK: usize = 256;
 
+/// Each lane gets at least this many multiply-adds (configurations × W²; 8 configurations
+/// at W = 256 are about 1 MFLOP, 10 µs of one core): below it, handing work to another
+/// thread costs more than it saves.
+const MIN_MACS_PER_LANE: usize = 8 * 256 * 256;
+
 /// The cost-to-go function the network generated for one workspace.
 ///
 /// [`C2gFunction::set_goal`] computes the goal's half of the first layer once;
 /// [`C2gFunction::costs`] then evaluates configurations in blocks of 256 with three
 /// `sgemm` calls per block. Buffers are allocated when the function is made, so a call
 /// allocates nothing in this crate (the matrix kernel allocates its own packing buffer).
+///
+/// [`C2gFunction::set_lanes`] splits large calls across threads of the current rayon pool,
+/// each lane with its own buffers; the result is the same, bit for bit, whatever the lanes.
 #[derive(Clone, Debug)]
 pub struct C2gFunction {
+    net: Weights,
+    goal: Pose,
+    /// `goal features · W1g + b1`.
+    goal_h: Vec<f32>,
+    /// One set of buffers per lane; never empty.
+    lanes: Vec<Scratch>,
+}
+
+/// The generated MLP, read-only while evaluating.
+#[derive(Clone, Debug)]
+struct Weights {
     w: usize,
     enc: FeatureEncoding,
     head: HeadKind,
@@ -33,13 +52,26 @@ pub struct C2gFunction {
     b3: Vec<f32>,
     w4: Vec<f32>,
     b4: f32,
-    goal: Pose,
-    /// `goal features · W1g + b1`.
-    goal_h: Vec<f32>,
+}
+
+/// The buffers of one block of configurations.
+#[derive(Clone, Debug)]
+struct Scratch {
     xs: Vec<f32>,
     ha: Vec<f32>,
     hb: Vec<f32>,
     rsd: Vec<f64>,
+}
+
+impl Scratch {
+    fn new(w: usize) -> Scratch {
+        Scratch {
+            xs: vec![0.0; BLOCK * POSE_FEATURES],
+            ha: vec![0.0; BLOCK * w],
+            hb: vec![0.0; BLOCK * w],
+            rsd: vec![0.0; BLOCK],
+        }
+    }
 }
 
 impl C2gFunction {
@@ -54,7 +86,7 @@ impl C2gFunction {
     ) -> Self {
         let lay = Layout::new(w);
         let w1 = &theta[lay.w1()..lay.b1()];
-        let mut f = C2gFunction {
+        let net = Weights {
             w,
             enc,
             head,
@@ -68,25 +100,41 @@ impl C2gFunction {
             b3: theta[lay.b3()..lay.w4()].to_vec(),
             w4: theta[lay.w4()..lay.b4()].to_vec(),
             b4: theta[lay.b4()],
+        };
+        let mut f = C2gFunction {
+            net,
             goal: Pose::new(0.0, 0.0, 0.0),
             goal_h: vec![0.0; w],
-            xs: vec![0.0; BLOCK * POSE_FEATURES],
-            ha: vec![0.0; BLOCK * w],
-            hb: vec![0.0; BLOCK * w],
-            rsd: vec![0.0; BLOCK],
+            lanes: vec![Scratch::new(w)],
         };
         f.set_goal(&Pose::new(0.0, 0.0, 0.0));
         f
+    }
+
+    /// Lets one [`C2gFunction::costs`] call use up to `lanes` threads of the current rayon
+    /// pool (at least 1; 1, the default, keeps every call on the caller's thread). A call
+    /// is split only when each lane gets enough work to pay for the hand-over: at W = 256
+    /// from 16 configurations on two lanes, at W = 64 from 256.
+    /// Allocates one set of block buffers per lane.
+    pub fn set_lanes(&mut self, lanes: usize) {
+        let w = self.net.w;
+        self.lanes.resize_with(lanes.max(1), || Scratch::new(w));
+    }
+
+    /// The lanes set by [`C2gFunction::set_lanes`].
+    #[must_use]
+    pub fn lanes(&self) -> usize {
+        self.lanes.len()
     }
 
     /// Sets the goal of the following [`C2gFunction::costs`] calls and computes its half of
     /// the first layer.
     pub fn set_goal(&mut self, goal: &Pose) {
         self.goal = *goal;
-        let g = self.enc.pose(goal);
-        self.goal_h.copy_from_slice(&self.b1);
+        let (w, g) = (self.net.w, self.net.enc.pose(goal));
+        self.goal_h.copy_from_slice(&self.net.b1);
         for (k, &gk) in g.iter().enumerate() {
-            for (h, wv) in self.goal_h.iter_mut().zip(&self.w1g[k * self.w..(k + 1) * self.w]) {
+            for (h, wv) in self.goal_h.iter_mut().zip(&self.net.w1g[k * w..(k + 1) * w]) {
                 *h += gk * wv;
             }
         }
@@ -103,91 +151,108 @@ impl C2gFunction {
     /// non-finite coordinate gets `f64::INFINITY`. Never panics, allocates nothing.
     pub fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
         let n = configs.len().min(out.len());
-        let mut start = 0;
-        while start < n {
-            let k = BLOCK.min(n - start);
-            self.block(&configs[start..start + k], &mut out[start..start + k]);
-            start += k;
+        let (configs, out) = (&configs[..n], &mut out[..n]);
+        let w = self.net.w;
+        let worth = (n * w * w / MIN_MACS_PER_LANE).max(1);
+        let lanes = self.lanes.len().min(worth).min(rayon::current_num_threads().max(1));
+        let (net, goal, goal_h) = (&self.net, &self.goal, &self.goal_h);
+        if lanes <= 1 {
+            if let Some(s) = self.lanes.first_mut() {
+                net.run(s, goal, goal_h, configs, out);
+            }
+            return;
+        }
+        use rayon::prelude::*;
+        let chunk = n.div_ceil(lanes);
+        self.lanes
+            .par_iter_mut()
+            .zip(configs.par_chunks(chunk))
+            .zip(out.par_chunks_mut(chunk))
+            .for_each(|((s, c), o)| net.run(s, goal, goal_h, c, o));
+    }
+
+    /// Width W of the hidden layers.
+    #[must_use]
+    pub fn width(&self) -> usize {
+        self.net.w
+    }
+
+    /// Number of generated weights and biases, `2W² + 12W + 1`.
+    #[must_use]
+    pub fn generated_params(&self) -> usize {
+        Layout::new(self.net.w).params()
+    }
+
+    /// The head kind the function was generated with.
+    #[must_use]
+    pub fn head(&self) -> HeadKind {
+        self.net.head
+    }
+
+    /// The feature encoding (bounds and cost scale) of its workspace.
+    #[must_use]
+    pub fn encoding(&self) -> &FeatureEncoding {
+        &self.net.enc
+    }
+}
+
+impl Weights {
+    /// Evaluates `configs` block by block with the buffers `s`.
+    fn run(&self, s: &mut Scratch, goal: &Pose, goal_h: &[f32], configs: &[Pose], out: &mut [f64]) {
+        for (c, o) in configs.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
+            self.block(s, goal, goal_h, c, o);
         }
     }
 
-    fn block(&mut self, configs: &[Pose], out: &mut [f64]) {
+    fn block(
+        &self,
+        s: &mut Scratch,
+        goal: &Pose,
+        goal_h: &[f32],
+        configs: &[Pose],
+        out: &mut [f64],
+    ) {
         let (w, k) = (self.w, configs.len());
-        for (row, c) in self.xs.chunks_exact_mut(POSE_FEATURES).zip(configs) {
+        for (row, c) in s.xs.chunks_exact_mut(POSE_FEATURES).zip(configs) {
             row.copy_from_slice(&self.enc.pose(c));
         }
         let nk = k * w;
         gemm(
             1.0,
-            Mat::rows(&self.xs, k, POSE_FEATURES, POSE_FEATURES),
+            Mat::rows(&s.xs, k, POSE_FEATURES, POSE_FEATURES),
             Mat::rows(&self.w1s, POSE_FEATURES, w, w),
             0.0,
-            &mut self.ha[..nk],
+            &mut s.ha[..nk],
             w,
         );
-        relu_add(&mut self.ha[..nk], &self.goal_h, w);
-        gemm(
-            1.0,
-            Mat::rows(&self.ha, k, w, w),
-            Mat::rows(&self.w2, w, w, w),
-            0.0,
-            &mut self.hb[..nk],
-            w,
-        );
-        relu_add(&mut self.hb[..nk], &self.b2, w);
-        gemm(
-            1.0,
-            Mat::rows(&self.hb, k, w, w),
-            Mat::rows(&self.w3, w, w, w),
-            0.0,
-            &mut self.ha[..nk],
-            w,
-        );
-        relu_add(&mut self.ha[..nk], &self.b3, w);
+        relu_add(&mut s.ha[..nk], goal_h, w);
+        gemm(1.0, Mat::rows(&s.ha, k, w, w), Mat::rows(&self.w2, w, w, w), 0.0, &mut s.hb[..nk], w);
+        relu_add(&mut s.hb[..nk], &self.b2, w);
+        gemm(1.0, Mat::rows(&s.hb, k, w, w), Mat::rows(&self.w3, w, w, w), 0.0, &mut s.ha[..nk], w);
+        relu_add(&mut s.ha[..nk], &self.b3, w);
         if self.head == HeadKind::LowerBound {
-            for (d, c) in self.rsd.iter_mut().zip(configs) {
+            for (d, c) in s.rsd.iter_mut().zip(configs) {
                 *d = match &self.rs {
-                    Some(rs) => rs.distance(c, &self.goal).unwrap_or(f64::INFINITY),
+                    Some(rs) => rs.distance(c, goal).unwrap_or(f64::INFINITY),
                     None => f64::INFINITY,
                 };
             }
         }
         for (i, (o, c)) in out.iter_mut().zip(configs).enumerate() {
-            let raw = dot(&self.ha[i * w..(i + 1) * w], &self.w4) + self.b4;
+            let raw = dot(&s.ha[i * w..(i + 1) * w], &self.w4) + self.b4;
             let finite = c.x.is_finite() && c.y.is_finite() && c.theta.is_finite();
             *o = if !finite {
                 f64::INFINITY
             } else {
                 match self.head {
                     HeadKind::Plain => self.enc.unscale_cost(raw),
-                    HeadKind::LowerBound => self.rsd[i] * (1.0 + f64::from(mlp::softplus(raw))),
+                    HeadKind::LowerBound => {
+                        s.rsd.get(i).copied().unwrap_or(f64::INFINITY)
+                            * (1.0 + f64::from(mlp::softplus(raw)))
+                    }
                 }
             };
         }
-    }
-
-    /// Width W of the hidden layers.
-    #[must_use]
-    pub fn width(&self) -> usize {
-        self.w
-    }
-
-    /// Number of generated weights and biases, `2W² + 12W + 1`.
-    #[must_use]
-    pub fn generated_params(&self) -> usize {
-        Layout::new(self.w).params()
-    }
-
-    /// The head kind the function was generated with.
-    #[must_use]
-    pub fn head(&self) -> HeadKind {
-        self.head
-    }
-
-    /// The feature encoding (bounds and cost scale) of its workspace.
-    #[must_use]
-    pub fn encoding(&self) -> &FeatureEncoding {
-        &self.enc
     }
 }
 

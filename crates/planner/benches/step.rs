@@ -245,6 +245,11 @@ fn main() {
         g.bench_function("c2g_only", |b| {
             b.iter(|| net.costs(black_box(&candidates[..k]), &mut out))
         });
+        let mut net2 = net.clone();
+        net2.set_lanes(2);
+        g.bench_function("step_2_lanes", |b| {
+            b.iter(|| black_box(planner.step(&checker, &mut net2, black_box(&p.start))))
+        });
         g.bench_function("sgemm_floor", |b| b.iter(|| black_box(floor.run())));
         g.bench_function("fk_collision_only", |b| {
             b.iter(|| black_box(planner.step(&checker, &mut euclid, black_box(&p.start))))
@@ -277,6 +282,9 @@ fn main() {
                 },
             );
             let c2g = median_time(|| net.costs(&candidates[..k], &mut out));
+            let step2 = median_time(|| {
+                black_box(planner.step(&checker, &mut net2, &p.start));
+            });
             let fk = median_time(|| {
                 black_box(planner.step(&checker, &mut euclid, &p.start));
             });
@@ -292,8 +300,9 @@ fn main() {
             let steps =
                 planner.plan(&checker, &mut proxy, &p.start, &p.goal).map(|t| t.steps).unwrap_or(0);
             table.push(format!(
-                "| {w} | {k} | {params} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} ({steps} steps, proxy) |",
+                "| {w} | {k} | {params} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} ({steps} steps, proxy) |",
                 micros(step),
+                micros(step2),
                 micros(c2g),
                 micros(fk),
                 micros(sg),
@@ -349,12 +358,15 @@ fn main() {
             let w = net.function().width();
             let mut floored = Floored::new(net.clone(), p.rho).unwrap();
             let mut searched = net.clone();
+            let mut two_lanes = net.clone();
+            two_lanes.set_lanes(2);
             let mut net = net;
             // The best-first search (beyond the paper) from the start, as eval's `+search`.
             let search =
                 PlannerConfig { search_expansions: 5000, search_first: true, ..config.clone() };
-            let variants: [(&str, &mut dyn CostToGo, PlannerConfig); 3] = [
+            let variants: [(&str, &mut dyn CostToGo, PlannerConfig); 4] = [
                 ("network", &mut net, config.clone()),
+                ("network-2-lanes", &mut two_lanes, config.clone()),
                 ("floored", &mut floored, config.clone()),
                 ("network+search", &mut searched, search),
             ];
@@ -397,9 +409,9 @@ fn main() {
              the per-round ratios):\n"
         );
         println!(
-            "| W | K | generated params | step | c2g only | FK + collision only | sgemm floor | sgemm GFLOP/s | step / floor | trajectory ms |"
+            "| W | K | generated params | step | step, 2 lanes | c2g only | FK + collision only | sgemm floor | sgemm GFLOP/s | step / floor | trajectory ms |"
         );
-        println!("|---|---|---|---|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|");
         for r in &table {
             println!("{r}");
         }

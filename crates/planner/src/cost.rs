@@ -100,6 +100,13 @@ impl NetworkCost {
     pub fn function(&self) -> &C2gFunction {
         &self.function
     }
+
+    /// Lets each step's batch of candidates use up to `lanes` threads of the current rayon
+    /// pool ([`C2gFunction::set_lanes`]): the same costs, bit for bit, sooner where the
+    /// batch is large enough (W = 256). Default 1.
+    pub fn set_lanes(&mut self, lanes: usize) {
+        self.function.set_lanes(lanes);
+    }
 }
 
 impl CostToGo for NetworkCost {

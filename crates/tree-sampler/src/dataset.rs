@@ -76,6 +76,12 @@ pub struct GenConfig {
     /// Edges of the ratio (cost / Euclidean distance) bins used by the adaptive weights and
     /// the histograms. Default 1.0, 1.1, …, 3.0 (values ≥ 3 fall in one overflow bin).
     pub histogram_bins: Vec<f64>,
+    /// Beyond the paper: a same-branch pair whose direct RS curve is collision-free gets
+    /// its RS length as cost instead of the difference of tree costs. That length is the
+    /// true cost-to-go (nothing is shorter than RS), while the tree's branch is only an
+    /// upper bound: in free space, a median 3 % above RS on pairs more than 2ρ apart. Costs
+    /// one RS curve and collision check per drawn pair. Default false (the paper's costs).
+    pub shortcut: bool,
 }
 
 impl Default for GenConfig {
@@ -100,6 +106,7 @@ impl Default for GenConfig {
             pool_factor: 4.0,
             flatten: 1.0,
             histogram_bins: (10..=30).map(|i| f64::from(i) / 10.0).collect(),
+            shortcut: false,
         }
     }
 }
@@ -217,6 +224,7 @@ pub struct WorkspaceSamples {
 fn draw_same(
     forest: &mut Forest<'_>,
     rs: &ReedsShepp,
+    shortcut: Option<&CollisionChecker>,
     n: usize,
     rng: &mut ChaCha8Rng,
 ) -> Result<Vec<Triplet>, TreeError> {
@@ -224,7 +232,7 @@ fn draw_same(
     let mut attempts = 0;
     while out.len() < n && attempts < SAME_ATTEMPTS_PER_PAIR * n {
         attempts += 1;
-        if let Some(t) = forest.same_branch(rs, rng)? {
+        if let Some(t) = forest.same_branch(rs, shortcut, rng)? {
             out.push(t);
         }
     }
@@ -278,7 +286,8 @@ fn dataset(
     let cross_pool = draw_cross(forest, rs, checker, radius, pool_size(draw.n_cross), rng)?;
     let got_cross = draw.n_cross.min(cross_pool.len());
     let n_same = cfg.pairs - got_cross;
-    let same_pool = draw_same(forest, rs, pool_size(n_same), rng)?;
+    let shortcut = cfg.shortcut.then_some(checker);
+    let same_pool = draw_same(forest, rs, shortcut, pool_size(n_same), rng)?;
     if same_pool.len() < n_same {
         return Err(TreeError::NoPairs {
             vertices: forest.vertices(),

@@ -19,7 +19,9 @@ use crate::two_phase::TwoPhaseTree;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SampleKind {
-    /// Two vertices on one root-to-leaf branch; cost = difference of their tree costs.
+    /// Two vertices on one root-to-leaf branch; cost = difference of their tree costs, or
+    /// their RS length when [`GenConfig::shortcut`](crate::GenConfig::shortcut) is set and
+    /// their RS curve is collision-free.
     SameBranch = 0,
     /// Two vertices closer than α·ρ joined by a collision-free RS curve; cost = its length.
     CrossVertex = 1,
@@ -89,6 +91,10 @@ pub struct SamplerCounts {
     pub cross_collisions: u64,
     /// Costs raised to the RS length because rounding left them a hair below it.
     pub costs_raised: u64,
+    /// Same-branch costs lowered to the RS length because the RS curve between the two
+    /// vertices is collision-free (only with [`GenConfig::shortcut`](crate::GenConfig::shortcut)).
+    #[serde(default)]
+    pub costs_shortcut: u64,
 }
 
 /// Rejection draws allowed when picking a cross-vertex partner in the α·ρ disc.
@@ -97,6 +103,10 @@ const NEIGHBOUR_TRIES: usize = 16;
 /// Relative slack between a tree cost and the RS length above which a cost below the RS
 /// length is a bug rather than rounding.
 const SETTLE_TOLERANCE: f64 = 1e-6;
+
+/// Relative margin by which a tree cost must exceed the RS length before the shortcut
+/// replaces it (below it the two agree up to rounding, and the collision check is skipped).
+const SHORTCUT_SLACK: f64 = 1e-9;
 
 /// All vertices of a workspace's trees, indexed for both samplers.
 pub(crate) struct Forest<'a> {
@@ -177,11 +187,32 @@ impl<'a> Forest<'a> {
         Ok(d)
     }
 
+    /// The RS length of `s → t` when it is below `cost` and its curve is collision-free
+    /// (the true cost-to-go is never below it, so it is then exact), else `cost`.
+    fn shortcut(
+        &mut self,
+        rs: &ReedsShepp,
+        checker: &CollisionChecker,
+        s: &Pose,
+        t: &Pose,
+        cost: f64,
+    ) -> Result<f64, TreeError> {
+        let path = rs_path(rs, s, t)?;
+        let d = path.length();
+        if cost <= d * (1.0 + SHORTCUT_SLACK) || !checker.path_free(s, &path) {
+            return Ok(cost);
+        }
+        self.counts.costs_shortcut += 1;
+        Ok(d)
+    }
+
     /// A pair drawn uniformly among all (ancestor, descendant) vertex pairs of the trees,
-    /// in random order.
+    /// in random order. With a `shortcut` checker, a cost above the RS length drops to it
+    /// when the RS curve is collision-free.
     pub(crate) fn same_branch(
         &mut self,
         rs: &ReedsShepp,
+        shortcut: Option<&CollisionChecker>,
         rng: &mut impl Rng,
     ) -> Result<Option<Triplet>, TreeError> {
         let total = self.branch_pairs();
@@ -211,7 +242,10 @@ impl<'a> Forest<'a> {
         let (Some(pa), Some(pv)) = (tree.pose(a), tree.pose(v)) else { return Ok(None) };
         let cost = tree.cost(v) - tree.cost(a);
         let (s, t) = if rng.random::<bool>() { (pa, pv) } else { (pv, pa) };
-        let cost = self.settle(rs, &s, &t, cost)?;
+        let mut cost = self.settle(rs, &s, &t, cost)?;
+        if let Some(checker) = shortcut {
+            cost = self.shortcut(rs, checker, &s, &t, cost)?;
+        }
         Ok(Some(Triplet { s, t, cost, kind: SampleKind::SameBranch }))
     }
 

@@ -271,6 +271,36 @@ fn saved_models_load_to_the_same_function() {
     assert_eq!(f.generated_params(), 2 * 24 * 24 + 12 * 24 + 1);
 }
 
+#[test]
+fn lanes_split_a_call_without_changing_a_bit() {
+    // W = 256, so that 200 configurations are worth three lanes.
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+    let configs: Vec<Pose> = (0..200)
+        .map(|i| Pose::new(0.05 * i as f64, 9.0 - 0.04 * i as f64, 0.1 * i as f64))
+        .collect();
+    for head in [HeadKind::Plain, HeadKind::LowerBound] {
+        let m = Model::init(&ModelConfig { width: 256, ..tiny_model(head) }, 5).unwrap();
+        let mut f = m.function(&open10(), 1.0).unwrap();
+        f.set_goal(&Pose::new(8.0, 2.0, -1.0));
+        let mut one = vec![0.0; configs.len()];
+        f.costs(&configs, &mut one);
+        for lanes in [2, 3, 8] {
+            f.set_lanes(lanes);
+            assert_eq!(f.lanes(), lanes);
+            let mut split = vec![0.0; configs.len()];
+            pool.install(|| f.costs(&configs, &mut split));
+            assert_eq!(one, split, "{head:?} with {lanes} lanes");
+            // Fewer configurations than lanes, and a call outside the pool.
+            let mut few = [0.0; 3];
+            f.costs(&configs[..3], &mut few);
+            assert_eq!(one[..3], few);
+        }
+        f.set_lanes(0);
+        assert_eq!(f.lanes(), 1);
+        assert!(one.iter().all(|c| c.is_finite() && *c >= 0.0));
+    }
+}
+
 /// Rewrites `model.ron` with `edit` applied to its text.
 fn edit_sidecar(dir: &std::path::Path, edit: impl Fn(&str) -> String) {
     let p = dir.join(SIDECAR_FILE);

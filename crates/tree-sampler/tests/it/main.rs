@@ -324,3 +324,33 @@ fn generation_is_deterministic_across_threads() {
     let c = generate_samples(&cfg, &ws, 1.0, 78).unwrap();
     assert_ne!(a.adaptive, c.adaptive);
 }
+
+#[test]
+fn shortcut_lowers_same_branch_costs_to_free_rs_curves_only() {
+    let ws = cluttered(4);
+    let rho = 1.0;
+    let rs = ReedsShepp::new(rho).unwrap();
+    let checker = CollisionChecker::new(&ws, rho).unwrap();
+    let plain = generate_samples(&small_gen(), &ws, rho, 9).unwrap();
+    let cut = generate_samples(&GenConfig { shortcut: true, ..small_gen() }, &ws, rho, 9).unwrap();
+    assert_eq!(plain.stats.sampler.costs_shortcut, 0);
+    // The uniform draw picks its whole pool in the same order either way, so the pairs
+    // line up and only the costs may differ.
+    assert_eq!(plain.uniform.len(), cut.uniform.len());
+    let mut lowered = 0;
+    for (a, b) in plain.uniform.iter().zip(&cut.uniform) {
+        assert_eq!((a.s, a.t, a.kind), (b.s, b.t, b.kind));
+        let d = rs_len(&rs, &b.s, &b.t);
+        assert!(b.cost <= a.cost && b.cost >= d - 1e-9, "{a:?} → {b:?}, RS {d}");
+        if b.cost < a.cost {
+            lowered += 1;
+            assert!((b.cost - d).abs() < 1e-9);
+            let fwd = rs.shortest_path(&b.s, &b.t).unwrap();
+            let bwd = rs.shortest_path(&b.t, &b.s).unwrap();
+            assert!(checker.path_free(&b.s, &fwd) || checker.path_free(&b.t, &bwd));
+        }
+    }
+    assert!(lowered > 0 && lowered as u64 <= cut.stats.sampler.costs_shortcut);
+    // Some pairs keep their tree cost: their RS curve hits an obstacle.
+    assert!(cut.uniform.iter().any(|t| t.cost > rs_len(&rs, &t.s, &t.t) + 1e-6));
+}
