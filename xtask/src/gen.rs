@@ -261,6 +261,7 @@ struct Totals {
     retried: usize,
     cross_shortfall: u64,
     shortcut: u64,
+    rerooted: u64,
 }
 
 /// What a generation did.
@@ -290,6 +291,8 @@ pub struct Summary {
     pub cross_shortfall: u64,
     /// Same-branch costs lowered to the RS length (`sampler.shortcut`).
     pub shortcut: u64,
+    /// Trees grown again from another root (`sampler.reroot_below`).
+    pub rerooted: u64,
     /// Each dataset folder with its manifest (final or slice) and, for whole datasets, its
     /// ratio histogram.
     pub datasets: Vec<(PathBuf, Manifest, Option<Histogram>)>,
@@ -322,11 +325,12 @@ impl std::fmt::Display for Summary {
             )?;
             writeln!(
                 f,
-                "  trees: {:.0} vertices per workspace, coverage mean {:.3} min {:.3}; {} workspaces redrawn; \
-                 cross-vertex shortfall {}; same-branch costs shortcut to RS {}",
+                "  trees: {:.0} vertices per workspace, coverage mean {:.3} min {:.3}, {} re-rooted; \
+                 {} workspaces redrawn; cross-vertex shortfall {}; same-branch costs shortcut to RS {}",
                 self.mean_vertices,
                 self.coverage[0],
                 self.coverage[1],
+                self.rerooted,
                 self.retried,
                 self.cross_shortfall,
                 self.shortcut
@@ -460,6 +464,7 @@ pub fn generate(src: &ProfileSource, opts: &Options) -> Result<Summary> {
                 t.retried += usize::from(o.attempt > 0);
                 t.cross_shortfall += o.stats.cross_shortfall as u64;
                 t.shortcut += o.stats.sampler.costs_shortcut;
+                t.rerooted += o.stats.rerooted as u64;
             }
             let full = {
                 let mut buf = buffers
@@ -522,6 +527,7 @@ pub fn generate(src: &ProfileSource, opts: &Options) -> Result<Summary> {
         retried: totals.retried,
         cross_shortfall: totals.cross_shortfall,
         shortcut: totals.shortcut,
+        rerooted: totals.rerooted,
         datasets,
     })
 }

@@ -57,6 +57,12 @@ pub struct GenConfig {
     pub max_extension_rho: f64,
     /// Phase 2: the RRT* neighbourhood. Default: `ScaledRadius { factor: 1.0 }`.
     pub neighbours: Neighbours,
+    /// A tree whose coverage ends below this fraction (its root sat in a pocket it could
+    /// not grow out of) is grown again from another random root, up to `reroot_tries`
+    /// times; the best-covering attempt is kept. Default 0.05.
+    pub reroot_below: f64,
+    /// Extra roots tried for a tree under `reroot_below`; 0 keeps the first. Default 3.
+    pub reroot_tries: usize,
     /// Triplets per workspace in each dataset (adaptive and uniform). Default 50,000 (the
     /// paper's figure).
     pub pairs: usize,
@@ -99,6 +105,8 @@ impl Default for GenConfig {
             frontier_bias: 0.5,
             max_extension_rho: 1.0,
             neighbours: Neighbours::default(),
+            reroot_below: 0.05,
+            reroot_tries: 3,
             pairs: 50_000,
             alpha: 1.5,
             cross_fraction: 0.3,
@@ -150,6 +158,7 @@ impl GenConfig {
         fraction("frontier_bias", self.frontier_bias)?;
         positive("max_extension_rho", self.max_extension_rho)?;
         self.neighbours.validate()?;
+        fraction("reroot_below", self.reroot_below)?;
         at_least_one("pairs", self.pairs)?;
         positive("alpha", self.alpha)?;
         fraction("cross_fraction", self.cross_fraction)?;
@@ -200,6 +209,9 @@ pub struct GenStats {
     pub free_cells: usize,
     /// Lowest coverage reached by a tree.
     pub min_coverage: f64,
+    /// Trees grown again from another root because their first one covered too little.
+    #[serde(default)]
+    pub rerooted: usize,
     /// Mean coverage over the trees.
     pub mean_coverage: f64,
     /// Cross-vertex pairs the adaptive dataset wanted but could not find (replaced by
@@ -348,6 +360,7 @@ fn stats_of(
         free_cells,
         min_coverage: trees.iter().map(|t| t.coverage).fold(1.0, f64::min),
         mean_coverage: trees.iter().map(|t| t.coverage).sum::<f64>() / n,
+        rerooted: trees.iter().filter(|t| t.roots_tried > 1).count(),
         cross_shortfall,
         sampler,
     }

@@ -225,6 +225,9 @@ pub struct TwoPhaseTree {
     pub phase2_iterations: usize,
     /// Fraction of the free coverage cells holding a vertex at the end.
     pub coverage: f64,
+    /// Roots tried for this tree's slot (1 unless the first covered less than
+    /// `reroot_below`); the kept tree is the best-covering one.
+    pub roots_tried: usize,
 }
 
 /// Grows one two-phase tree from `root`. Deterministic in `(cfg, workspace, rho, root, rng)`.
@@ -291,7 +294,13 @@ pub(crate) fn grow_tree(
     }
     let mut tree = g.tree;
     tree.refresh_costs();
-    Ok(TwoPhaseTree { tree, phase1_vertices, phase2_iterations, coverage: cov.fraction() })
+    Ok(TwoPhaseTree {
+        tree,
+        phase1_vertices,
+        phase2_iterations,
+        coverage: cov.fraction(),
+        roots_tried: 1,
+    })
 }
 
 /// Grows `cfg.trees` two-phase trees in `workspace`, each from its own random free seed
@@ -323,8 +332,23 @@ pub(crate) fn build_trees_with(
     for i in 0..cfg.trees {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(crate::dataset::TREE_STREAM + i as u64);
-        let root = free_pose(checker, bounds, &mut rng, FREE_POSE_TRIES)?;
-        trees.push(grow_tree(cfg, rs, checker, bounds, &coverage, root, &mut rng)?);
+        let mut best: Option<TwoPhaseTree> = None;
+        let mut tried = 0;
+        while tried <= cfg.reroot_tries {
+            tried += 1;
+            let root = free_pose(checker, bounds, &mut rng, FREE_POSE_TRIES)?;
+            let tree = grow_tree(cfg, rs, checker, bounds, &coverage, root, &mut rng)?;
+            let enough = tree.coverage >= cfg.reroot_below;
+            if best.as_ref().is_none_or(|b| tree.coverage > b.coverage) {
+                best = Some(tree);
+            }
+            if enough {
+                break;
+            }
+        }
+        if let Some(tree) = best {
+            trees.push(TwoPhaseTree { roots_tried: tried, ..tree });
+        }
     }
     Ok((trees, coverage.free_cells()))
 }

@@ -354,3 +354,25 @@ fn shortcut_lowers_same_branch_costs_to_free_rs_curves_only() {
     // Some pairs keep their tree cost: their RS curve hits an obstacle.
     assert!(cut.uniform.iter().any(|t| t.cost > rs_len(&rs, &t.s, &t.t) + 1e-6));
 }
+
+#[test]
+fn a_tree_that_covers_too_little_is_grown_again_from_another_root() {
+    let ws = cluttered(2);
+    let once = GenConfig { reroot_tries: 0, ..small_gen() };
+    // An unreachable threshold: every slot tries all its roots and keeps the best.
+    let always = GenConfig { reroot_below: 1.0, reroot_tries: 2, ..small_gen() };
+    let a = build_trees(&once, &ws, 1.0, 3).unwrap();
+    let b = build_trees(&always, &ws, 1.0, 3).unwrap();
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((x.roots_tried, y.roots_tried), (1, 3));
+        // The first root is the same draw, so the kept tree covers at least as much.
+        assert!(y.coverage >= x.coverage);
+    }
+    let s = generate_samples(&always, &ws, 1.0, 3).unwrap();
+    assert_eq!(s.stats.rerooted, s.stats.trees);
+    // The default threshold leaves an ordinary workspace's trees alone.
+    let d = generate_samples(&small_gen(), &ws, 1.0, 3).unwrap();
+    assert_eq!(d.stats.rerooted, 0);
+    assert!(GenConfig { reroot_below: 1.5, ..small_gen() }.validate().is_err());
+}
