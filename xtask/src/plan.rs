@@ -12,7 +12,9 @@ use world::{CollisionChecker, PlanResult, Problem};
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Problem file: JSON in the schema of `shared/reference/problems/README.md` (RON when
-    /// the name ends in `.ron`).
+    /// the name ends in `.ron`). A folder solves each `.json`/`.ron` file in it, one after
+    /// the other, prints one JSON line each and a summary on stderr (success, median and
+    /// p90 planning time, median length).
     #[arg(long)]
     pub problem: PathBuf,
     /// Planner: `rrt`, `rrtstar` or `c2g`.
@@ -59,34 +61,117 @@ pub struct Args {
 
 /// Runs `cargo xtask plan`.
 pub fn run(args: Args) -> Result<()> {
+    if args.problem.is_dir() {
+        return run_folder(&args);
+    }
     let problem = Problem::load(&args.problem)
         .with_context(|| format!("reading problem {}", args.problem.display()))?;
+    let model = load_model(&args)?;
+    if args.seeds.is_some() && args.planner != "c2g" {
+        return tree_seed_report(&args, &problem);
+    }
+    println!("{}", solve(&args, &problem, model.as_ref())?.to_json());
+    Ok(())
+}
+
+/// The network a c2g run with `--cost network|floored` needs, loaded once.
+fn load_model(args: &Args) -> Result<Option<hof_net::Model>> {
+    if args.planner != "c2g" || !matches!(args.cost.as_str(), "network" | "floored") {
+        return Ok(None);
+    }
+    let Some(dir) = &args.model else {
+        bail!("--cost {} needs --model DIR (or use --cost rs|euclid)", args.cost);
+    };
+    let model =
+        hof_net::Model::load(dir).with_context(|| format!("loading model {}", dir.display()))?;
+    Ok(Some(model))
+}
+
+/// One run of the chosen planner.
+fn solve(args: &Args, problem: &Problem, model: Option<&hof_net::Model>) -> Result<PlanResult> {
     match args.planner.as_str() {
-        "rrt" | "rrtstar" => tree_planner(&args, &problem),
-        "c2g" => c2g_planner(&args, &problem),
+        "rrt" | "rrtstar" => tree_planner(args, problem),
+        "c2g" => c2g_planner(args, problem, model),
         other => bail!("unknown planner `{other}`: expected rrt, rrtstar or c2g"),
     }
 }
 
-/// RRT or RRT* from tree-sampler: one JSON result, or the seed report.
-fn tree_planner(args: &Args, problem: &Problem) -> Result<()> {
-    let checker = CollisionChecker::new(&problem.workspace, problem.rho)?;
-    let budget = Budget {
+/// Every problem file of a folder, one after the other (so each run has the machine to
+/// itself): one JSON line each, then the summary on stderr.
+fn run_folder(args: &Args) -> Result<()> {
+    if args.seeds.is_some() {
+        bail!("--seeds takes one problem file, not the folder {}", args.problem.display());
+    }
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&args.problem)
+        .with_context(|| format!("reading folder {}", args.problem.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json" || x == "ron"))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        bail!("no .json or .ron problem files in {}", args.problem.display());
+    }
+    let model = load_model(args)?;
+    let (mut times, mut lengths) = (Vec::new(), Vec::new());
+    for f in &files {
+        let problem =
+            Problem::load(f).with_context(|| format!("reading problem {}", f.display()))?;
+        let r = solve(args, &problem, model.as_ref())?;
+        println!("{}", r.to_json());
+        times.push(r.planning_time_s);
+        if let (true, Some(l)) = (r.success, r.length) {
+            lengths.push(l);
+        }
+    }
+    let n = files.len();
+    let q = |v: &mut Vec<f64>, f: f64| -> f64 {
+        v.sort_by(f64::total_cmp);
+        let i = ((v.len().saturating_sub(1)) as f64 * f).round() as usize;
+        v.get(i).copied().unwrap_or(f64::NAN)
+    };
+    eprintln!(
+        "{}: {}/{n} solved; planning time median {:.3} ms, p90 {:.3} ms (all runs); length \
+         median {:.3} m (solved runs)",
+        args.problem.display(),
+        lengths.len(),
+        1e3 * q(&mut times, 0.5),
+        1e3 * q(&mut times, 0.9),
+        q(&mut lengths, 0.5),
+    );
+    Ok(())
+}
+
+/// The budget of an RRT or RRT* run: `--time-limit`, else 1 s unless `--iterations` caps it.
+fn tree_budget(args: &Args) -> Budget {
+    Budget {
         time_limit_s: args.time_limit.or(if args.iterations.is_some() { None } else { Some(1.0) }),
         max_iterations: args.iterations,
-    };
-    let plan = |seed: u64| -> Result<PlanOutcome> {
-        let out = if args.planner == "rrt" {
-            let cfg = RrtConfig { budget, ..RrtConfig::default() };
-            Rrt::new(cfg, &checker)?.plan(&problem.start, &problem.goal, seed)?
-        } else {
-            let cfg = RrtStarConfig { budget, ..RrtStarConfig::default() };
-            RrtStar::new(cfg, &checker)?.plan(&problem.start, &problem.goal, seed)?
-        };
-        Ok(out)
-    };
-    let name = if args.planner == "rrt" { "rrt" } else { "rrt_star" };
+    }
+}
 
+/// One RRT or RRT* run from tree-sampler.
+fn tree_plan(args: &Args, problem: &Problem, seed: u64) -> Result<PlanOutcome> {
+    let checker = CollisionChecker::new(&problem.workspace, problem.rho)?;
+    let budget = tree_budget(args);
+    let out = if args.planner == "rrt" {
+        let cfg = RrtConfig { budget, ..RrtConfig::default() };
+        Rrt::new(cfg, &checker)?.plan(&problem.start, &problem.goal, seed)?
+    } else {
+        let cfg = RrtStarConfig { budget, ..RrtStarConfig::default() };
+        RrtStar::new(cfg, &checker)?.plan(&problem.start, &problem.goal, seed)?
+    };
+    Ok(out)
+}
+
+fn tree_name(args: &Args) -> &'static str {
+    if args.planner == "rrt" { "rrt" } else { "rrt_star" }
+}
+
+/// `--seeds N` with RRT or RRT*: the medians over seeds, printed as JSON.
+fn tree_seed_report(args: &Args, problem: &Problem) -> Result<()> {
+    let name = tree_name(args);
+    let budget = tree_budget(args);
+    let plan = |seed: u64| tree_plan(args, problem, seed);
     if let Some(n) = args.seeds {
         let mut checkpoints = vec![1.0];
         if let Some(t) = budget.time_limit_s.filter(|&t| t != 1.0) {
@@ -107,10 +192,14 @@ fn tree_planner(args: &Args, problem: &Problem) -> Result<()> {
         }
         let summary = AnytimeSummary::new(name, &checkpoints, runs);
         println!("{}", serde_json::to_string_pretty(&summary)?);
-        return Ok(());
     }
+    Ok(())
+}
 
-    let out = plan(args.seed)?;
+/// RRT or RRT* from tree-sampler: one result.
+fn tree_planner(args: &Args, problem: &Problem) -> Result<PlanResult> {
+    let name = tree_name(args);
+    let out = tree_plan(args, problem, args.seed)?;
     if let Some(first) = out.first_solution() {
         tracing::info!(
             first_solution_time_s = first.time_s,
@@ -147,12 +236,16 @@ fn tree_planner(args: &Args, problem: &Problem) -> Result<()> {
             gear_switches: None,
         },
     };
-    println!("{}", result.to_json());
-    Ok(())
+    Ok(result)
 }
 
-/// The c2g planner (planner crate) following the chosen cost-to-go: one JSON result.
-fn c2g_planner(args: &Args, problem: &Problem) -> Result<()> {
+/// The c2g planner (planner crate) following the chosen cost-to-go (`model` for
+/// `--cost network|floored`): one result.
+fn c2g_planner(
+    args: &Args,
+    problem: &Problem,
+    model: Option<&hof_net::Model>,
+) -> Result<PlanResult> {
     use planner::{CostToGo, EuclideanCost, Floored, NetworkCost, Planner, PlannerConfig, RsCost};
 
     let rho = problem.rho;
@@ -168,13 +261,11 @@ fn c2g_planner(args: &Args, problem: &Problem) -> Result<()> {
         "rs" => Box::new(RsCost::new(rho)?),
         "euclid" => Box::new(EuclideanCost::new()),
         "network" | "floored" => {
-            let Some(dir) = &args.model else {
+            let Some(model) = model else {
                 bail!("--cost {} needs --model DIR (or use --cost rs|euclid)", args.cost);
             };
-            let model = hof_net::Model::load(dir)
-                .with_context(|| format!("loading model {}", dir.display()))?;
             let t = std::time::Instant::now();
-            let mut net = NetworkCost::new(&model, &problem.workspace, rho)?;
+            let mut net = NetworkCost::new(model, &problem.workspace, rho)?;
             net.set_lanes(args.threads);
             tracing::info!(
                 width = net.function().width(),
@@ -203,6 +294,5 @@ fn c2g_planner(args: &Args, problem: &Problem) -> Result<()> {
         ),
         Err(e) => tracing::info!(failure = e.kind(), "{name}: {e}"),
     }
-    println!("{}", planner::plan_result(problem, &name, &outcome, elapsed_s).to_json());
-    Ok(())
+    Ok(planner::plan_result(problem, &name, &outcome, elapsed_s))
 }

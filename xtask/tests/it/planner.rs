@@ -260,3 +260,41 @@ fn plan_command_searches_on_request() {
         .arg(&file);
     assert!(!crate::output(c).status.success());
 }
+
+/// `cargo xtask plan --problem DIR`: one JSON line per problem file, in name order, and
+/// the summary on stderr; an empty folder and `--seeds` with a folder are errors.
+#[test]
+fn plan_solves_every_problem_of_a_folder() {
+    let dir = crate::TempDir::new("plan-folder");
+    let data = crate::root().join("crates/planner/benches/data");
+    for name in ["open10.json", "boxes5.json"] {
+        std::fs::copy(data.join(name), dir.path().join(name)).unwrap();
+    }
+    std::fs::write(dir.path().join("notes.txt"), "not a problem").unwrap();
+    let mut c = crate::xtask(1);
+    c.args(["plan", "--planner", "c2g", "--cost", "rs", "--problem"]).arg(dir.path());
+    let out = crate::output(c);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let names: Vec<&str> = lines.iter().filter_map(|v| v["problem"].as_str()).collect();
+    assert_eq!(names, ["boxes5", "open10"]);
+    assert!(lines.iter().all(|v| v["success"] == true));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("2/2 solved"));
+
+    let mut c = crate::xtask(1);
+    c.args(["plan", "--planner", "c2g", "--cost", "rs", "--seeds", "3", "--problem"])
+        .arg(dir.path());
+    let out = crate::output(c);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--seeds takes one problem file"));
+
+    let empty = crate::TempDir::new("plan-empty");
+    let mut c = crate::xtask(1);
+    c.args(["plan", "--planner", "c2g", "--cost", "rs", "--problem"]).arg(empty.path());
+    let out = crate::output(c);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no .json or .ron problem files"));
+}
