@@ -129,14 +129,17 @@ fn run_folder(args: &Args) -> Result<()> {
         let i = ((v.len().saturating_sub(1)) as f64 * f).round() as usize;
         v.get(i).copied().unwrap_or(f64::NAN)
     };
+    let length = if lengths.is_empty() {
+        "no length (none solved)".to_string()
+    } else {
+        format!("length median {:.3} m (solved runs)", q(&mut lengths, 0.5))
+    };
     eprintln!(
-        "{}: {}/{n} solved; planning time median {:.3} ms, p90 {:.3} ms (all runs); length \
-         median {:.3} m (solved runs)",
+        "{}: {}/{n} solved; planning time median {:.3} ms, p90 {:.3} ms (all runs); {length}",
         args.problem.display(),
         lengths.len(),
         1e3 * q(&mut times, 0.5),
         1e3 * q(&mut times, 0.9),
-        q(&mut lengths, 0.5),
     );
     Ok(())
 }
