@@ -67,8 +67,8 @@ pub fn run(args: Args) -> Result<()> {
     let problem = Problem::load(&args.problem)
         .with_context(|| format!("reading problem {}", args.problem.display()))?;
     let model = load_model(&args)?;
-    if args.seeds.is_some() && args.planner != "c2g" {
-        return tree_seed_report(&args, &problem);
+    if let (Some(n), false) = (args.seeds, args.planner == "c2g") {
+        return tree_seed_report(&args, &problem, n);
     }
     println!("{}", solve(&args, &problem, model.as_ref())?.to_json());
     Ok(())
@@ -123,23 +123,18 @@ fn run_folder(args: &Args) -> Result<()> {
             lengths.push(l);
         }
     }
-    let n = files.len();
-    let q = |v: &mut Vec<f64>, f: f64| -> f64 {
-        v.sort_by(f64::total_cmp);
-        let i = ((v.len().saturating_sub(1)) as f64 * f).round() as usize;
-        v.get(i).copied().unwrap_or(f64::NAN)
-    };
     let length = if lengths.is_empty() {
         "no length (none solved)".to_string()
     } else {
-        format!("length median {:.3} m (solved runs)", q(&mut lengths, 0.5))
+        format!("length median {:.3} m (solved runs)", eval::quantile(&lengths, 0.5))
     };
     eprintln!(
-        "{}: {}/{n} solved; planning time median {:.3} ms, p90 {:.3} ms (all runs); {length}",
+        "{}: {}/{} solved; planning time median {:.3} ms, p90 {:.3} ms (all runs); {length}",
         args.problem.display(),
         lengths.len(),
-        1e3 * q(&mut times, 0.5),
-        1e3 * q(&mut times, 0.9),
+        files.len(),
+        1e3 * eval::quantile(&times, 0.5),
+        1e3 * eval::quantile(&times, 0.9),
     );
     Ok(())
 }
@@ -153,15 +148,19 @@ fn tree_budget(args: &Args) -> Budget {
 }
 
 /// One RRT or RRT* run from tree-sampler.
-fn tree_plan(args: &Args, problem: &Problem, seed: u64) -> Result<PlanOutcome> {
-    let checker = CollisionChecker::new(&problem.workspace, problem.rho)?;
+fn tree_plan(
+    args: &Args,
+    problem: &Problem,
+    checker: &CollisionChecker,
+    seed: u64,
+) -> Result<PlanOutcome> {
     let budget = tree_budget(args);
     let out = if args.planner == "rrt" {
         let cfg = RrtConfig { budget, ..RrtConfig::default() };
-        Rrt::new(cfg, &checker)?.plan(&problem.start, &problem.goal, seed)?
+        Rrt::new(cfg, checker)?.plan(&problem.start, &problem.goal, seed)?
     } else {
         let cfg = RrtStarConfig { budget, ..RrtStarConfig::default() };
-        RrtStar::new(cfg, &checker)?.plan(&problem.start, &problem.goal, seed)?
+        RrtStar::new(cfg, checker)?.plan(&problem.start, &problem.goal, seed)?
     };
     Ok(out)
 }
@@ -170,39 +169,39 @@ fn tree_name(args: &Args) -> &'static str {
     if args.planner == "rrt" { "rrt" } else { "rrt_star" }
 }
 
-/// `--seeds N` with RRT or RRT*: the medians over seeds, printed as JSON.
-fn tree_seed_report(args: &Args, problem: &Problem) -> Result<()> {
+/// `--seeds N` with RRT or RRT*: the medians over `n` seeds, printed as JSON.
+fn tree_seed_report(args: &Args, problem: &Problem, n: u64) -> Result<()> {
     let name = tree_name(args);
     let budget = tree_budget(args);
-    let plan = |seed: u64| tree_plan(args, problem, seed);
-    if let Some(n) = args.seeds {
-        let mut checkpoints = vec![1.0];
-        if let Some(t) = budget.time_limit_s.filter(|&t| t != 1.0) {
-            checkpoints.push(t);
-        }
-        let mut runs = Vec::new();
-        for seed in args.seed..args.seed + n {
-            let fig = SeedFigures::of(seed, &plan(seed)?, &checkpoints);
-            tracing::info!(
-                seed,
-                iterations = fig.iterations,
-                it_per_s = fig.iterations_per_s.round(),
-                first_s = ?fig.first_solution_s,
-                length_at = ?fig.length_at,
-                "run"
-            );
-            runs.push(fig);
-        }
-        let summary = AnytimeSummary::new(name, &checkpoints, runs);
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+    let checker = CollisionChecker::new(&problem.workspace, problem.rho)?;
+    let plan = |seed: u64| tree_plan(args, problem, &checker, seed);
+    let mut checkpoints = vec![1.0];
+    if let Some(t) = budget.time_limit_s.filter(|&t| t != 1.0) {
+        checkpoints.push(t);
     }
+    let mut runs = Vec::new();
+    for seed in args.seed..args.seed + n {
+        let fig = SeedFigures::of(seed, &plan(seed)?, &checkpoints);
+        tracing::info!(
+            seed,
+            iterations = fig.iterations,
+            it_per_s = fig.iterations_per_s.round(),
+            first_s = ?fig.first_solution_s,
+            length_at = ?fig.length_at,
+            "run"
+        );
+        runs.push(fig);
+    }
+    let summary = AnytimeSummary::new(name, &checkpoints, runs);
+    println!("{}", serde_json::to_string_pretty(&summary)?);
     Ok(())
 }
 
 /// RRT or RRT* from tree-sampler: one result.
 fn tree_planner(args: &Args, problem: &Problem) -> Result<PlanResult> {
     let name = tree_name(args);
-    let out = tree_plan(args, problem, args.seed)?;
+    let checker = CollisionChecker::new(&problem.workspace, problem.rho)?;
+    let out = tree_plan(args, problem, &checker, args.seed)?;
     if let Some(first) = out.first_solution() {
         tracing::info!(
             first_solution_time_s = first.time_s,

@@ -197,6 +197,9 @@ impl<'a> Forest<'a> {
         t: &Pose,
         cost: f64,
     ) -> Result<f64, TreeError> {
+        // `settle` measured this curve by length only; the collision check needs the curve.
+        // (Settling against this path's length instead would save that work but move some
+        // rounding-level costs, so datasets would no longer match earlier runs byte for byte.)
         let path = rs_path(rs, s, t)?;
         let d = path.length();
         if cost <= d * (1.0 + SHORTCUT_SLACK) || !checker.path_free(s, &path) {
