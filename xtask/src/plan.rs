@@ -57,6 +57,11 @@ pub struct Args {
     /// core, as eval does.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub threads: usize,
+    /// c2g planner: its settings (`planner::PlannerConfig`) from a RON file, or JSON when the
+    /// name ends in `.json`; fields left out keep their defaults. `--step`, and `--search`
+    /// when given, override the file.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
 }
 
 /// Runs `cargo xtask plan`.
@@ -70,8 +75,22 @@ pub fn run(args: Args) -> Result<()> {
     if let (Some(n), false) = (args.seeds, args.planner == "c2g") {
         return tree_seed_report(&args, &problem, n);
     }
-    println!("{}", solve(&args, &problem, model.as_ref())?.to_json());
+    let config = load_config(&args)?;
+    println!("{}", solve(&args, &problem, model.as_ref(), &config)?.to_json());
     Ok(())
+}
+
+/// The c2g planner's settings: `--config FILE` or the defaults.
+fn load_config(args: &Args) -> Result<planner::PlannerConfig> {
+    let Some(path) = &args.config else { return Ok(planner::PlannerConfig::default()) };
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading planner config {}", path.display()))?;
+    let config: planner::PlannerConfig = if path.extension().is_some_and(|x| x == "json") {
+        serde_json::from_str(&text).with_context(|| format!("planner config {}", path.display()))?
+    } else {
+        ron::from_str(&text).with_context(|| format!("planner config {}", path.display()))?
+    };
+    Ok(config)
 }
 
 /// The network a c2g run with `--cost network|floored` needs, loaded once.
@@ -88,10 +107,15 @@ fn load_model(args: &Args) -> Result<Option<hof_net::Model>> {
 }
 
 /// One run of the chosen planner.
-fn solve(args: &Args, problem: &Problem, model: Option<&hof_net::Model>) -> Result<PlanResult> {
+fn solve(
+    args: &Args,
+    problem: &Problem,
+    model: Option<&hof_net::Model>,
+    config: &planner::PlannerConfig,
+) -> Result<PlanResult> {
     match args.planner.as_str() {
         "rrt" | "rrtstar" => tree_planner(args, problem),
-        "c2g" => c2g_planner(args, problem, model),
+        "c2g" => c2g_planner(args, problem, model, config),
         other => bail!("unknown planner `{other}`: expected rrt, rrtstar or c2g"),
     }
 }
@@ -112,11 +136,12 @@ fn run_folder(args: &Args) -> Result<()> {
         bail!("no .json or .ron problem files in {}", args.problem.display());
     }
     let model = load_model(args)?;
+    let config = load_config(args)?;
     let (mut times, mut lengths) = (Vec::new(), Vec::new());
     for f in &files {
         let problem =
             Problem::load(f).with_context(|| format!("reading problem {}", f.display()))?;
-        let r = solve(args, &problem, model.as_ref())?;
+        let r = solve(args, &problem, model.as_ref(), &config)?;
         println!("{}", r.to_json());
         times.push(r.planning_time_s);
         if let (true, Some(l)) = (r.success, r.length) {
@@ -247,17 +272,17 @@ fn c2g_planner(
     args: &Args,
     problem: &Problem,
     model: Option<&hof_net::Model>,
+    config: &planner::PlannerConfig,
 ) -> Result<PlanResult> {
-    use planner::{CostToGo, EuclideanCost, Floored, NetworkCost, Planner, PlannerConfig, RsCost};
+    use planner::{CostToGo, EuclideanCost, Floored, NetworkCost, Planner, RsCost};
 
     let rho = problem.rho;
     let checker = CollisionChecker::new(&problem.workspace, rho)?;
-    let config = PlannerConfig {
-        sample_step_rho: args.step / rho,
-        search_expansions: args.search,
-        search_first: !args.search_fallback,
-        ..PlannerConfig::default()
-    };
+    let mut config = planner::PlannerConfig { sample_step_rho: args.step / rho, ..config.clone() };
+    if args.search > 0 {
+        config.search_expansions = args.search;
+        config.search_first = !args.search_fallback;
+    }
     let mut planner = Planner::new(config, rho)?;
     let mut cost: Box<dyn CostToGo> = match args.cost.as_str() {
         "rs" => Box::new(RsCost::new(rho)?),

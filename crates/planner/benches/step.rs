@@ -1,6 +1,6 @@
 //! Criterion benchmarks of the planner's per-step loop: one step (kinematics + swept
 //! collision checks + c2g of K candidates) with untrained `Model::init` networks at W = 64
-//! and W = 256, the same MLP shapes through `matrixmultiply::sgemm` (this machine's f32
+//! and W = 256, on the fine lattice (K = 36) and the coarse-to-fine search's coarse one, the same MLP shapes through `matrixmultiply::sgemm` (this machine's f32
 //! matmul rate, the floor of a step), and whole trajectories on the reference problems.
 //!
 //! After criterion's own report the bench prints a table of step time over floor, where the
@@ -219,13 +219,19 @@ fn main() {
     let config = PlannerConfig::default();
     let mut table = Vec::new();
 
-    for w in WIDTHS {
+    // The paper's fine lattice (K = 36) and the coarse one the coarse-to-fine search starts
+    // on (K = 10).
+    let coarse = PlannerConfig::coarse_to_fine(5000);
+    let lattices = [("fine", &config), ("coarse", &coarse)];
+    for (w, (lattice, lattice_config)) in
+        WIDTHS.iter().flat_map(|&w| lattices.iter().map(move |l| (w, *l)))
+    {
         let p = &boxes5;
         let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
         let model = untrained(w);
         let mut net = NetworkCost::new(&model, &p.workspace, p.rho).unwrap();
         let params = net.function().generated_params();
-        let mut planner = Planner::new(config.clone(), p.rho).unwrap();
+        let mut planner = Planner::new(lattice_config.clone(), p.rho).unwrap();
         net.set_goal(&p.goal);
         let k = planner.step(&checker, &mut net, &p.start).unwrap().feasible;
         let candidates: Vec<Pose> = planner
@@ -238,7 +244,7 @@ fn main() {
         let mut euclid = planner::EuclideanCost::new();
         euclid.set_goal(&p.goal);
 
-        let mut g = c.benchmark_group(format!("step/W{w}/boxes5"));
+        let mut g = c.benchmark_group(format!("step/W{w}-{lattice}/boxes5"));
         g.bench_function("step", |b| {
             b.iter(|| black_box(planner.step(&checker, &mut net, black_box(&p.start))))
         });
@@ -261,7 +267,7 @@ fn main() {
             rs: RsCost::new(p.rho).unwrap(),
             scratch: Vec::new(),
         };
-        let mut g = c.benchmark_group(format!("trajectory/W{w}-proxy"));
+        let mut g = c.benchmark_group(format!("trajectory/W{w}-{lattice}-proxy"));
         g.sample_size(20);
         g.bench_function("boxes5", |b| {
             b.iter(|| {
@@ -300,7 +306,7 @@ fn main() {
             let steps =
                 planner.plan(&checker, &mut proxy, &p.start, &p.goal).map(|t| t.steps).unwrap_or(0);
             table.push(format!(
-                "| {w} | {k} | {params} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} ({steps} steps, proxy) |",
+                "| {w} | {lattice} | {k} | {params} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} ({steps} steps, proxy) |",
                 micros(step),
                 micros(step2),
                 micros(c2g),
@@ -364,11 +370,14 @@ fn main() {
             // The best-first search (beyond the paper) from the start, as eval's `+search`.
             let search =
                 PlannerConfig { search_expansions: 5000, search_first: true, ..config.clone() };
-            let variants: [(&str, &mut dyn CostToGo, PlannerConfig); 4] = [
+            // The search on the coarse lattice first, then on the fine one where it fails.
+            let mut coarse_net = net.clone();
+            let variants: [(&str, &mut dyn CostToGo, PlannerConfig); 5] = [
                 ("network", &mut net, config.clone()),
                 ("network-2-lanes", &mut two_lanes, config.clone()),
                 ("floored", &mut floored, config.clone()),
                 ("network+search", &mut searched, search),
+                ("network+coarse-to-fine", &mut coarse_net, coarse.clone()),
             ];
             for (name, cost, cfg) in variants {
                 let mut planner = Planner::new(cfg, p.rho).unwrap();
@@ -386,9 +395,12 @@ fn main() {
                     let r = planner.plan(&checker, &mut *cost, &p.start, &p.goal);
                     let desc = r.map_or_else(
                         |e| e.kind().to_string(),
-                        |t| match t.search_expansions {
-                            0 => format!("{} steps, {:.3} m", t.steps, t.length),
-                            n => format!("{n} expansions, {:.3} m", t.length),
+                        |t| match (t.search_expansions, t.fallbacks) {
+                            (0, _) => format!("{} steps, {:.3} m", t.steps, t.length),
+                            (n, 0) => format!("{n} expansions, {:.3} m", t.length),
+                            (n, f) => {
+                                format!("{n} expansions after {f} fallback(s), {:.3} m", t.length)
+                            }
                         },
                     );
                     traj_rows.push(format!(
@@ -409,9 +421,9 @@ fn main() {
              the per-round ratios):\n"
         );
         println!(
-            "| W | K | generated params | step | step, 2 lanes | c2g only | FK + collision only | sgemm floor | sgemm GFLOP/s | step / floor | trajectory ms |"
+            "| W | lattice | K | generated params | step | step, 2 lanes | c2g only | FK + collision only | sgemm floor | sgemm GFLOP/s | step / floor | trajectory ms |"
         );
-        println!("|---|---|---|---|---|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
         for r in &table {
             println!("{r}");
         }

@@ -83,7 +83,18 @@ pub struct PlannerConfig {
     /// gear-switching paths a greedy run can end with along a wall. Needs
     /// `search_expansions > 0`. Default false.
     pub search_first: bool,
+    /// Settings to plan again with, from the start, when these fail to plan (a planning
+    /// failure: stalled, oscillation, step cap, no feasible control, search exhausted); its
+    /// own `fallback` may name a third, up to `MAX_FALLBACKS` deep. The typical chain is a
+    /// search on a coarse lattice, which is fast where it gets through, then one on the fine
+    /// lattice for the tight places the coarse arcs cannot enter (see
+    /// [`PlannerConfig::coarse_to_fine`]). An invalid input fails at once, without a
+    /// fallback. Default none.
+    pub fallback: Option<Box<PlannerConfig>>,
 }
+
+/// How many fallbacks a `PlannerConfig` may chain.
+pub const MAX_FALLBACKS: usize = 4;
 
 impl Default for PlannerConfig {
     fn default() -> Self {
@@ -106,19 +117,65 @@ impl Default for PlannerConfig {
             search_expansions: 0,
             search_weight: 1.5,
             search_first: false,
+            fallback: None,
         }
     }
 }
 
 impl PlannerConfig {
+    /// A fast planner beyond the paper: the best-first search run first on a coarse lattice
+    /// (steps of 1ρ at 5 curvatures, K = 10), which reaches most goals in a few dozen network
+    /// calls, with the default fine-lattice search (K = 36) as its fallback for the tight
+    /// places the coarse arcs cannot enter. Each popped node tries the exact Reeds-Shepp
+    /// finish, as in Hybrid A*. `expansions` is the budget of each of the two searches.
+    #[must_use]
+    pub fn coarse_to_fine(expansions: usize) -> PlannerConfig {
+        let fine = PlannerConfig {
+            search_expansions: expansions,
+            search_first: true,
+            ..PlannerConfig::default()
+        };
+        PlannerConfig {
+            curvature_levels: 5,
+            step_lengths_rho: vec![1.0],
+            fallback: Some(Box::new(fine.clone())),
+            ..fine
+        }
+    }
+
+    /// This configuration and its fallbacks, in the order they are tried.
+    pub fn chain(&self) -> impl Iterator<Item = &PlannerConfig> {
+        std::iter::successors(Some(self), |c| c.fallback.as_deref())
+    }
+
     /// Number of controls sampled per step (K).
     #[must_use]
     pub fn controls_per_step(&self) -> usize {
         self.curvature_levels * if self.reverse { 2 } else { 1 } * self.step_lengths_rho.len()
     }
 
-    /// Checks every field, naming the first one out of range.
+    /// Checks every field of this configuration and of its fallbacks, naming the first one
+    /// out of range (inside `PlanError::InvalidFallback` where it lies in a fallback).
     pub fn validate(&self) -> Result<(), PlanError> {
+        let fallbacks = self.chain().take(MAX_FALLBACKS + 2).count() - 1;
+        if fallbacks > MAX_FALLBACKS {
+            return Err(PlanError::InvalidConfig {
+                field: "fallback",
+                value: format!("{fallbacks} or more chained"),
+                reason: "at most 4 fallbacks may be chained",
+            });
+        }
+        for (depth, c) in self.chain().enumerate() {
+            c.validate_fields().map_err(|e| match depth {
+                0 => e,
+                _ => PlanError::InvalidFallback { depth, source: Box::new(e) },
+            })?;
+        }
+        Ok(())
+    }
+
+    /// `validate` for the fields of this configuration alone.
+    fn validate_fields(&self) -> Result<(), PlanError> {
         fn bad(field: &'static str, value: impl ToString, reason: &'static str) -> PlanError {
             PlanError::InvalidConfig { field, value: value.to_string(), reason }
         }

@@ -20,6 +20,15 @@ pub enum PlanError {
         /// What the valid range is.
         reason: &'static str,
     },
+    /// A field of one of the configuration's fallbacks (`PlannerConfig::fallback`) is out of
+    /// its valid range.
+    #[error("fallback {depth} of the planner config: {source}")]
+    InvalidFallback {
+        /// 1 for the first fallback, 2 for its own, ...
+        depth: usize,
+        /// What is wrong with it.
+        source: Box<PlanError>,
+    },
     /// The turning radius must be finite and strictly positive.
     #[error("turning radius rho = {rho} is invalid: it must be finite and > 0")]
     InvalidRadius {
@@ -193,7 +202,7 @@ impl PlanError {
     #[must_use]
     pub fn kind(&self) -> &'static str {
         match self {
-            PlanError::InvalidConfig { .. } => "invalid_config",
+            PlanError::InvalidConfig { .. } | PlanError::InvalidFallback { .. } => "invalid_config",
             PlanError::InvalidRadius { .. } => "invalid_radius",
             PlanError::NonFinitePose { .. } => "non_finite_pose",
             PlanError::OutOfBounds { .. } => "out_of_bounds",

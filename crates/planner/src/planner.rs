@@ -61,6 +61,8 @@ pub struct Planner {
     evaluations: u64,
     /// Nodes, open list and cell table of the search fallback, kept between plans.
     search: search::Buffers,
+    /// The planner of `config.fallback`, tried when this one fails to plan.
+    fallback: Option<Box<Planner>>,
 }
 
 impl Planner {
@@ -87,6 +89,10 @@ impl Planner {
             }
         }
         let k = controls.len();
+        let fallback = match &config.fallback {
+            Some(next) => Some(Box::new(Planner::new((**next).clone(), rho)?)),
+            None => None,
+        };
         Ok(Planner {
             rho,
             rs,
@@ -98,6 +104,7 @@ impl Planner {
             arcs: Vec::with_capacity(config.max_steps + 8),
             evaluations: 0,
             search: search::Buffers::default(),
+            fallback,
             config,
         })
     }
@@ -128,6 +135,11 @@ impl Planner {
     /// descent fails in one of the last four ways and `PlannerConfig::search_expansions` is
     /// not 0, a best-first search from the start takes over (its trajectory has
     /// `search_expansions > 0`; its failure is `SearchExhausted`, naming the greedy one).
+    ///
+    /// Where it fails to plan and the config has a `fallback`, the fallback plans again
+    /// from the start (and so on down the chain); the trajectory then counts the attempts
+    /// in `fallbacks`, and its time and cost evaluations are those of all attempts. When
+    /// every attempt fails, the error is the last one's.
     pub fn plan<C: CostToGo + ?Sized>(
         &mut self,
         checker: &CollisionChecker,
@@ -136,10 +148,32 @@ impl Planner {
         goal: &Pose,
     ) -> Result<Trajectory, PlanError> {
         let t0 = Instant::now();
-        let mut traj = self.plan_inner(checker, cost, start, goal)?;
-        traj.cost_evaluations = self.evaluations;
+        let (outcome, evaluations, fallbacks) = self.plan_chain(checker, cost, start, goal);
+        let mut traj = outcome?;
+        traj.cost_evaluations = evaluations;
+        traj.fallbacks = fallbacks;
         traj.planning_time_s = t0.elapsed().as_secs_f64();
         Ok(traj)
+    }
+
+    /// `plan_inner` down the fallback chain: the outcome, the cost evaluations of every
+    /// attempt and the number of fallbacks that ran.
+    fn plan_chain<C: CostToGo + ?Sized>(
+        &mut self,
+        checker: &CollisionChecker,
+        cost: &mut C,
+        start: &Pose,
+        goal: &Pose,
+    ) -> (Result<Trajectory, PlanError>, u64, usize) {
+        let outcome = self.plan_inner(checker, cost, start, goal);
+        let evaluations = self.evaluations;
+        match (outcome, self.fallback.as_deref_mut()) {
+            (Err(e), Some(next)) if e.is_planning_failure() => {
+                let (outcome, more, fallbacks) = next.plan_chain(checker, cost, start, goal);
+                (outcome, evaluations + more, fallbacks + 1)
+            }
+            (outcome, _) => (outcome, evaluations, 0),
+        }
     }
 
     fn plan_inner<C: CostToGo + ?Sized>(

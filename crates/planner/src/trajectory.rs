@@ -100,6 +100,11 @@ pub struct Trajectory {
     /// least 1). Absent in JSON written before the search existed, and read as 0 there.
     #[serde(default)]
     pub search_expansions: usize,
+    /// How many configurations of the `PlannerConfig::fallback` chain failed before the one
+    /// that planned this trajectory: 0 where the first succeeded. Absent in JSON written
+    /// before fallbacks existed, and read as 0 there.
+    #[serde(default)]
+    pub fallbacks: usize,
     /// How the goal was reached.
     pub finish: Finish,
     /// Wall-clock planning time, s.
@@ -131,6 +136,7 @@ impl Trajectory {
             steps,
             cost_evaluations: 0,
             search_expansions: 0,
+            fallbacks: 0,
             finish,
             planning_time_s: 0.0,
         }

@@ -204,6 +204,7 @@ fn dense_check_catches_a_colliding_trajectory() {
         steps: 1,
         cost_evaluations: 0,
         search_expansions: 0,
+        fallbacks: 0,
         finish: Finish::WithinTolerance { position_error: 0.0, heading_error: 0.0 },
         planning_time_s: 0.0,
     };
@@ -297,4 +298,47 @@ fn plan_solves_every_problem_of_a_folder() {
     let out = crate::output(c);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("no .json or .ron problem files"));
+}
+
+#[test]
+fn plan_reads_planner_settings_from_a_file_and_names_what_is_wrong_in_it() {
+    // The shipped coarse-to-fine file is the library's preset.
+    let file = crate::root().join("docs/examples/coarse_to_fine.ron");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let shipped: planner::PlannerConfig = ron::from_str(&text).unwrap();
+    assert_eq!(shipped, planner::PlannerConfig::coarse_to_fine(5000));
+
+    let boxes5 = crate::root().join("crates/planner/benches/data/boxes5.json");
+    let run = |config: &std::path::Path| {
+        let mut c = crate::xtask(1);
+        c.args(["plan", "--planner", "c2g", "--cost", "rs", "--problem"]).arg(&boxes5);
+        c.arg("--config").arg(config);
+        crate::output(c)
+    };
+    let out = run(&file);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["success"], true);
+    // It drove lattice steps before its Reeds-Shepp finish.
+    assert!(v["iterations"].as_u64().is_some_and(|n| n > 0), "{v}");
+
+    let dir = crate::TempDir::new("plan-config");
+    for (name, text, expected) in [
+        ("unknown.ron", "(nope: 1)", "nope"),
+        (
+            "weight.ron",
+            "(fallback: Some((search_weight: 0.5)))",
+            "fallback 1 of the planner config",
+        ),
+        ("broken.json", "{\"curvature_levels\": ", "planner config"),
+    ] {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        let out = run(&path);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{name}");
+        assert!(err.contains(expected), "{name}: {err}");
+    }
+    let out = run(&dir.path().join("missing.ron"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("reading planner config"));
 }

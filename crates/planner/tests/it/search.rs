@@ -351,3 +351,108 @@ fn search_config_checks_name_the_field() {
     assert_eq!((c.search_expansions, c.search_weight), (0, 2.0));
     assert!(serde_json::from_str::<PlannerConfig>(r#"{"search_expansion": 3}"#).is_err());
 }
+
+/// A point car at (5, 5) facing a wall 0.45 m ahead, with another 0.45 m behind it: every
+/// 1ρ arc of the coarse lattice hits one of them, the fine lattice's 0.25ρ and 0.5ρ arcs
+/// turn it out of the pocket.
+fn pocket() -> (CollisionChecker, Pose, Pose) {
+    let ws = workspace(
+        r#"{"name": "pocket", "bounds": [0, 10, 0, 10], "robot": {"type": "point"},
+            "obstacles": [{"type": "box", "min": [5.45, 3.0], "max": [6.5, 7.0]},
+                          {"type": "box", "min": [3.5, 3.0], "max": [4.55, 7.0]}]}"#,
+    );
+    let checker = CollisionChecker::new(&ws, 1.0).unwrap();
+    (checker, Pose::new(5.0, 5.0, 0.0), Pose::new(5.0, 9.0, std::f64::consts::FRAC_PI_2))
+}
+
+#[test]
+fn coarse_to_fine_falls_back_to_the_fine_lattice_where_coarse_arcs_cannot_leave() {
+    let (checker, s, g) = pocket();
+    let mut cost = RsCost::new(1.0).unwrap();
+    let chain = PlannerConfig::coarse_to_fine(2000);
+    assert_eq!(chain.chain().count(), 2);
+    let fine = (**chain.fallback.as_ref().unwrap()).clone();
+    let coarse = PlannerConfig { fallback: None, ..chain.clone() };
+    assert_eq!(Planner::new(coarse.clone(), 1.0).unwrap().controls().len(), 10);
+
+    // The coarse search alone: nothing leaves the start's cell.
+    let e = Planner::new(coarse, 1.0).unwrap().plan(&checker, &mut cost, &s, &g).unwrap_err();
+    assert!(matches!(e, PlanError::SearchExhausted { expansions: 1, greedy: None, .. }), "{e}");
+
+    // The chain plans what the fine search plans, after one fallback that costed only the
+    // start.
+    let f = Planner::new(fine, 1.0).unwrap().plan(&checker, &mut cost, &s, &g).unwrap();
+    let t = Planner::new(chain, 1.0).unwrap().plan(&checker, &mut cost, &s, &g).unwrap();
+    check_trajectory(&t, &checker, &s, &g);
+    dense_check(&checker, &t, 0.02);
+    assert!(t.reaches_goal_exactly());
+    assert_eq!((t.fallbacks, f.fallbacks), (1, 0));
+    assert_eq!(t.cost_evaluations, f.cost_evaluations + 1);
+    assert_eq!((digest(&t), t.search_expansions), (digest(&f), f.search_expansions));
+    assert!(t.planning_time_s > 0.0);
+}
+
+#[test]
+fn coarse_to_fine_runs_no_fallback_where_the_coarse_search_succeeds() {
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let mut cost = RsCost::new(p.rho).unwrap();
+    let chain = PlannerConfig::coarse_to_fine(5000);
+    let coarse = PlannerConfig { fallback: None, ..chain.clone() };
+    let mut chained = Planner::new(chain, p.rho).unwrap();
+    let mut alone = Planner::new(coarse, p.rho).unwrap();
+    for (name, s, g) in
+        std::iter::once(("boxes5".to_string(), p.start, p.goal)).chain(five_obstacles()).take(6)
+    {
+        let t = chained.plan(&checker, &mut cost, &s, &g).unwrap();
+        let u = alone.plan(&checker, &mut cost, &s, &g).unwrap();
+        check_trajectory(&t, &checker, &s, &g);
+        assert_eq!(t.fallbacks, 0, "{name}");
+        assert_eq!(strip_time(t), strip_time(u), "{name}");
+    }
+    // An input the planner refuses is not retried: the fallback would refuse it too.
+    let blocked = Pose::new(2.5, 4.0, 0.0);
+    let e = chained.plan(&checker, &mut cost, &blocked, &p.goal).unwrap_err();
+    assert!(matches!(e, PlanError::InCollision { which: "start", .. }), "{e}");
+}
+
+#[test]
+fn fallback_chains_are_checked_to_their_end_and_read_from_ron_and_json() {
+    let bad_weight = PlannerConfig { search_weight: 0.5, ..PlannerConfig::default() };
+    let nested = |inner: PlannerConfig| PlannerConfig {
+        fallback: Some(Box::new(inner)),
+        ..PlannerConfig::default()
+    };
+    let e = Planner::new(nested(nested(bad_weight)), 1.0).unwrap_err();
+    match &e {
+        PlanError::InvalidFallback { depth: 2, source } => assert!(
+            matches!(**source, PlanError::InvalidConfig { field: "search_weight", .. }),
+            "{source}"
+        ),
+        other => panic!("expected InvalidFallback at depth 2, got {other:?}"),
+    }
+    assert!(e.to_string().starts_with("fallback 2 of the planner config: "), "{e}");
+    assert_eq!(e.kind(), "invalid_config");
+
+    // Four fallbacks are allowed, five are not.
+    let mut c = PlannerConfig::default();
+    for _ in 0..4 {
+        c = nested(c);
+    }
+    assert!(Planner::new(c.clone(), 1.0).is_ok());
+    let e = Planner::new(nested(c), 1.0).unwrap_err();
+    assert!(matches!(e, PlanError::InvalidConfig { field: "fallback", .. }), "{e}");
+
+    // The chain round-trips through RON; a JSON fallback leaves out what it keeps.
+    let chain = PlannerConfig::coarse_to_fine(3000);
+    let text = ron::to_string(&chain).unwrap();
+    assert_eq!(ron::from_str::<PlannerConfig>(&text).unwrap(), chain);
+    let c: PlannerConfig =
+        serde_json::from_str(r#"{"fallback": {"search_expansions": 10, "search_first": true}}"#)
+            .unwrap();
+    assert_eq!(
+        c.fallback.as_deref(),
+        Some(&PlannerConfig { search_first: true, ..with_search(10) })
+    );
+    assert!(serde_json::from_str::<PlannerConfig>(r#"{"fallback": {"nope": 1}}"#).is_err());
+}
