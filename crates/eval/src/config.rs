@@ -54,6 +54,11 @@ pub struct EvalConfig {
     /// Default true: a greedy run that succeeds can still end with a long path along a wall,
     /// which the fallback keeps.
     pub search_first: bool,
+    /// Run the adaptive-data network also with that search on the coarse lattice first
+    /// (beyond the paper; label `c2g-<model>+coarse`; `PlannerConfig::coarse_first`): 1ρ
+    /// steps at 5 curvatures (K = 10), falling back to the `+search` variant's fine-lattice
+    /// search where it fails, each with `search_expansions`. Default true.
+    pub coarse_variant: bool,
     /// Also train (in `cargo xtask pipeline`) and evaluate an adaptive-data model with the
     /// lower-bound head, cost = RS × (1 + softplus). Default false.
     pub lower_bound_variant: bool,
@@ -88,6 +93,7 @@ impl Default for EvalConfig {
             search_variant: true,
             search_expansions: 5000,
             search_first: true,
+            coarse_variant: true,
             lower_bound_variant: false,
             uniform_on_all_suites: true,
             threads: 0,
@@ -133,12 +139,12 @@ impl EvalConfig {
             }
         }
         if self.search_expansions > 1_000_000
-            || (self.search_variant && self.search_expansions == 0)
+            || ((self.search_variant || self.coarse_variant) && self.search_expansions == 0)
         {
             return bad(
                 "search_expansions",
                 self.search_expansions.to_string(),
-                "must lie in 1..=1000000 (with search_variant; <= 1000000 without)",
+                "must lie in 1..=1000000 (with search_variant or coarse_variant; <= 1000000 without)",
             );
         }
         if self.cluttered_workspaces > 0 && self.problems_per_workspace == 0 {

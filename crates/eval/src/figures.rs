@@ -170,8 +170,8 @@ pub struct FigureFiles {
 }
 
 /// The colour of a planner in every figure: RRT blue, RRT* orange, c2g magenta (as in the
-/// paper), RS green, the best-first search (`+search`) teal, other c2g variants in related
-/// shades.
+/// paper), RS green, the best-first search (`+search`) teal and its coarse-first variant
+/// (`+coarse`) a darker teal, other c2g variants in related shades.
 #[must_use]
 pub fn planner_color(label: &str) -> RGBColor {
     let l = label.to_ascii_lowercase();
@@ -181,6 +181,8 @@ pub fn planner_color(label: &str) -> RGBColor {
         RGBColor(31, 119, 180)
     } else if l.starts_with("rs") || l.contains("reeds") {
         RGBColor(44, 160, 44)
+    } else if l.contains("+coarse") {
+        RGBColor(0, 128, 128)
     } else if l.contains("+search") {
         RGBColor(23, 190, 207)
     } else if l.contains("uniform") {

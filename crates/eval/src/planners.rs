@@ -106,6 +106,10 @@ pub enum PlannerKind {
         /// (`EvalConfig::search_expansions`); absent in records written before it existed.
         #[serde(default, skip_serializing_if = "is_false")]
         search: bool,
+        /// Whether that search runs on the coarse lattice first
+        /// (`PlannerConfig::coarse_first`); absent in records written before it existed.
+        #[serde(default, skip_serializing_if = "is_false")]
+        coarse: bool,
     },
 }
 
@@ -136,11 +140,15 @@ impl Lineup {
             PlannerKind::C2gOracle { search } => {
                 format!("c2g-oracle{}", if *search { "+search" } else { "" })
             }
-            PlannerKind::C2g { model, floored, no_expansion, search } => {
+            PlannerKind::C2g { model, floored, no_expansion, search, coarse } => {
                 let name = self.models.get(*model).map_or("?", |m| m.label.as_str());
                 let floor = if *floored { "+floor" } else { "" };
                 let noexp = if *no_expansion { "-noexp" } else { "" };
-                let search = if *search { "+search" } else { "" };
+                let search = match (*search, *coarse) {
+                    (_, true) => "+coarse",
+                    (true, false) => "+search",
+                    (false, false) => "",
+                };
                 format!("c2g-{name}{noexp}{floor}{search}")
             }
         }
@@ -155,21 +163,25 @@ impl Lineup {
             if !main && !kind.is_hard() && !cfg.uniform_on_all_suites {
                 continue;
             }
-            let c2g = |floored, no_expansion, search| PlannerKind::C2g {
+            let c2g = |floored, no_expansion, search, coarse| PlannerKind::C2g {
                 model: i,
                 floored,
                 no_expansion,
                 search,
+                coarse,
             };
-            out.push(c2g(false, false, false));
+            out.push(c2g(false, false, false, false));
             if cfg.floored_variant && !m.lower_bound_head {
-                out.push(c2g(true, false, false));
+                out.push(c2g(true, false, false, false));
             }
             if cfg.no_expansion_variant && !m.lower_bound_head {
-                out.push(c2g(false, true, false));
+                out.push(c2g(false, true, false, false));
             }
             if cfg.search_variant && !m.lower_bound_head {
-                out.push(c2g(false, false, true));
+                out.push(c2g(false, false, true, false));
+            }
+            if cfg.coarse_variant && main {
+                out.push(c2g(false, false, true, true));
             }
         }
         out.push(PlannerKind::C2gOracle { search: false });
@@ -277,7 +289,7 @@ pub fn run_one(
             let mut cost = RsCost::new(rho).map_err(|e| EvalError::upstream("planner", e))?;
             Ok((c2g_record(problem, &label, &config, checker, &mut cost), 0.0))
         }
-        PlannerKind::C2g { model, floored, no_expansion, search } => {
+        PlannerKind::C2g { model, floored, no_expansion, search, coarse } => {
             let mut config = lineup.planner.clone();
             if *no_expansion {
                 config.expand_every = 0;
@@ -285,6 +297,9 @@ pub fn run_one(
             if *search {
                 config.search_expansions = cfg.search_expansions;
                 config.search_first = cfg.search_first;
+            }
+            if *coarse {
+                config = config.coarse_first();
             }
             let m = lineup.models.get(*model).ok_or_else(|| EvalError::Upstream {
                 stage: "eval",
@@ -368,7 +383,13 @@ mod tests {
         let oracle = PlannerKind::C2gOracle { search: true };
         assert_eq!(lineup.label(&oracle), "c2g-oracle+search");
         assert_eq!(lineup.label(&PlannerKind::C2gOracle { search: false }), "c2g-oracle");
-        let kind = PlannerKind::C2g { model: 0, floored: false, no_expansion: false, search: true };
+        let kind = PlannerKind::C2g {
+            model: 0,
+            floored: false,
+            no_expansion: false,
+            search: true,
+            coarse: false,
+        };
         assert_eq!(lineup.label(&kind), "c2g-?+search");
         // Without a model only the oracle gets a search variant, after the plain oracle.
         let cfg = EvalConfig::default();
@@ -384,17 +405,37 @@ mod tests {
         let old: PlannerKind = serde_json::from_str(text).unwrap();
         assert_eq!(
             old,
-            PlannerKind::C2g { model: 1, floored: true, no_expansion: false, search: false }
+            PlannerKind::C2g {
+                model: 1,
+                floored: true,
+                no_expansion: false,
+                search: false,
+                coarse: false,
+            }
         );
         assert_eq!(serde_json::to_string(&old).unwrap(), text);
         let new = serde_json::to_string(&kind).unwrap();
         assert_eq!(serde_json::from_str::<PlannerKind>(&new).unwrap(), kind);
+        let coarse = PlannerKind::C2g {
+            model: 0,
+            floored: false,
+            no_expansion: false,
+            search: true,
+            coarse: true,
+        };
+        assert_eq!(lineup.label(&coarse), "c2g-?+coarse");
+        let text = serde_json::to_string(&coarse).unwrap();
+        assert!(text.contains(r#""coarse":true"#), "{text}");
+        assert_eq!(serde_json::from_str::<PlannerKind>(&text).unwrap(), coarse);
         // The budget is checked.
         let zero = EvalConfig { search_expansions: 0, ..EvalConfig::default() };
         assert!(zero.validate().unwrap_err().to_string().contains("search_expansions"));
         let huge = EvalConfig { search_expansions: 2_000_000, ..off.clone() };
         assert!(huge.validate().is_err());
-        assert!(EvalConfig { search_expansions: 0, ..off }.validate().is_ok());
+        let coarse_on = EvalConfig { search_expansions: 0, ..off.clone() };
+        assert!(coarse_on.validate().unwrap_err().to_string().contains("coarse_variant"));
+        let none = EvalConfig { search_expansions: 0, coarse_variant: false, ..off };
+        assert!(none.validate().is_ok());
         // An exhausted search counts as one failure kind, whatever its numbers.
         let greedy = planner::PlanError::Stalled {
             step: 120,

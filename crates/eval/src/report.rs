@@ -274,6 +274,17 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
                 None,
             );
         }
+        let coarse = format!("{main}+coarse");
+        if let Some(p) = find(out, kind, &coarse) {
+            add(
+                format!("{name}: {coarse} success rate (beyond the paper)"),
+                Some(p.success_rate),
+                None,
+                "",
+                None,
+            );
+            add(format!("{name}: {coarse} median time (s)"), p.time_median_s, None, "", None);
+        }
         if let Some(p) = find(out, kind, "RRT") {
             add(
                 format!("{name}: RRT median time (s)"),
@@ -431,7 +442,9 @@ pub fn write_report(
          heuristic (priority driven length + `search_weight` × c2g, 1.5 by default; exact RS \
          finish tried at every node; at most `eval.search_expansions` nodes), instead of the \
          greedy descent (with `eval.search_first = false` only where the descent stalls, \
-         oscillates, hits the step cap or runs out of controls).\n"
+         oscillates, hits the step cap or runs out of controls). `+coarse` (beyond the paper) \
+         runs that search on a coarse lattice first (1ρ steps at 5 curvatures, K = 10) and the \
+         fine-lattice `+search` only where it fails.\n"
     );
 
     if !ctx.training.is_empty() {

@@ -130,16 +130,22 @@ impl PlannerConfig {
     /// finish, as in Hybrid A*. `expansions` is the budget of each of the two searches.
     #[must_use]
     pub fn coarse_to_fine(expansions: usize) -> PlannerConfig {
-        let fine = PlannerConfig {
-            search_expansions: expansions,
-            search_first: true,
-            ..PlannerConfig::default()
-        };
+        PlannerConfig { search_expansions: expansions, search_first: true, ..Self::default() }
+            .coarse_first()
+    }
+
+    /// This configuration behind a coarse-lattice search: the returned one searches from
+    /// the start on 1ρ steps at 5 curvatures (K = 10), with this one's other settings and
+    /// search budget (at least 1), and falls back to `self` where that search fails.
+    #[must_use]
+    pub fn coarse_first(self) -> PlannerConfig {
         PlannerConfig {
             curvature_levels: 5,
             step_lengths_rho: vec![1.0],
-            fallback: Some(Box::new(fine.clone())),
-            ..fine
+            search_expansions: self.search_expansions.max(1),
+            search_first: true,
+            fallback: Some(Box::new(self.clone())),
+            ..self
         }
     }
 
