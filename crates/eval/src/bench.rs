@@ -167,20 +167,27 @@ pub fn run_benches(
     // The c2g planner on the same problem: the RS oracle and each model.
     let configs = random_poses(&ws, cfg.batch.max(1), &mut rng);
     let mut outv = vec![0.0; configs.len()];
-    let traj_time = |cost: &mut dyn planner::CostToGo| -> Result<(f64, String), EvalError> {
-        let mut planner = Planner::new(PlannerConfig::default(), rho)
-            .map_err(|e| EvalError::upstream("planner", e))?;
+    let traj_time = |cost: &mut dyn planner::CostToGo,
+                     config: PlannerConfig|
+     -> Result<(f64, String), EvalError> {
+        let mut planner =
+            Planner::new(config, rho).map_err(|e| EvalError::upstream("planner", e))?;
         let mut note = String::new();
         let t = median_seconds(cfg.repeats, || {
             note = match planner.plan(&ck, cost, &start, &goal) {
+                Ok(t) if t.search_expansions > 0 => {
+                    format!("{:.3} m, {} expansions", t.length, t.search_expansions)
+                }
                 Ok(t) => format!("{:.3} m, {} steps", t.length, t.steps),
                 Err(e) => format!("failed: {e}"),
             };
         });
         Ok((t, note))
     };
+    // The search beyond the paper, coarse lattice first (eval's `+coarse`).
+    let coarse = PlannerConfig::coarse_to_fine(5000);
     let mut oracle = RsCost::new(rho).map_err(|e| EvalError::upstream("planner", e))?;
-    let (t, note) = traj_time(&mut oracle)?;
+    let (t, note) = traj_time(&mut oracle, PlannerConfig::default())?;
     row("c2g trajectory, RS oracle (boxes5)".into(), t * 1e3, "ms/trajectory", note);
     for (label, model) in models {
         let t0 = Instant::now();
@@ -206,8 +213,15 @@ pub fn run_benches(
             "µs/call",
             format!("K = {} configurations per call", configs.len()),
         );
-        let (t, note) = traj_time(cost.as_mut())?;
+        let (t, note) = traj_time(cost.as_mut(), PlannerConfig::default())?;
         row(format!("c2g trajectory, network {label} (boxes5)"), t * 1e3, "ms/trajectory", note);
+        let (t, note) = traj_time(cost.as_mut(), coarse.clone())?;
+        row(
+            format!("c2g coarse-to-fine search, network {label} (boxes5)"),
+            t * 1e3,
+            "ms/trajectory",
+            note,
+        );
     }
     Ok(rows)
 }
