@@ -283,6 +283,7 @@ fn c2g_planner(
         config.search_expansions = args.search;
         config.search_first = !args.search_fallback;
     }
+    let (searches, chained) = (config.search_expansions > 0, config.fallback.is_some());
     let mut planner = Planner::new(config, rho)?;
     let mut cost: Box<dyn CostToGo> = match args.cost.as_str() {
         "rs" => Box::new(RsCost::new(rho)?),
@@ -306,8 +307,11 @@ fn c2g_planner(
     };
     let mut name =
         if args.cost == "network" { "c2g".to_string() } else { format!("c2g_{}", args.cost) };
-    if args.search > 0 {
+    if searches {
         name.push_str("+search");
+    }
+    if chained {
+        name.push_str("+fallback");
     }
     let t = std::time::Instant::now();
     let outcome = planner.plan(&checker, &mut cost, &problem.start, &problem.goal);

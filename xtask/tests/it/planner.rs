@@ -319,6 +319,7 @@ fn plan_reads_planner_settings_from_a_file_and_names_what_is_wrong_in_it() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["success"], true);
+    assert_eq!(v["planner"], "c2g_rs+search+fallback");
     // It drove lattice steps before its Reeds-Shepp finish.
     assert!(v["iterations"].as_u64().is_some_and(|n| n > 0), "{v}");
 
