@@ -163,12 +163,18 @@ proptest! {
     })]
 
     /// Every trajectory returned for a random valid problem is collision-free under the
-    /// dense independent check; failures are typed planning failures, never input errors.
+    /// dense independent check, from the greedy descent and from the coarse-to-fine search
+    /// chain alike; failures are typed planning failures, never input errors.
     #[test]
-    fn returned_trajectories_are_collision_free(seed in 0u64..1_000_000, preset in 0usize..3, robot in 0usize..3, which in 0usize..3) {
+    fn returned_trajectories_are_collision_free(seed in 0u64..1_000_000, preset in 0usize..3, robot in 0usize..3, which in 0usize..3, chain in proptest::bool::ANY) {
         let Some((ws, start, goal)) = random_problem(seed, preset, robot) else { return Ok(()) };
         let checker = CollisionChecker::new(&ws, 1.0).unwrap();
-        let mut planner = Planner::new(PlannerConfig { max_steps: 150, ..PlannerConfig::default() }, 1.0).unwrap();
+        let config = if chain {
+            PlannerConfig::coarse_to_fine(300)
+        } else {
+            PlannerConfig { max_steps: 150, ..PlannerConfig::default() }
+        };
+        let mut planner = Planner::new(config, 1.0).unwrap();
         let mut rs = RsCost::new(1.0).unwrap();
         let mut floored = Floored::new(EuclideanCost::new(), 1.0).unwrap();
         let mut euclid = EuclideanCost::new();
