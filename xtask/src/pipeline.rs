@@ -364,7 +364,7 @@ pub fn pipeline(
         s.push_str(&format!(
             "    {:<58} {:>10} | {}\n",
             h.what,
-            h.ours.map_or_else(|| "-".into(), |v| format!("{v:.4}")),
+            h.ours_text(),
             h.paper.map_or_else(String::new, |v| format!("{v}"))
         ));
     }

@@ -85,6 +85,22 @@ pub struct Headline {
     pub pass: Option<bool>,
 }
 
+impl Headline {
+    /// `ours` as printed in the report and by the pipeline: at least 4 decimals, and at
+    /// least 3 significant digits for small values (a median time of 0.000230 s stays
+    /// readable); `–` when there is none.
+    #[must_use]
+    pub fn ours_text(&self) -> String {
+        let Some(v) = self.ours else { return "–".into() };
+        let decimals = if v.is_finite() && v != 0.0 {
+            (2 - v.abs().log10().floor() as i32).clamp(4, 12) as usize
+        } else {
+            4
+        };
+        format!("{v:.decimals$}")
+    }
+}
+
 /// The machine-readable summary written next to the report.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReportSummary {
@@ -375,7 +391,7 @@ pub fn write_report(
             md,
             "| {} | {} | {} | {} | {} |",
             h.what,
-            h.ours.map_or_else(|| "–".into(), |v| format!("{v:.4}")),
+            h.ours_text(),
             h.paper.map_or_else(String::new, |v| format!("{v}")),
             h.target,
             match h.pass {
@@ -580,4 +596,34 @@ pub fn write_report(
         .map_err(|e| EvalError::Json { path: sp.clone(), source: e })?;
     std::fs::write(&sp, text).map_err(|e| EvalError::io(&sp, e))?;
     Ok((report, sp))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Headline;
+
+    #[test]
+    fn headline_values_keep_three_significant_digits() {
+        let h = |ours| Headline {
+            what: String::new(),
+            ours,
+            paper: None,
+            target: String::new(),
+            pass: None,
+        };
+        let cases = [
+            (Some(1.002_3), "1.0023"),
+            (Some(3.364_51), "3.3645"),
+            (Some(0.000_230_4), "0.000230"),
+            (Some(0.002_04), "0.00204"),
+            (Some(-0.130_5), "-0.1305"),
+            (Some(0.0), "0.0000"),
+            (Some(1e-30), "0.000000000000"),
+            (Some(f64::NAN), "NaN"),
+            (None, "–"),
+        ];
+        for (v, text) in cases {
+            assert_eq!(h(v).ours_text(), text, "{v:?}");
+        }
+    }
 }
