@@ -8,7 +8,7 @@ mod error;
 mod planner;
 mod trajectory;
 
-pub use config::PlannerConfig;
+pub use config::{MAX_FALLBACKS, PlannerConfig};
 pub use cost::{CostToGo, EuclideanCost, Floored, NetworkCost, RsCost};
 pub use error::PlanError;
 pub use planner::{Control, Planner, Step};
