@@ -59,7 +59,7 @@ pub struct Args {
     pub threads: usize,
     /// c2g planner: its settings (`planner::PlannerConfig`) from a RON file, or JSON when the
     /// name ends in `.json`; fields left out keep their defaults. `--step`, and `--search`
-    /// when given, override the file.
+    /// when given, override the file, in every configuration of its fallback chain.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
 }
@@ -278,11 +278,14 @@ fn c2g_planner(
 
     let rho = problem.rho;
     let checker = CollisionChecker::new(&problem.workspace, rho)?;
-    let mut config = planner::PlannerConfig { sample_step_rho: args.step / rho, ..config.clone() };
-    if args.search > 0 {
-        config.search_expansions = args.search;
-        config.search_first = !args.search_fallback;
-    }
+    let mut config = config.clone();
+    config.for_each_in_chain(|c| {
+        c.sample_step_rho = args.step / rho;
+        if args.search > 0 {
+            c.search_expansions = args.search;
+            c.search_first = !args.search_fallback;
+        }
+    });
     let (searches, chained) = (config.search_expansions > 0, config.fallback.is_some());
     let mut planner = Planner::new(config, rho)?;
     let mut cost: Box<dyn CostToGo> = match args.cost.as_str() {

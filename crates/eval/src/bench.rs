@@ -175,10 +175,7 @@ pub fn run_benches(
         let mut note = String::new();
         let t = median_seconds(cfg.repeats, || {
             note = match planner.plan(&ck, cost, &start, &goal) {
-                Ok(t) if t.search_expansions > 0 => {
-                    format!("{:.3} m, {} expansions", t.length, t.search_expansions)
-                }
-                Ok(t) => format!("{:.3} m, {} steps", t.length, t.steps),
+                Ok(t) => t.summary(),
                 Err(e) => format!("failed: {e}"),
             };
         });

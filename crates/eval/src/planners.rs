@@ -144,6 +144,7 @@ impl Lineup {
                 let name = self.models.get(*model).map_or("?", |m| m.label.as_str());
                 let floor = if *floored { "+floor" } else { "" };
                 let noexp = if *no_expansion { "-noexp" } else { "" };
+                // `coarse` runs the fine search as its fallback, with or without `search`.
                 let search = match (*search, *coarse) {
                     (_, true) => "+coarse",
                     (true, false) => "+search",
@@ -294,12 +295,13 @@ pub fn run_one(
             if *no_expansion {
                 config.expand_every = 0;
             }
-            if *search {
+            // The coarse search falls back to the `+search` variant's fine one.
+            if *search || *coarse {
                 config.search_expansions = cfg.search_expansions;
                 config.search_first = cfg.search_first;
             }
             if *coarse {
-                config = config.coarse_first();
+                config = config.coarse_first(cfg.search_expansions);
             }
             let m = lineup.models.get(*model).ok_or_else(|| EvalError::Upstream {
                 stage: "eval",

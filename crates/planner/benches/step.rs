@@ -244,7 +244,9 @@ fn main() {
         let mut euclid = planner::EuclideanCost::new();
         euclid.set_goal(&p.goal);
 
-        let mut g = c.benchmark_group(format!("step/W{w}-{lattice}/boxes5"));
+        // The fine lattice keeps the group names of the benches before the coarse one existed.
+        let tag = if lattice == "fine" { String::new() } else { format!("-{lattice}") };
+        let mut g = c.benchmark_group(format!("step/W{w}{tag}/boxes5"));
         g.bench_function("step", |b| {
             b.iter(|| black_box(planner.step(&checker, &mut net, black_box(&p.start))))
         });
@@ -267,7 +269,7 @@ fn main() {
             rs: RsCost::new(p.rho).unwrap(),
             scratch: Vec::new(),
         };
-        let mut g = c.benchmark_group(format!("trajectory/W{w}-{lattice}-proxy"));
+        let mut g = c.benchmark_group(format!("trajectory/W{w}{tag}-proxy"));
         g.sample_size(20);
         g.bench_function("boxes5", |b| {
             b.iter(|| {
@@ -303,10 +305,11 @@ fn main() {
                     planner.plan(&checker, &mut proxy, &p.start, &p.goal).map(|t| t.steps).ok(),
                 );
             });
-            let steps =
-                planner.plan(&checker, &mut proxy, &p.start, &p.goal).map(|t| t.steps).unwrap_or(0);
+            let desc = planner
+                .plan(&checker, &mut proxy, &p.start, &p.goal)
+                .map_or_else(|e| e.kind().to_string(), |t| t.summary());
             table.push(format!(
-                "| {w} | {lattice} | {k} | {params} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} ({steps} steps, proxy) |",
+                "| {w} | {lattice} | {k} | {params} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} ({desc}) |",
                 micros(step),
                 micros(step2),
                 micros(c2g),
@@ -335,10 +338,7 @@ fn main() {
                 black_box(planner.plan(&checker, &mut rs, &p.start, &p.goal).ok());
             });
             let r = planner.plan(&checker, &mut rs, &p.start, &p.goal);
-            let desc = r.map_or_else(
-                |e| e.kind().to_string(),
-                |t| format!("{} steps, {:.3} m", t.steps, t.length),
-            );
+            let desc = r.map_or_else(|e| e.kind().to_string(), |t| t.summary());
             traj_rows.push(format!("| rs | {} | {:.3} | {desc} |", p.name, t.as_secs_f64() * 1e3));
         }
     }
@@ -393,16 +393,7 @@ fn main() {
                         black_box(planner.plan(&checker, &mut *cost, &p.start, &p.goal).ok());
                     });
                     let r = planner.plan(&checker, &mut *cost, &p.start, &p.goal);
-                    let desc = r.map_or_else(
-                        |e| e.kind().to_string(),
-                        |t| match (t.search_expansions, t.fallbacks) {
-                            (0, _) => format!("{} steps, {:.3} m", t.steps, t.length),
-                            (n, 0) => format!("{n} expansions, {:.3} m", t.length),
-                            (n, f) => {
-                                format!("{n} expansions after {f} fallback(s), {:.3} m", t.length)
-                            }
-                        },
-                    );
+                    let desc = r.map_or_else(|e| e.kind().to_string(), |t| t.summary());
                     traj_rows.push(format!(
                         "| trained W{w} {name} | {} | {:.3} | {desc} |",
                         p.name,
@@ -421,7 +412,7 @@ fn main() {
              the per-round ratios):\n"
         );
         println!(
-            "| W | lattice | K | generated params | step | step, 2 lanes | c2g only | FK + collision only | sgemm floor | sgemm GFLOP/s | step / floor | trajectory ms |"
+            "| W | lattice | K | generated params | step | step, 2 lanes | c2g only | FK + collision only | sgemm floor | sgemm GFLOP/s | step / floor | proxy trajectory ms (fine: greedy; coarse: coarse-to-fine search) |"
         );
         println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
         for r in &table {

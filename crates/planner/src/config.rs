@@ -131,18 +131,19 @@ impl PlannerConfig {
     #[must_use]
     pub fn coarse_to_fine(expansions: usize) -> PlannerConfig {
         PlannerConfig { search_expansions: expansions, search_first: true, ..Self::default() }
-            .coarse_first()
+            .coarse_first(expansions)
     }
 
     /// This configuration behind a coarse-lattice search: the returned one searches from
-    /// the start on 1ρ steps at 5 curvatures (K = 10), with this one's other settings and
-    /// search budget (at least 1), and falls back to `self` where that search fails.
+    /// the start, with at most `expansions` expansions, on 1ρ steps at 5 curvatures (K = 10
+    /// with both gears, 5 without `reverse`), with this one's other settings, and falls back
+    /// to `self` where that search fails.
     #[must_use]
-    pub fn coarse_first(self) -> PlannerConfig {
+    pub fn coarse_first(self, expansions: usize) -> PlannerConfig {
         PlannerConfig {
             curvature_levels: 5,
             step_lengths_rho: vec![1.0],
-            search_expansions: self.search_expansions.max(1),
+            search_expansions: expansions,
             search_first: true,
             fallback: Some(Box::new(self.clone())),
             ..self
@@ -152,6 +153,15 @@ impl PlannerConfig {
     /// This configuration and its fallbacks, in the order they are tried.
     pub fn chain(&self) -> impl Iterator<Item = &PlannerConfig> {
         std::iter::successors(Some(self), |c| c.fallback.as_deref())
+    }
+
+    /// Applies `f` to this configuration and to each of its fallbacks, in order.
+    pub fn for_each_in_chain(&mut self, mut f: impl FnMut(&mut PlannerConfig)) {
+        let mut link = Some(self);
+        while let Some(c) = link {
+            f(c);
+            link = c.fallback.as_deref_mut();
+        }
     }
 
     /// Number of controls sampled per step (K).

@@ -40,7 +40,9 @@ pub struct Step {
 type Cell = (i64, i64, i64);
 
 /// The c2g planner. Holds its control set and every per-step buffer, so that stepping
-/// allocates nothing; reuse one `Planner` for many problems with the same ρ.
+/// allocates nothing; reuse one `Planner` for many problems with the same ρ. Where the
+/// config chains fallbacks, it holds one such planner per link; `config`, `controls` and
+/// `step` are those of the first.
 #[derive(Debug, Clone)]
 pub struct Planner {
     config: PlannerConfig,
@@ -137,9 +139,11 @@ impl Planner {
     /// `search_expansions > 0`; its failure is `SearchExhausted`, naming the greedy one).
     ///
     /// Where it fails to plan and the config has a `fallback`, the fallback plans again
-    /// from the start (and so on down the chain); the trajectory then counts the attempts
-    /// in `fallbacks`, and its time and cost evaluations are those of all attempts. When
-    /// every attempt fails, the error is the last one's.
+    /// from the start (and so on down the chain); the trajectory's `fallbacks` then counts
+    /// the configurations that failed first, and its time and cost evaluations cover all
+    /// the attempts (its `steps` and `search_expansions` are the successful one's). When
+    /// every attempt fails, the error is the last one's. An input refused (invalid pose,
+    /// blocked start or goal, a cost-to-go for another ρ) is not retried.
     pub fn plan<C: CostToGo + ?Sized>(
         &mut self,
         checker: &CollisionChecker,

@@ -93,10 +93,11 @@ pub struct Trajectory {
     /// depth in the control lattice of the search node the trajectory finishes from.
     pub steps: usize,
     /// Configurations whose cost-to-go was evaluated (the greedy descent's and, where it
-    /// ran, the search's).
+    /// ran, the search's; over every attempt of a fallback chain).
     pub cost_evaluations: u64,
     /// Which mode produced the trajectory: 0 for the paper's greedy descent, otherwise the
-    /// nodes the best-first search fallback popped (`PlannerConfig::search_expansions`; at
+    /// nodes the best-first search fallback popped in the attempt that succeeded (attempts
+    /// of a fallback chain that failed before are not counted here) (`PlannerConfig::search_expansions`; at
     /// least 1). Absent in JSON written before the search existed, and read as 0 there.
     #[serde(default)]
     pub search_expansions: usize,
@@ -140,6 +141,23 @@ impl Trajectory {
             finish,
             planning_time_s: 0.0,
         }
+    }
+
+    /// A one-line account for tables: `"119 steps, 39.727 m"` for the greedy descent,
+    /// `"17 expansions, 12.566 m"` for the search, with `", after 1 fallback"` where
+    /// configurations of a fallback chain failed first.
+    #[must_use]
+    pub fn summary(&self) -> String {
+        let mut s = match self.search_expansions {
+            0 => format!("{} steps, {:.3} m", self.steps, self.length),
+            n => format!("{n} expansions, {:.3} m", self.length),
+        };
+        match self.fallbacks {
+            0 => {}
+            1 => s.push_str(", after 1 fallback"),
+            n => s.push_str(&format!(", after {n} fallbacks")),
+        }
+        s
     }
 
     /// The final pose (the goal itself after a Reeds-Shepp finish, up to rounding).

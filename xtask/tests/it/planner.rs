@@ -163,18 +163,36 @@ proptest! {
     })]
 
     /// Every trajectory returned for a random valid problem is collision-free under the
-    /// dense independent check, from the greedy descent and from the coarse-to-fine search
-    /// chain alike; failures are typed planning failures, never input errors.
+    /// dense independent check; failures are typed planning failures, never input errors.
     #[test]
-    fn returned_trajectories_are_collision_free(seed in 0u64..1_000_000, preset in 0usize..3, robot in 0usize..3, which in 0usize..3, chain in proptest::bool::ANY) {
+    fn returned_trajectories_are_collision_free(seed in 0u64..1_000_000, preset in 0usize..3, robot in 0usize..3, which in 0usize..3) {
         let Some((ws, start, goal)) = random_problem(seed, preset, robot) else { return Ok(()) };
         let checker = CollisionChecker::new(&ws, 1.0).unwrap();
-        let config = if chain {
-            PlannerConfig::coarse_to_fine(300)
-        } else {
-            PlannerConfig { max_steps: 150, ..PlannerConfig::default() }
-        };
-        let mut planner = Planner::new(config, 1.0).unwrap();
+        let mut planner = Planner::new(PlannerConfig { max_steps: 150, ..PlannerConfig::default() }, 1.0).unwrap();
+        let mut rs = RsCost::new(1.0).unwrap();
+        let mut floored = Floored::new(EuclideanCost::new(), 1.0).unwrap();
+        let mut euclid = EuclideanCost::new();
+        let cost: &mut dyn CostToGo = match which { 0 => &mut rs, 1 => &mut floored, _ => &mut euclid };
+        match planner.plan(&checker, cost, &start, &goal) {
+            Ok(t) => {
+                let checked = dense_check(&checker, &t, 0.01);
+                prop_assert!(checked.is_ok(), "seed {seed} preset {preset} robot {robot}: {}", checked.unwrap_err());
+            }
+            Err(e) => prop_assert!(
+                e.is_planning_failure(),
+                "seed {seed}: a valid problem gave an input error {e}"
+            ),
+        }
+    }
+
+    /// The same for a fallback chain: a coarse search with a budget of 3 expansions, so that
+    /// it often fails and the fine search behind it plans.
+    #[test]
+    fn chained_trajectories_are_collision_free(seed in 0u64..1_000_000, preset in 0usize..3, robot in 0usize..3, which in 0usize..3) {
+        let Some((ws, start, goal)) = random_problem(seed, preset, robot) else { return Ok(()) };
+        let checker = CollisionChecker::new(&ws, 1.0).unwrap();
+        let fine = PlannerConfig { search_expansions: 300, search_first: true, ..PlannerConfig::default() };
+        let mut planner = Planner::new(fine.coarse_first(3), 1.0).unwrap();
         let mut rs = RsCost::new(1.0).unwrap();
         let mut floored = Floored::new(EuclideanCost::new(), 1.0).unwrap();
         let mut euclid = EuclideanCost::new();
@@ -330,6 +348,30 @@ fn plan_reads_planner_settings_from_a_file_and_names_what_is_wrong_in_it() {
     assert!(v["iterations"].as_u64().is_some_and(|n| n > 0), "{v}");
 
     let dir = crate::TempDir::new("plan-config");
+
+    // `--step` reaches the fallback too: in a pocket no 1ρ arc leaves, the fine search plans,
+    // and its waypoints are 0.1 m apart, not the file's default 0.05 m.
+    let pocket = dir.path().join("pocket.json");
+    std::fs::write(
+        &pocket,
+        r#"{"name": "pocket", "rho": 1.0, "start": [5, 5, 0], "goal": [5, 9, 1.5707963267948966],
+            "workspace": {"name": "pocket", "bounds": [0, 10, 0, 10], "robot": {"type": "point"},
+              "obstacles": [{"type": "box", "min": [5.45, 3.0], "max": [6.5, 7.0]},
+                            {"type": "box", "min": [3.5, 3.0], "max": [4.55, 7.0]}]}}"#,
+    )
+    .unwrap();
+    let mut c = crate::xtask(1);
+    c.args(["plan", "--planner", "c2g", "--cost", "rs", "--step", "0.1", "--problem"]).arg(&pocket);
+    c.arg("--config").arg(&file);
+    let out = crate::output(c);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["success"], true, "{v}");
+    let w: Vec<[f64; 3]> = serde_json::from_value(v["waypoints"].clone()).unwrap();
+    let gaps: Vec<f64> =
+        w.windows(2).map(|p| (p[1][0] - p[0][0]).hypot(p[1][1] - p[0][1])).collect();
+    let longest = gaps.iter().copied().fold(0.0, f64::max);
+    assert!(longest > 0.07 && longest <= 0.1 + 1e-9, "waypoint gaps up to {longest}");
     for (name, text, expected) in [
         ("unknown.ron", "(nope: 1)", "nope"),
         (

@@ -2,7 +2,9 @@
 //! descent stalls on the five-obstacle map it finds collision-free paths, it is off by
 //! default and then changes nothing, its failures are typed, and it is deterministic.
 
-use planner::{EuclideanCost, Finish, PlanError, Planner, PlannerConfig, RsCost, Trajectory};
+use planner::{
+    CostToGo, EuclideanCost, Finish, PlanError, Planner, PlannerConfig, RsCost, Trajectory,
+};
 use rs_curves::{Pose, ReedsShepp};
 use world::CollisionChecker;
 
@@ -410,10 +412,50 @@ fn coarse_to_fine_runs_no_fallback_where_the_coarse_search_succeeds() {
         assert_eq!(t.fallbacks, 0, "{name}");
         assert_eq!(strip_time(t), strip_time(u), "{name}");
     }
-    // An input the planner refuses is not retried: the fallback would refuse it too.
-    let blocked = Pose::new(2.5, 4.0, 0.0);
-    let e = chained.plan(&checker, &mut cost, &blocked, &p.goal).unwrap_err();
-    assert!(matches!(e, PlanError::InCollision { which: "start", .. }), "{e}");
+}
+
+/// A cost-to-go that claims a turning radius and counts how often the planner asks for it:
+/// once per attempt of a fallback chain.
+struct AskedRho<C> {
+    inner: C,
+    claim: f64,
+    asked: std::cell::Cell<usize>,
+}
+
+impl<C: CostToGo> CostToGo for AskedRho<C> {
+    fn name(&self) -> &str {
+        "asked-rho"
+    }
+    fn rho(&self) -> Option<f64> {
+        self.asked.set(self.asked.get() + 1);
+        Some(self.claim)
+    }
+    fn set_goal(&mut self, goal: &Pose) {
+        self.inner.set_goal(goal);
+    }
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        self.inner.costs(configs, out);
+    }
+}
+
+#[test]
+fn a_planning_failure_passes_to_the_fallback_and_a_refused_input_does_not() {
+    let (checker, s, g) = pocket();
+    let mut planner = Planner::new(PlannerConfig::coarse_to_fine(2000), 1.0).unwrap();
+    let asked = |claim: f64| AskedRho {
+        inner: RsCost::new(1.0).unwrap(),
+        claim,
+        asked: std::cell::Cell::new(0),
+    };
+    // The coarse search fails in the pocket, so the fine one plans: two attempts.
+    let mut right = asked(1.0);
+    let t = planner.plan(&checker, &mut right, &s, &g).unwrap();
+    assert_eq!((t.fallbacks, right.asked.get()), (1, 2));
+    // A cost-to-go for another ρ is refused by the first attempt, and not retried.
+    let mut wrong = asked(2.0);
+    let e = planner.plan(&checker, &mut wrong, &s, &g).unwrap_err();
+    assert!(matches!(e, PlanError::RhoMismatch { .. }), "{e}");
+    assert_eq!(wrong.asked.get(), 1);
 }
 
 #[test]
@@ -435,8 +477,9 @@ fn fallback_chains_are_checked_to_their_end_and_read_from_ron_and_json() {
     assert_eq!(e.kind(), "invalid_config");
 
     // Four fallbacks are allowed, five are not.
+    assert_eq!(planner::MAX_FALLBACKS, 4);
     let mut c = PlannerConfig::default();
-    for _ in 0..4 {
+    for _ in 0..planner::MAX_FALLBACKS {
         c = nested(c);
     }
     assert!(Planner::new(c.clone(), 1.0).is_ok());
