@@ -152,6 +152,36 @@ fn random_problem(seed: u64, preset: usize, robot: usize) -> Option<(Workspace, 
     Some((ws, start, goal))
 }
 
+/// Plans a random problem with `config` and the cost-to-go `which` picks (RS, floored
+/// Euclidean, Euclidean), and checks what comes back: a trajectory must pass the dense
+/// independent collision check, a failure must be a typed planning failure.
+fn plan_and_check(
+    config: PlannerConfig,
+    seed: u64,
+    preset: usize,
+    robot: usize,
+    which: usize,
+) -> Result<(), String> {
+    let Some((ws, start, goal)) = random_problem(seed, preset, robot) else { return Ok(()) };
+    let checker = CollisionChecker::new(&ws, 1.0).unwrap();
+    let mut planner = Planner::new(config, 1.0).unwrap();
+    let mut rs = RsCost::new(1.0).unwrap();
+    let mut floored = Floored::new(EuclideanCost::new(), 1.0).unwrap();
+    let mut euclid = EuclideanCost::new();
+    let cost: &mut dyn CostToGo = match which {
+        0 => &mut rs,
+        1 => &mut floored,
+        _ => &mut euclid,
+    };
+    match planner.plan(&checker, cost, &start, &goal) {
+        Ok(t) => dense_check(&checker, &t, 0.01)
+            .map(|_| ())
+            .map_err(|e| format!("seed {seed} preset {preset} robot {robot}: {e}")),
+        Err(e) if e.is_planning_failure() => Ok(()),
+        Err(e) => Err(format!("seed {seed}: a valid problem gave an input error {e}")),
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 48,
@@ -166,47 +196,18 @@ proptest! {
     /// dense independent check; failures are typed planning failures, never input errors.
     #[test]
     fn returned_trajectories_are_collision_free(seed in 0u64..1_000_000, preset in 0usize..3, robot in 0usize..3, which in 0usize..3) {
-        let Some((ws, start, goal)) = random_problem(seed, preset, robot) else { return Ok(()) };
-        let checker = CollisionChecker::new(&ws, 1.0).unwrap();
-        let mut planner = Planner::new(PlannerConfig { max_steps: 150, ..PlannerConfig::default() }, 1.0).unwrap();
-        let mut rs = RsCost::new(1.0).unwrap();
-        let mut floored = Floored::new(EuclideanCost::new(), 1.0).unwrap();
-        let mut euclid = EuclideanCost::new();
-        let cost: &mut dyn CostToGo = match which { 0 => &mut rs, 1 => &mut floored, _ => &mut euclid };
-        match planner.plan(&checker, cost, &start, &goal) {
-            Ok(t) => {
-                let checked = dense_check(&checker, &t, 0.01);
-                prop_assert!(checked.is_ok(), "seed {seed} preset {preset} robot {robot}: {}", checked.unwrap_err());
-            }
-            Err(e) => prop_assert!(
-                e.is_planning_failure(),
-                "seed {seed}: a valid problem gave an input error {e}"
-            ),
-        }
+        let config = PlannerConfig { max_steps: 150, ..PlannerConfig::default() };
+        let checked = plan_and_check(config, seed, preset, robot, which);
+        prop_assert!(checked.is_ok(), "{}", checked.unwrap_err());
     }
 
     /// The same for a fallback chain: a coarse search with a budget of 3 expansions, so that
     /// it often fails and the fine search behind it plans.
     #[test]
     fn chained_trajectories_are_collision_free(seed in 0u64..1_000_000, preset in 0usize..3, robot in 0usize..3, which in 0usize..3) {
-        let Some((ws, start, goal)) = random_problem(seed, preset, robot) else { return Ok(()) };
-        let checker = CollisionChecker::new(&ws, 1.0).unwrap();
         let fine = PlannerConfig { search_expansions: 300, search_first: true, ..PlannerConfig::default() };
-        let mut planner = Planner::new(fine.coarse_first(3), 1.0).unwrap();
-        let mut rs = RsCost::new(1.0).unwrap();
-        let mut floored = Floored::new(EuclideanCost::new(), 1.0).unwrap();
-        let mut euclid = EuclideanCost::new();
-        let cost: &mut dyn CostToGo = match which { 0 => &mut rs, 1 => &mut floored, _ => &mut euclid };
-        match planner.plan(&checker, cost, &start, &goal) {
-            Ok(t) => {
-                let checked = dense_check(&checker, &t, 0.01);
-                prop_assert!(checked.is_ok(), "seed {seed} preset {preset} robot {robot}: {}", checked.unwrap_err());
-            }
-            Err(e) => prop_assert!(
-                e.is_planning_failure(),
-                "seed {seed}: a valid problem gave an input error {e}"
-            ),
-        }
+        let checked = plan_and_check(fine.coarse_first(3), seed, preset, robot, which);
+        prop_assert!(checked.is_ok(), "{}", checked.unwrap_err());
     }
 }
 
