@@ -69,6 +69,14 @@ pub(crate) fn gemm(alpha: f32, a: Mat<'_>, b: Mat<'_>, beta: f32, c: &mut [f32],
     }
     a.check("A");
     b.check("B");
+    #[cfg(target_arch = "x86_64")]
+    if alpha == 1.0 && beta == 0.0 && small::applies(&a, &b) {
+        // SAFETY: `applies` checked that the CPU has AVX2 and FMA and that both views are
+        // row-major with `n` a multiple of 16, and the checks above bound every index of
+        // `a`, `b` and `c` that the kernel reads or writes.
+        unsafe { small::gemm(a, b, c, ldc) };
+        return;
+    }
     let st = |s: usize| isize::try_from(s).unwrap_or(isize::MAX);
     // SAFETY: the checks above prove that every element the kernel reads from `a` and `b`
     // and writes to `c` lies inside its slice, `c` is borrowed mutably so it aliases
@@ -90,6 +98,118 @@ pub(crate) fn gemm(alpha: f32, a: Mat<'_>, b: Mat<'_>, beta: f32, c: &mut [f32],
             st(ldc),
             1,
         );
+    }
+}
+
+/// A kernel for the planner's small products (a few dozen rows times a W × W layer), where
+/// `matrixmultiply` spends more time packing its operands than multiplying them.
+///
+/// It computes each output element exactly as `matrixmultiply`'s AVX2/FMA kernel does when
+/// the inner dimension fits in one of its blocks (≤ 256): products accumulated with fused
+/// multiply-adds from zero, in order of the inner index. So which of the two runs never
+/// changes a bit (`small_kernel_gives_matrixmultiplys_bits` checks it), and the choice can
+/// follow the shape alone.
+#[cfg(target_arch = "x86_64")]
+mod small {
+    use std::arch::x86_64::{
+        __m256, _mm256_broadcast_ss, _mm256_fmadd_ps, _mm256_loadu_ps, _mm256_setzero_ps,
+        _mm256_storeu_ps,
+    };
+
+    use super::Mat;
+
+    /// Most rows it takes; above, `matrixmultiply`'s packing pays for itself.
+    pub(super) const MAX_ROWS: usize = 64;
+    /// Longest inner dimension for which its sums match `matrixmultiply`'s bit for bit.
+    pub(super) const MAX_INNER: usize = 256;
+    /// Output columns per pass: two AVX registers.
+    const COLS: usize = 16;
+    /// Rows per pass: 6 × 2 accumulators, 2 registers of B and a broadcast of A fill 15 of
+    /// the 16 AVX registers.
+    const ROWS: usize = 6;
+
+    /// Whether the kernel takes `a · b`: an AVX2 and FMA CPU, both operands row-major, a
+    /// width that is a multiple of 16 and shapes within `MAX_ROWS` and `MAX_INNER`.
+    pub(super) fn applies(a: &Mat<'_>, b: &Mat<'_>) -> bool {
+        a.cs == 1
+            && b.cs == 1
+            && a.rows <= MAX_ROWS
+            && a.cols <= MAX_INNER
+            && b.cols.is_multiple_of(COLS)
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+    }
+
+    /// `c ← a · b`, `c` row-major with row stride `ldc`.
+    ///
+    /// # Safety
+    /// `applies(&a, &b)` must hold, and `c` must hold `(a.rows - 1) * ldc + b.cols`
+    /// elements with `ldc >= b.cols`; `a.data` and `b.data` must hold every element of
+    /// their views (what `Mat::check` asserts).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn gemm(a: Mat<'_>, b: Mat<'_>, c: &mut [f32], ldc: usize) {
+        let (m, n) = (a.rows, b.cols);
+        let mut r0 = 0;
+        while r0 < m {
+            let rows = (m - r0).min(ROWS);
+            let mut j = 0;
+            while j < n {
+                // SAFETY: rows r0..r0 + rows < m and columns j..j + 16 <= n lie inside the
+                // views and `c`, as the caller guarantees.
+                unsafe {
+                    match rows {
+                        6 => block::<6>(&a, &b, c, ldc, r0, j),
+                        5 => block::<5>(&a, &b, c, ldc, r0, j),
+                        4 => block::<4>(&a, &b, c, ldc, r0, j),
+                        3 => block::<3>(&a, &b, c, ldc, r0, j),
+                        2 => block::<2>(&a, &b, c, ldc, r0, j),
+                        _ => block::<1>(&a, &b, c, ldc, r0, j),
+                    }
+                }
+                j += COLS;
+            }
+            r0 += rows;
+        }
+    }
+
+    /// Rows `r0..r0 + R` and columns `j..j + 16` of `c ← a · b`.
+    ///
+    /// # Safety
+    /// As for [`gemm`], with `r0 + R <= a.rows` and `j + 16 <= b.cols`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn block<const R: usize>(
+        a: &Mat<'_>,
+        b: &Mat<'_>,
+        c: &mut [f32],
+        ldc: usize,
+        r0: usize,
+        j: usize,
+    ) {
+        let mut acc: [[__m256; 2]; R] = [[_mm256_setzero_ps(); 2]; R];
+        let (ap, bp) = (a.data.as_ptr(), b.data.as_ptr());
+        for i in 0..a.cols {
+            // SAFETY: element (i, j..j + 16) of b and (r0 + r, i) of a lie inside their
+            // slices by the caller's contract.
+            unsafe {
+                let b0 = _mm256_loadu_ps(bp.add(i * b.rs + j));
+                let b1 = _mm256_loadu_ps(bp.add(i * b.rs + j + 8));
+                for (r, acc) in acc.iter_mut().enumerate() {
+                    let x = _mm256_broadcast_ss(&*ap.add((r0 + r) * a.rs + i));
+                    acc[0] = _mm256_fmadd_ps(x, b0, acc[0]);
+                    acc[1] = _mm256_fmadd_ps(x, b1, acc[1]);
+                }
+            }
+        }
+        let cp = c.as_mut_ptr();
+        for (r, acc) in acc.iter().enumerate() {
+            // SAFETY: row r0 + r < m, columns j..j + 16 <= n: inside `c` by the contract.
+            unsafe {
+                let out = cp.add((r0 + r) * ldc + j);
+                _mm256_storeu_ps(out, acc[0]);
+                _mm256_storeu_ps(out.add(8), acc[1]);
+            }
+        }
     }
 }
 
@@ -154,6 +274,80 @@ mod tests {
                 assert!((g - w).abs() < 1e-5, "{g} vs {w}");
             }
         }
+    }
+
+    /// `c ← a · b` through `matrixmultiply` alone, for comparison with the small kernel.
+    fn with_matrixmultiply(a: &Mat<'_>, b: &Mat<'_>) -> Vec<f32> {
+        let (m, k, n) = (a.rows, a.cols, b.cols);
+        let mut c = vec![0.0f32; m * n];
+        let st = |s: usize| isize::try_from(s).unwrap_or(isize::MAX);
+        // SAFETY: the views were built over slices that hold them, `c` holds m × n.
+        unsafe {
+            matrixmultiply::sgemm(
+                m,
+                k,
+                n,
+                1.0,
+                a.data.as_ptr(),
+                st(a.rs),
+                st(a.cs),
+                b.data.as_ptr(),
+                st(b.rs),
+                st(b.cs),
+                0.0,
+                c.as_mut_ptr(),
+                st(n),
+                1,
+            );
+        }
+        c
+    }
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn small_kernel_gives_matrixmultiplys_bits() {
+        if !small::applies(&Mat::rows(&[0.0; 16], 1, 1, 1), &Mat::rows(&[0.0; 16], 1, 16, 16)) {
+            eprintln!("no AVX2/FMA: the small kernel never runs here");
+            return;
+        }
+        // Values with a sign and many mantissa bits, so that a different order of the sums
+        // or a multiply rounded apart from its add shows.
+        let fill = |len: usize, seed: u32| -> Vec<f32> {
+            (0..len)
+                .map(|i| {
+                    let h = (i as u32).wrapping_mul(2_654_435_761).wrapping_add(seed);
+                    (h >> 8) as f32 / (1u32 << 24) as f32 - 0.5
+                })
+                .collect()
+        };
+        let mut taken = 0;
+        for (k, n) in [(4, 16), (8, 64), (64, 64), (128, 128), (256, 256), (8, 256), (256, 48)] {
+            for m in [1, 2, 5, 6, 7, 13, 36, 64] {
+                // Row strides wider than the rows, in all three matrices.
+                let (lda, ldb, ldc) = (k + 3, n + 5, n + 16);
+                let (a, b) = (fill(m * lda, 1), fill(k * ldb, 2));
+                let (av, bv) = (Mat::rows(&a, m, k, lda), Mat::rows(&b, k, n, ldb));
+                assert!(small::applies(&av, &bv));
+                taken += 1;
+                let mut got = vec![f32::NAN; m * ldc];
+                gemm(1.0, av, bv, 0.0, &mut got, ldc);
+                let want = with_matrixmultiply(&av, &bv);
+                for (i, row) in got.chunks(ldc).enumerate() {
+                    for (j, (g, w)) in row[..n].iter().zip(&want[i * n..(i + 1) * n]).enumerate() {
+                        assert_eq!(g.to_bits(), w.to_bits(), "m {m} k {k} n {n} at ({i}, {j})");
+                    }
+                    // The padding between rows is left alone.
+                    assert!(row[n..].iter().all(|v| v.is_nan()), "m {m} k {k} n {n} row {i}");
+                }
+            }
+        }
+        assert_eq!(taken, 56);
+        // Shapes it leaves to matrixmultiply.
+        let x = fill(65 * 256, 3);
+        assert!(!small::applies(&Mat::rows(&x, 65, 256, 256), &Mat::rows(&x, 256, 64, 64)));
+        assert!(!small::applies(&Mat::rows(&x, 8, 257, 257), &Mat::rows(&x, 257, 16, 16)));
+        assert!(!small::applies(&Mat::rows(&x, 8, 64, 64), &Mat::rows(&x, 64, 40, 40)));
+        assert!(!small::applies(&Mat::rows_t(&x, 64, 8, 8), &Mat::rows(&x, 64, 64, 64)));
     }
 
     #[test]
