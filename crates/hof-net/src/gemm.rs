@@ -51,6 +51,19 @@ impl<'a> Mat<'a> {
 /// `C ← α·A·B + β·C` with `C` row-major (`m × n`, row stride `ldc`). With `β = 0`, `C` is
 /// only written.
 pub(crate) fn gemm(alpha: f32, a: Mat<'_>, b: Mat<'_>, beta: f32, c: &mut [f32], ldc: usize) {
+    gemm_with(alpha, a, b, beta, c, ldc, true);
+}
+
+/// `gemm`, with the small kernel allowed (`small_ok`) or not (only `matrixmultiply`).
+fn gemm_with(
+    alpha: f32,
+    a: Mat<'_>,
+    b: Mat<'_>,
+    beta: f32,
+    c: &mut [f32],
+    ldc: usize,
+    small_ok: bool,
+) {
     let (m, k, n) = (a.rows, a.cols, b.cols);
     assert_eq!(b.rows, k, "gemm: inner dimensions {k} and {} differ", b.rows);
     if m == 0 || n == 0 {
@@ -70,7 +83,7 @@ pub(crate) fn gemm(alpha: f32, a: Mat<'_>, b: Mat<'_>, beta: f32, c: &mut [f32],
     a.check("A");
     b.check("B");
     #[cfg(target_arch = "x86_64")]
-    if alpha == 1.0 && beta == 0.0 && small::applies(&a, &b) {
+    if small_ok && alpha == 1.0 && beta == 0.0 && small::applies(&a, &b) {
         // SAFETY: `applies` checked that the CPU has AVX2 and FMA and that both views are
         // row-major with `n` a multiple of 16, and the checks above bound every index of
         // `a`, `b` and `c` that the kernel reads or writes.
@@ -278,28 +291,8 @@ mod tests {
 
     /// `c ← a · b` through `matrixmultiply` alone, for comparison with the small kernel.
     fn with_matrixmultiply(a: &Mat<'_>, b: &Mat<'_>) -> Vec<f32> {
-        let (m, k, n) = (a.rows, a.cols, b.cols);
-        let mut c = vec![0.0f32; m * n];
-        let st = |s: usize| isize::try_from(s).unwrap_or(isize::MAX);
-        // SAFETY: the views were built over slices that hold them, `c` holds m × n.
-        unsafe {
-            matrixmultiply::sgemm(
-                m,
-                k,
-                n,
-                1.0,
-                a.data.as_ptr(),
-                st(a.rs),
-                st(a.cs),
-                b.data.as_ptr(),
-                st(b.rs),
-                st(b.cs),
-                0.0,
-                c.as_mut_ptr(),
-                st(n),
-                1,
-            );
-        }
+        let mut c = vec![0.0f32; a.rows * b.cols];
+        gemm_with(1.0, *a, *b, 0.0, &mut c, b.cols, false);
         c
     }
 
