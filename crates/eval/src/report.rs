@@ -280,26 +280,15 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
                 None,
             );
         }
-        let searched = format!("{main}+search");
-        if let Some(p) = find(out, kind, &searched) {
-            add(
-                format!("{name}: {searched} success rate (beyond the paper)"),
-                Some(p.success_rate),
-                None,
-                "",
-                None,
-            );
-        }
-        let coarse = format!("{main}+coarse");
-        if let Some(p) = find(out, kind, &coarse) {
-            add(
-                format!("{name}: {coarse} success rate (beyond the paper)"),
-                Some(p.success_rate),
-                None,
-                "",
-                None,
-            );
-            add(format!("{name}: {coarse} median time (s)"), p.time_median_s, None, "", None);
+        // The searches beyond the paper: success, and the time that `+coarse` is for.
+        for (variant, timed) in [("+search", false), ("+coarse", true)] {
+            let label = format!("{main}{variant}");
+            let Some(p) = find(out, kind, &label) else { continue };
+            let rate = format!("{name}: {label} success rate (beyond the paper)");
+            add(rate, Some(p.success_rate), None, "", None);
+            if timed {
+                add(format!("{name}: {label} median time (s)"), p.time_median_s, None, "", None);
+            }
         }
         if let Some(p) = find(out, kind, "RRT") {
             add(

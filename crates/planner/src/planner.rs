@@ -68,12 +68,19 @@ pub struct Planner {
 }
 
 impl Planner {
-    /// A planner for a car of turning radius `rho`, after checking `config`.
+    /// A planner for a car of turning radius `rho`, after checking `config` (and its
+    /// fallbacks).
     pub fn new(config: PlannerConfig, rho: f64) -> Result<Planner, PlanError> {
         if !(rho.is_finite() && rho > 0.0) {
             return Err(PlanError::InvalidRadius { rho });
         }
         config.validate()?;
+        Planner::build(config, rho)
+    }
+
+    /// `new` for a `config` whose whole chain `validate` has passed and a valid `rho`: the
+    /// planner of each fallback is built the same way, without checking the chain again.
+    fn build(config: PlannerConfig, rho: f64) -> Result<Planner, PlanError> {
         let rs = ReedsShepp::new(rho)?;
         let n = config.curvature_levels;
         let mut controls = Vec::with_capacity(config.controls_per_step());
@@ -92,7 +99,7 @@ impl Planner {
         }
         let k = controls.len();
         let fallback = match &config.fallback {
-            Some(next) => Some(Box::new(Planner::new((**next).clone(), rho)?)),
+            Some(next) => Some(Box::new(Planner::build((**next).clone(), rho)?)),
             None => None,
         };
         Ok(Planner {

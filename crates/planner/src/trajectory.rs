@@ -96,9 +96,9 @@ pub struct Trajectory {
     /// ran, the search's; over every attempt of a fallback chain).
     pub cost_evaluations: u64,
     /// Which mode produced the trajectory: 0 for the paper's greedy descent, otherwise the
-    /// nodes the best-first search fallback popped in the attempt that succeeded (attempts
-    /// of a fallback chain that failed before are not counted here) (`PlannerConfig::search_expansions`; at
-    /// least 1). Absent in JSON written before the search existed, and read as 0 there.
+    /// nodes the best-first search popped (`PlannerConfig::search_expansions`; at least 1),
+    /// in the attempt that succeeded: attempts of a fallback chain that failed first are
+    /// not counted. Absent in JSON written before the search existed, and read as 0 there.
     #[serde(default)]
     pub search_expansions: usize,
     /// How many configurations of the `PlannerConfig::fallback` chain failed before the one
