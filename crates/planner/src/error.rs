@@ -149,6 +149,39 @@ pub enum PlanError {
         /// first (`PlannerConfig::search_first`).
         greedy: Option<Box<PlanError>>,
     },
+    /// The heuristic says the goal cannot be reached from the start: for the classical
+    /// heuristic (`ClassicalHeuristic`), no chain of free cells of its obstacle grid (obstacles
+    /// grown by the footprint's inscribed radius) joins the start's cell to the goal's. Hybrid
+    /// A* fails with this at once, before it expands a node.
+    #[error(
+        "goal {goal:?} is unreachable from start {start:?}: the heuristic `{heuristic}` is not \
+         finite at the start"
+    )]
+    Unreachable {
+        /// The heuristic's name.
+        heuristic: String,
+        /// The start pose.
+        start: Pose,
+        /// The goal pose.
+        goal: Pose,
+    },
+    /// Hybrid A* ran out of its wall-clock limit (`HybridAStarConfig::time_limit_s`).
+    #[error(
+        "time limit of {limit_s} s reached after {elapsed_s:.3} s and {expansions} expansions \
+         without a path"
+    )]
+    TimeLimit {
+        /// Nodes expanded before the limit.
+        expansions: usize,
+        /// Time spent, s.
+        elapsed_s: f64,
+        /// The limit, s.
+        limit_s: f64,
+    },
+    /// The workspace was refused by `world` (building a collision checker for the heuristic's
+    /// grid).
+    #[error("world: {0}")]
+    World(#[from] world::WorldError),
     /// The network refused to generate a cost-to-go for this workspace (a model trained on
     /// workspaces of another size, a broken model file, ...).
     #[error("network: {0}")]
@@ -195,6 +228,8 @@ impl PlanError {
                 | PlanError::Stalled { .. }
                 | PlanError::StepCap { .. }
                 | PlanError::SearchExhausted { .. }
+                | PlanError::Unreachable { .. }
+                | PlanError::TimeLimit { .. }
         )
     }
 
@@ -213,6 +248,9 @@ impl PlanError {
             PlanError::Stalled { .. } => "stalled",
             PlanError::StepCap { .. } => "step_cap",
             PlanError::SearchExhausted { .. } => "search_exhausted",
+            PlanError::Unreachable { .. } => "unreachable",
+            PlanError::TimeLimit { .. } => "time_limit",
+            PlanError::World(_) => "world",
             PlanError::Network(_) => "network",
             PlanError::Rs(_) => "reeds_shepp",
         }

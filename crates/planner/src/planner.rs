@@ -11,6 +11,7 @@ use rs_curves::{Pose, ReedsShepp, RsPath, advance};
 use serde::{Deserialize, Serialize};
 use world::{CollisionChecker, Footprint};
 
+use crate::lattice::Cell;
 use crate::trajectory::{Arc, Finish, Trajectory, heading_error, rs_arcs};
 use crate::{CostToGo, PlanError, PlannerConfig};
 
@@ -35,9 +36,6 @@ pub struct Step {
     /// How many of the K controls were collision-free and inside the bounds.
     pub feasible: usize,
 }
-
-/// A cell of the revisit guard: discretised x, y and heading.
-type Cell = (i64, i64, i64);
 
 /// The c2g planner. Holds its control set and every per-step buffer, so that stepping
 /// allocates nothing; reuse one `Planner` for many problems with the same ρ. Where the
@@ -82,21 +80,9 @@ impl Planner {
     /// planner of each fallback is built the same way, without checking the chain again.
     fn build(config: PlannerConfig, rho: f64) -> Result<Planner, PlanError> {
         let rs = ReedsShepp::new(rho)?;
-        let n = config.curvature_levels;
-        let mut controls = Vec::with_capacity(config.controls_per_step());
-        let mut lengths: Vec<f64> = config.step_lengths_rho.iter().map(|l| l * rho).collect();
-        // Longest steps first: exact ties then go to progress.
-        lengths.sort_by(|a, b| b.total_cmp(a));
-        let gears: &[f64] = if config.reverse { &[1.0, -1.0] } else { &[1.0] };
-        for &len in &lengths {
-            for &gear in gears {
-                for i in 0..n {
-                    // Evenly spaced in [-1/ρ, 1/ρ], with exact endpoints and an exact zero.
-                    let c = (2.0 * i as f64 - (n - 1) as f64) / (n - 1) as f64;
-                    controls.push(Control { curvature: c / rho, length: gear * len });
-                }
-            }
-        }
+        let lengths: Vec<f64> = config.step_lengths_rho.iter().map(|l| l * rho).collect();
+        let controls =
+            crate::lattice::controls(config.curvature_levels, &lengths, config.reverse, rho);
         let k = controls.len();
         let fallback = match &config.fallback {
             Some(next) => Some(Box::new(Planner::build((**next).clone(), rho)?)),
@@ -451,14 +437,10 @@ impl Planner {
 
 /// The revisit-guard cell of `q`.
 fn cell(config: &PlannerConfig, rho: f64, q: &Pose) -> Cell {
-    let size = config.revisit_cell_rho * rho;
-    let bins = config.revisit_heading_bins;
-    let turn = (q.theta + std::f64::consts::PI) / std::f64::consts::TAU;
-    let h = (turn * f64::from(bins)).floor() as i64;
-    ((q.x / size).floor() as i64, (q.y / size).floor() as i64, h.rem_euclid(i64::from(bins)))
+    crate::lattice::cell(config.revisit_cell_rho * rho, config.revisit_heading_bins, q)
 }
 
-fn validate_pose(
+pub(crate) fn validate_pose(
     which: &'static str,
     q: &Pose,
     checker: &CollisionChecker,

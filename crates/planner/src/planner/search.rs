@@ -11,72 +11,21 @@
 //! popped. Every returned trajectory is therefore collision-free under exact arc checks, as
 //! the greedy one is.
 
-use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
 use rs_curves::Pose;
 use world::CollisionChecker;
 
 use super::{Cell, Planner, cell};
-use crate::trajectory::{Arc, Trajectory, heading_error};
+use crate::lattice::{Node, Open, chain};
+use crate::trajectory::{Trajectory, heading_error};
 use crate::{CostToGo, PlanError};
-
-/// Parent index of the root node: no node has it, so `nodes.get(NO_PARENT)` is `None`.
-const NO_PARENT: usize = usize::MAX;
 
 /// Whether a greedy failure is one the search may repair: a local minimum, a cycle, the step
 /// cap or a dead end (not an invalid input, which the search would meet again).
 pub(super) fn takes_over(e: &PlanError) -> bool {
     e.is_planning_failure() && !matches!(e, PlanError::SearchExhausted { .. })
 }
-
-/// One search node.
-#[derive(Debug, Clone, Copy)]
-struct Node {
-    /// The pose reached.
-    pose: Pose,
-    /// Length driven from the start, m.
-    g: f64,
-    /// Cost-to-go of `pose`.
-    h: f64,
-    /// Index of the node this one was reached from; `NO_PARENT` for the start.
-    parent: usize,
-    /// Curvature of the control from the parent.
-    curvature: f64,
-    /// Signed length of the control from the parent.
-    length: f64,
-    /// Controls from the start.
-    depth: usize,
-}
-
-/// An open-list entry: `BinaryHeap` pops the greatest, so the order is reversed — lowest
-/// priority first, and on equal priorities the node created first (its index is its
-/// insertion order), which makes the search deterministic.
-#[derive(Debug, Clone, Copy)]
-struct Open {
-    f: f64,
-    node: usize,
-}
-
-impl Ord for Open {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.f.total_cmp(&self.f).then_with(|| other.node.cmp(&self.node))
-    }
-}
-
-impl PartialOrd for Open {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl PartialEq for Open {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-
-impl Eq for Open {}
 
 /// The search's storage, kept in the `Planner` so that later searches reuse its capacity.
 #[derive(Debug, Clone, Default)]
@@ -109,15 +58,7 @@ impl Planner {
         self.search.open.clear();
         self.search.best.clear();
         let h = self.cost_of(cost, start);
-        self.search.nodes.push(Node {
-            pose: *start,
-            g: 0.0,
-            h,
-            parent: NO_PARENT,
-            curvature: 0.0,
-            length: 0.0,
-            depth: 0,
-        });
+        self.search.nodes.push(Node::root(*start, h));
         self.search.best.insert(cell(&self.config, self.rho, start), 0);
         self.search.open.push(Open { f: weight * h, node: 0 });
         let mut expansions = 0;
@@ -134,7 +75,7 @@ impl Planner {
             let expand =
                 self.config.expand_every > 0 && node.depth.is_multiple_of(self.config.expand_every);
             if near || node.h < stop_cost || expand {
-                self.chain(index);
+                chain(&self.search.nodes, index, &mut self.arcs);
                 if let Some(mut t) =
                     self.finished(checker, start, goal, &node.pose, node.depth, near)
                 {
@@ -193,19 +134,5 @@ impl Planner {
             });
             self.search.open.push(Open { f: g + weight * h, node: child });
         }
-    }
-
-    /// Fills `self.arcs` with the arcs from the start to node `index`, in driving order.
-    fn chain(&mut self, index: usize) {
-        self.arcs.clear();
-        let nodes = &self.search.nodes;
-        let mut k = index;
-        // Parents are created before their children, so the walk ends at the root.
-        while let Some(n) = nodes.get(k) {
-            let Some(parent) = nodes.get(n.parent) else { break };
-            self.arcs.push(Arc { start: parent.pose, curvature: n.curvature, length: n.length });
-            k = n.parent;
-        }
-        self.arcs.reverse();
     }
 }

@@ -52,6 +52,9 @@ mod counting {
 /// The best-first search fallback: five-obstacle problems, exhaustion, determinism.
 mod search;
 
+/// Hybrid A* and the classical heuristic.
+mod hybrid;
+
 #[global_allocator]
 static GLOBAL: counting::Counting = counting::Counting;
 

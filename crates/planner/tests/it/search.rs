@@ -13,7 +13,7 @@ use super::{BOXES5, check_trajectory, counting, problem, workspace};
 /// The 16 five-obstacle problems of the quick profile's evaluation, on boxes5.
 const FIVE_OBSTACLES: &str = include_str!("../data/five_obstacles.json");
 
-fn five_obstacles() -> Vec<(String, Pose, Pose)> {
+pub(crate) fn five_obstacles() -> Vec<(String, Pose, Pose)> {
     let v: serde_json::Value = serde_json::from_str(FIVE_OBSTACLES).unwrap();
     let pose = |a: &serde_json::Value| {
         let a: [f64; 3] = serde_json::from_value(a.clone()).unwrap();
@@ -38,7 +38,7 @@ fn with_search(expansions: usize) -> PlannerConfig {
 
 /// Checks the footprint every `step` metres along every arc with `pose_free`, independently
 /// of the exact arc checks the planner made; returns the number of poses checked.
-fn dense_check(checker: &CollisionChecker, t: &Trajectory, step: f64) -> usize {
+pub(crate) fn dense_check(checker: &CollisionChecker, t: &Trajectory, step: f64) -> usize {
     let mut n = 0;
     for a in &t.arcs {
         let k = ((a.length.abs() / step).ceil() as usize).max(1);
