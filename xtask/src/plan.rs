@@ -17,7 +17,9 @@ pub struct Args {
     /// p90 planning time, median length).
     #[arg(long)]
     pub problem: PathBuf,
-    /// Planner: `rrt`, `rrtstar` or `c2g`.
+    /// Planner: `rrt`, `rrtstar`, `c2g` or `hybrid-astar` (planner's Hybrid A* with its
+    /// default settings; `--time-limit` and `--iterations` set its wall-clock limit and
+    /// expansion budget).
     #[arg(long, default_value = "rrtstar")]
     pub planner: String,
     /// Model folder of the c2g planner (`model.ron` + `model.safetensors`); not needed with
@@ -116,7 +118,8 @@ fn solve(
     match args.planner.as_str() {
         "rrt" | "rrtstar" => tree_planner(args, problem),
         "c2g" => c2g_planner(args, problem, model, config),
-        other => bail!("unknown planner `{other}`: expected rrt, rrtstar or c2g"),
+        "hybrid-astar" => hybrid_planner(args, problem),
+        other => bail!("unknown planner `{other}`: expected rrt, rrtstar, c2g or hybrid-astar"),
     }
 }
 
@@ -263,6 +266,36 @@ fn tree_planner(args: &Args, problem: &Problem) -> Result<PlanResult> {
             gear_switches: None,
         },
     };
+    Ok(result)
+}
+
+/// Hybrid A* (planner crate) with the classical heuristic: one result. The obstacle grid
+/// and the per-goal Dijkstra count in its planning time.
+fn hybrid_planner(args: &Args, problem: &Problem) -> Result<PlanResult> {
+    let mut config = planner::HybridAStarConfig {
+        sample_step_rho: args.step / problem.rho,
+        ..Default::default()
+    };
+    if let Some(t) = args.time_limit {
+        config.time_limit_s = t;
+    }
+    if let Some(n) = args.iterations {
+        config.max_expansions = usize::try_from(n).unwrap_or(usize::MAX);
+    }
+    let mut planner = planner::HybridAStar::new(config, problem.rho)?;
+    let t = std::time::Instant::now();
+    let outcome = planner.plan_problem(problem);
+    let elapsed_s = t.elapsed().as_secs_f64();
+    let stats = planner.stats();
+    tracing::info!(
+        expansions = stats.expansions,
+        nodes = stats.nodes,
+        shots = stats.shots,
+        precompute_s = stats.precompute_s,
+        "hybrid-astar"
+    );
+    let mut result = planner::plan_result(problem, "hybrid_astar", &outcome, elapsed_s);
+    result.iterations = stats.expansions as u64;
     Ok(result)
 }
 

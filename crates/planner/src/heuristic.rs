@@ -87,10 +87,16 @@ const MOVES: [(i64, i64); 16] = [
 ];
 
 /// A Dijkstra queue entry, lowest distance first, ties to the lower cell index.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 struct Entry {
     d: f64,
     cell: usize,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
 }
 
 impl Eq for Entry {}
@@ -122,7 +128,7 @@ impl PartialOrd for Entry {
 /// Hybrid A* fails at once with [`PlanError::Unreachable`].
 ///
 /// The obstacle grid is built once per workspace (`new`); the Dijkstra runs once per goal
-/// (`set_goal`, a no-op when the goal is unchanged).
+/// (`set_goal`; a goal in the cell of the last one reuses its distances).
 #[derive(Debug, Clone)]
 pub struct ClassicalHeuristic {
     rs: ReedsShepp,
@@ -136,6 +142,8 @@ pub struct ClassicalHeuristic {
     blocked: Vec<bool>,
     dist: Vec<f64>,
     goal: Option<Pose>,
+    /// The cell the distances were computed from.
+    goal_cell: Option<usize>,
     heap: BinaryHeap<Entry>,
     build_s: f64,
     precompute_s: f64,
@@ -161,7 +169,7 @@ impl ClassicalHeuristic {
         let b = workspace.bounds;
         let cells_along = |extent: f64| ((extent / resolution).ceil()).max(1.0);
         let (fx, fy) = (cells_along(b.width()), cells_along(b.height()));
-        if !(fx * fy <= MAX_HEURISTIC_CELLS as f64) {
+        if fx * fy > MAX_HEURISTIC_CELLS as f64 {
             return Err(PlanError::InvalidConfig {
                 field: "heuristic.grid_resolution_rho",
                 value: config.grid_resolution_rho.to_string(),
@@ -199,6 +207,7 @@ impl ClassicalHeuristic {
             blocked,
             dist: vec![f64::INFINITY; nx * ny],
             goal: None,
+            goal_cell: None,
             heap: BinaryHeap::new(),
             build_s: t0.elapsed().as_secs_f64(),
             precompute_s: 0.0,
@@ -365,15 +374,16 @@ impl CostToGo for ClassicalHeuristic {
         Some(self.rho)
     }
     /// Runs the grid's Dijkstra from `goal` (the per-goal precompute), unless the distances
-    /// are already those of this very goal.
+    /// are already those of a goal in the same cell (they depend on the goal's cell alone).
     fn set_goal(&mut self, goal: &Pose) {
-        if self.goal.is_some_and(|g| g == *goal) {
-            return;
+        let cell = self.index_of(goal.x, goal.y);
+        if self.goal.is_none() || cell != self.goal_cell {
+            let t0 = Instant::now();
+            self.dijkstra(goal);
+            self.goal_cell = cell;
+            self.precompute_s = t0.elapsed().as_secs_f64();
         }
-        let t0 = Instant::now();
-        self.dijkstra(goal);
         self.goal = Some(*goal);
-        self.precompute_s = t0.elapsed().as_secs_f64();
     }
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
         let Some(goal) = self.goal else {
