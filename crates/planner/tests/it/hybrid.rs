@@ -364,3 +364,24 @@ fn hybrid_astar_against_rrt_star_on_boxes5() {
         t.length / median
     );
 }
+
+/// The evaluation's hard cases (reversed heading close by, parallel beside) in free space:
+/// the first Reeds-Shepp shot is free, so Hybrid A* returns the optimal RS path.
+#[test]
+fn hard_cases_in_free_space_are_the_optimal_rs_path() {
+    let ws = workspace(
+        r#"{"name": "free10", "bounds": [0, 10, 0, 10], "obstacles": [], "robot": {"type": "point"}}"#,
+    );
+    let rs = ReedsShepp::new(1.0).unwrap();
+    let start = Pose::new(5.0, 5.0, 0.3);
+    for goal in [
+        Pose::new(5.4, 5.3, 0.3 + std::f64::consts::PI),
+        Pose::new(5.0 - 0.8 * 0.3f64.sin(), 5.0 + 0.8 * 0.3f64.cos(), 0.3),
+        Pose::new(5.5, 5.0, 0.3),
+    ] {
+        let t = solve(&ws, 1.0, &start, &goal).unwrap();
+        let optimal = rs.distance(&start, &goal).unwrap();
+        assert!((t.length - optimal).abs() < 1e-9, "{} against {optimal}", t.length);
+        assert_eq!(t.search_expansions, 1);
+    }
+}
