@@ -385,3 +385,29 @@ fn hard_cases_in_free_space_are_the_optimal_rs_path() {
         assert_eq!(t.search_expansions, 1);
     }
 }
+
+/// 40 seeded random free start/goal pairs on boxes5 for a car-like rectangle: every one is
+/// solved, each path passing the dense check at 1 cm.
+#[test]
+fn random_pairs_on_boxes5_with_a_car_footprint() {
+    let p = problem(BOXES5);
+    let robot = Footprint::Rectangle { length: 0.5, width: 0.3, ref_to_center: 0.1 };
+    let ws = Workspace { robot, ..p.workspace.clone() };
+    let checker = CollisionChecker::new(&ws, p.rho).unwrap();
+    let mut h = ClassicalHeuristic::new(&ws, p.rho, &HeuristicConfig::default()).unwrap();
+    let mut planner = hybrid(p.rho);
+    let mut rng = ChaCha8Rng::seed_from_u64(15);
+    let (mut solved, mut expansions) = (0, 0);
+    for k in 0..40 {
+        let start = checker.sample_free(&mut rng, 1000).unwrap();
+        let goal = checker.sample_free(&mut rng, 1000).unwrap();
+        let t = planner
+            .plan(&checker, &mut h, &start, &goal)
+            .unwrap_or_else(|e| panic!("pair {k} {start:?} → {goal:?}: {e}"));
+        check_trajectory(&t, &checker, &start, &goal);
+        dense_check(&checker, &t, 0.01);
+        solved += 1;
+        expansions += t.search_expansions;
+    }
+    println!("boxes5, car footprint: {solved}/40 solved, {expansions} expansions in all");
+}
