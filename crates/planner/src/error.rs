@@ -218,7 +218,9 @@ impl PlanError {
     }
 
     /// Whether the planner ran and found no path (a dead end, a cycle, a local minimum, the
-    /// step cap, an exhausted search), as opposed to an input or a configuration it refused.
+    /// step cap, an exhausted search; for Hybrid A* also a goal its heuristic calls
+    /// unreachable and the wall-clock limit), as opposed to an input or a configuration it
+    /// refused.
     #[must_use]
     pub fn is_planning_failure(&self) -> bool {
         matches!(
