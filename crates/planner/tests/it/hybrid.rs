@@ -126,8 +126,12 @@ fn works_with_every_footprint() {
             println!("{robot:?} {name}: {}", t.summary());
         }
     }
-    generated("five", 0..3, disc);
-    generated("five", 0..3, rect);
+    for preset in ["five", "cluttered"] {
+        for robot in [disc, rect] {
+            let (solved, _) = generated(preset, 0..3, robot);
+            assert!(solved >= 6, "{preset} {robot:?}: {solved} solved");
+        }
+    }
 }
 
 /// A 10 m square with the goal inside a closed ring of four walls.
