@@ -103,6 +103,7 @@ pub fn write(
                     .as_ref()
                     .map(|v| (v.all.median_rel, v.hard.median_rel, v.near.median_rel)),
                 p90_rel: r.validation.as_ref().map(|v| v.all.p90_rel),
+                detour: r.validation.as_ref().and_then(|v| v.detour.clone()),
             });
         }
         let card = hof.card();

@@ -267,6 +267,38 @@ fn row(name: &str, r: &EvalReport) -> String {
     format!("{name:<34} | {} | {} | {}\n", s(&r.all), s(&r.hard), s(&r.near))
 }
 
+/// The detour-capture table of one evaluation: per cost/RS bin, the median relative error
+/// of RS and of the model, and the share of pairs where the model is closer.
+fn detour_table(name: &str, d: &hof_net::DetourCapture) -> String {
+    let mut t = format!(
+        "detour capture, {name}: model/RS error ratio on cost/RS ≥ {} pairs = {:.3}\n\
+         {:<12} | {:>7} | {:>9} | {:>9} | {:>13}\n",
+        hof_net::DETOUR_RATIO,
+        d.ratio,
+        "cost / RS",
+        "pairs",
+        "RS error",
+        "model",
+        "model closer"
+    );
+    let label = |b: &hof_net::DetourBin| match (b.lo.is_finite(), b.hi.is_finite()) {
+        (false, _) => format!("< {}", b.hi),
+        (_, false) => format!("≥ {}", b.lo),
+        _ => format!("{}–{}", b.lo, b.hi),
+    };
+    for b in d.bins.iter().chain(std::iter::once(&d.detour)) {
+        let name = if std::ptr::eq(b, &d.detour) { format!("≥ {} all", b.lo) } else { label(b) };
+        t.push_str(&format!(
+            "{name:<12} | {:>7} | {:>8.2}% | {:>8.2}% | {:>12.1}%\n",
+            b.pairs,
+            100.0 * b.rs_median_rel,
+            100.0 * b.model_median_rel,
+            100.0 * b.model_closer
+        ));
+    }
+    t
+}
+
 /// Evaluates `model` on the held-out workspaces of both datasets (and, when they are
 /// obstacle-free, against the exact Reeds-Shepp length), writes `evaluation.ron` next to
 /// the model and returns the table.
@@ -282,19 +314,25 @@ pub fn evaluation_table(p: &Profile, root: &Path, model: &Model, dir: &Path) -> 
         format!("closer than {}ρ", hof_net::NEAR_RHO),
     );
     let mut saved: Vec<(String, EvalReport)> = Vec::new();
+    let mut detour_tables = String::new();
     let free = p.workspaces.count == [0, 0];
     for kind in [DatasetKind::Adaptive, DatasetKind::Uniform] {
         let Some(vd) = validation(root, kind) else { continue };
         let ds = open_dataset(&vd, &p.name)?;
         let r = hof_net::evaluate(model, &ds, pairs, seed, Truth::Dataset)?;
         text.push_str(&row(&format!("{} (dataset costs)", kind.as_str()), &r));
+        let detour = r.detour.as_ref().map(|d| detour_table(kind.as_str(), d));
         saved.push((format!("{}/dataset", kind.as_str()), r));
         if free {
             let r = hof_net::evaluate(model, &ds, pairs, seed, Truth::ReedsShepp)?;
             text.push_str(&row(&format!("{} (exact RS)", kind.as_str()), &r));
             saved.push((format!("{}/exact-rs", kind.as_str()), r));
         }
+        if !free && let Some(d) = detour {
+            detour_tables.push_str(&d);
+        }
     }
+    text.push_str(&detour_tables);
     if saved.is_empty() {
         text.push_str(
             "(no validation split generated: see report.ron for the held-out fraction)\n",

@@ -49,6 +49,9 @@ pub struct TrainingRow {
     pub median_rel: Option<(f64, f64, f64)>,
     /// 90th percentile of the relative error on all held-out pairs.
     pub p90_rel: Option<f64>,
+    /// Detour capture on the held-out pairs (hof-net's `DetourCapture`), where measured.
+    #[serde(default)]
+    pub detour: Option<hof_net::DetourCapture>,
 }
 
 /// Everything the report shows besides the evaluation output.
@@ -354,6 +357,58 @@ fn rel(path: &Path, base: &Path) -> String {
     path.strip_prefix(base).unwrap_or(path).display().to_string()
 }
 
+/// The detour-capture table: for every model, per bin of cost / RS(s, t), the median
+/// relative error of the obstacle-free RS distance and of the model, and the share of pairs
+/// where the model is closer; then each model's error ratio on the detour pairs.
+fn detour_section(md: &mut String, training: &[TrainingRow]) {
+    let rows: Vec<(&str, &hof_net::DetourCapture)> =
+        training.iter().filter_map(|t| t.detour.as_ref().map(|d| (t.model.as_str(), d))).collect();
+    let Some((_, first)) = rows.first() else { return };
+    let _ = writeln!(md, "### Detour capture\n");
+    let label = |b: &hof_net::DetourBin| match (b.lo.is_finite(), b.hi.is_finite()) {
+        (false, _) => format!("< {}", b.hi),
+        (_, false) => format!("≥ {}", b.lo),
+        _ => format!("{}–{}", b.lo, b.hi),
+    };
+    let mut head = String::from("| cost / RS | pairs | RS error |");
+    let mut rule = String::from("|---|---|---|");
+    for (m, _) in &rows {
+        head.push_str(&format!(" {m} error | {m} closer |"));
+        rule.push_str("---|---|");
+    }
+    let _ = writeln!(md, "{head}\n{rule}");
+    let nbins = first.bins.len();
+    for i in 0..=nbins {
+        let pick = |d: &'_ hof_net::DetourCapture| -> Option<hof_net::DetourBin> {
+            if i < nbins { d.bins.get(i).copied() } else { Some(d.detour) }
+        };
+        let Some(b0) = pick(first) else { continue };
+        let name = if i < nbins { label(&b0) } else { format!("≥ {}, together", b0.lo) };
+        let mut line = format!("| {name} | {} | {} |", b0.pairs, fpct(b0.rs_median_rel));
+        for (_, d) in &rows {
+            match pick(d) {
+                Some(b) => line.push_str(&format!(
+                    " {} | {} |",
+                    fpct(b.model_median_rel),
+                    fpct(b.model_closer)
+                )),
+                None => line.push_str(" – | – |"),
+            }
+        }
+        let _ = writeln!(md, "{line}");
+    }
+    let ratios: Vec<String> = rows.iter().map(|(m, d)| format!("`{m}` {:.3}", d.ratio)).collect();
+    let _ = writeln!(
+        md,
+        "\nModel-to-RS error ratio on the pairs with cost / RS ≥ {} (median relative error of \
+         the model over that of RS; 1 means the model knows no more about the obstacles than \
+         the obstacle-free RS distance, 0 that it knows the detours exactly): {}. Pairs are the \
+         held-out tree pairs of each model's own dataset, against their dataset costs.\n",
+        hof_net::DETOUR_RATIO,
+        ratios.join(", ")
+    );
+}
+
 /// Writes `report.md` and `summary.json` into `dir` and returns their paths.
 pub fn write_report(
     out: &EvalOutput,
@@ -484,6 +539,7 @@ pub fn write_report(
              workspaces of its own dataset (hard: cost above 1.5 × the Euclidean distance; near: \
              closer than 2 ρ).\n"
         );
+        detour_section(&mut md, &ctx.training);
     }
 
     let _ = writeln!(md, "## Figures\n");

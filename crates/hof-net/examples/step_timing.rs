@@ -41,6 +41,7 @@ fn main() {
             points: pts,
             pairs: ps,
             costs: cs,
+            workspace: None,
         });
     }
     let val = MemorySource { name: "val".into(), groups: vec![vec![ws.pop().unwrap()]] };

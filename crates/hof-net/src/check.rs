@@ -9,8 +9,7 @@ use std::collections::HashMap;
 
 use crate::data::{Prepared, choose, loss_floor};
 use crate::encoder::{HofHead, PointNetEncoder};
-use crate::features::{CostScale, PAIR_FEATURES};
-use crate::mlp::Layout;
+use crate::features::CostScale;
 use crate::params::Params;
 use crate::step::{AdamState, StepBatch, Trainable, pair_weight};
 use crate::{HeadKind, Loss, ModelConfig, NetError, WorkspaceSamples};
@@ -46,14 +45,7 @@ pub fn check_gradients(
     let mut batch =
         StepBatch { clouds: Vec::new(), points: cfg.points_per_cloud, items: Vec::new() };
     for ws in samples {
-        let p = Prepared::new(
-            ws,
-            None,
-            cfg.points_per_cloud,
-            cfg.head,
-            CostScale::WorkspaceDiagonal,
-            "check",
-        )?;
+        let p = Prepared::new(ws, None, cfg, CostScale::WorkspaceDiagonal, "check")?;
         batch.clouds.extend_from_slice(&p.cloud);
         let mut item = p.item;
         item.floor = loss_floor(loss, &p.enc);
@@ -150,7 +142,7 @@ fn autograd(
     let nb = batch.items.len();
     let clouds = Tensor::from_slice(&batch.clouds, (nb, batch.points, 2), &dev)?;
     let theta = head.forward(&encoder.forward(&clouds)?)?;
-    let lay = Layout::new(cfg.width);
+    let lay = cfg.layout();
     let w = cfg.width;
     let total: usize = batch.items.iter().map(|i| i.len()).sum();
     let mut loss = Tensor::zeros((), candle_core::DType::F32, &dev)?;
@@ -159,9 +151,9 @@ fn autograd(
         let part = |off: usize, shape: (usize, usize)| {
             th.narrow(0, off, shape.0 * shape.1)?.reshape(shape)
         };
-        let x = Tensor::from_slice(&it.x, (it.len(), PAIR_FEATURES), &dev)?;
+        let x = Tensor::from_slice(&it.x, (it.len(), lay.d), &dev)?;
         let h1 = x
-            .matmul(&part(lay.w1(), (PAIR_FEATURES, w))?)?
+            .matmul(&part(lay.w1(), (lay.d, w))?)?
             .broadcast_add(&part(lay.b1(), (1, w))?)?
             .relu()?;
         let h2 =

@@ -16,6 +16,44 @@ pub enum HeadKind {
     LowerBound,
 }
 
+/// What the generated c2g MLP sees of a (start, goal) pair.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub enum Inputs {
+    /// The paper's input: each pose's `(x, y)` normalised to [0, 1] and `(cos θ, sin θ)`,
+    /// 8 numbers. The generated MLP must then infer every detour from the weights alone.
+    #[default]
+    Poses,
+    /// The poses and five numbers from the workspace's holonomic distance field to the
+    /// goal (`world::HolonomicGrid`, cells of `resolution` metres): the holonomic distance
+    /// `D` and the obstacle-free Reeds-Shepp distance `RS` (both scaled like costs), the
+    /// detour ratio `max(D / RS − 1, 0)` (capped at 4), and the direction in which `D`
+    /// falls fastest, as its cosine and sine relative to the start's heading. 13 numbers.
+    /// The field costs one 2-D Dijkstra per goal (beyond the paper).
+    Geodesic {
+        /// Grid cell size, metres (> 0).
+        resolution: f64,
+    },
+}
+
+impl Inputs {
+    /// Inputs of the generated MLP.
+    #[must_use]
+    pub fn pair_features(&self) -> usize {
+        match self {
+            Inputs::Poses => crate::features::PAIR_FEATURES,
+            Inputs::Geodesic { .. } => {
+                crate::features::PAIR_FEATURES + crate::features::GEODESIC_FEATURES
+            }
+        }
+    }
+
+    /// The paper's input.
+    #[must_use]
+    pub fn is_poses(&self) -> bool {
+        *self == Inputs::Poses
+    }
+}
+
 /// The training loss over a step's pairs.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 pub enum Loss {
@@ -33,7 +71,7 @@ pub enum Loss {
 }
 
 /// The architecture: PointNet encoder, linear higher-order-function head and the generated
-/// c2g MLP `8 → W → W → W → 1` (ReLU).
+/// c2g MLP `d → W → W → W → 1` (ReLU), `d` = 8 or 13 by [`ModelConfig::inputs`].
 ///
 /// The encoder runs a shared per-point MLP (`point_layers`) over the obstacle point cloud
 /// and max-pools it. With `global_layers` non-empty it then concatenates, for every point,
@@ -41,7 +79,7 @@ pub enum Loss {
 /// MLP and max-pools again (the authors' two-stage PointNet). `pool_layers` are fully
 /// connected layers on the pooled code. Every layer is followed by a leaky ReLU. The last
 /// layer's size is the latent size; the head maps the latent code linearly to all
-/// `2W² + 12W + 1` weights and biases of the generated MLP.
+/// `2W² + (d + 4)W + 1` weights and biases of the generated MLP.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ModelConfig {
@@ -67,6 +105,10 @@ pub struct ModelConfig {
     /// Standard deviation of the workspace-dependent part of the generated weights at
     /// initialisation, relative to each generated layer's He scale. Default 0.5.
     pub head_init_scale: f64,
+    /// What the generated MLP sees. Default [`Inputs::Poses`], the paper's; left out of the
+    /// serialised form when it is the default.
+    #[serde(skip_serializing_if = "Inputs::is_poses")]
+    pub inputs: Inputs,
 }
 
 impl Default for ModelConfig {
@@ -81,6 +123,7 @@ impl Default for ModelConfig {
             cloud_seed: 0,
             head: HeadKind::Plain,
             head_init_scale: 0.5,
+            inputs: Inputs::Poses,
         }
     }
 }
@@ -97,10 +140,20 @@ impl ModelConfig {
             .unwrap_or(0)
     }
 
-    /// Number of weights and biases of the generated MLP: `2W² + 12W + 1`.
+    /// Number of weights and biases of the generated MLP: `2W² + (d + 4)W + 1`.
     #[must_use]
     pub fn generated_params(&self) -> usize {
-        crate::mlp::Layout::new(self.width).params()
+        self.layout().params()
+    }
+
+    /// Inputs of the generated MLP, `d`.
+    #[must_use]
+    pub fn pair_features(&self) -> usize {
+        self.inputs.pair_features()
+    }
+
+    pub(crate) fn layout(&self) -> crate::mlp::Layout {
+        crate::mlp::Layout::new(self.width, self.pair_features())
     }
 
     /// Checks every size; the error names the field and its value.
@@ -144,6 +197,15 @@ impl ModelConfig {
                 "model.head_init_scale",
                 self.head_init_scale.to_string(),
                 "must be finite and ≥ 0",
+            );
+        }
+        if let Inputs::Geodesic { resolution } = self.inputs
+            && !(resolution.is_finite() && resolution > 0.0)
+        {
+            return bad(
+                "model.inputs.resolution",
+                resolution.to_string(),
+                "the grid cell size must be finite and > 0",
             );
         }
         let head = self.latent().saturating_mul(self.generated_params());

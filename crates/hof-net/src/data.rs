@@ -12,7 +12,7 @@ use rs_curves::{Pose, ReedsShepp};
 
 use crate::features::{CostScale, FeatureEncoding, PAIR_FEATURES};
 use crate::step::WorkItem;
-use crate::{HeadKind, Loss, NetError};
+use crate::{HeadKind, Inputs, Loss, ModelConfig, NetError};
 
 /// One workspace with its pairs, as a data source provides it.
 #[derive(Clone, Debug, PartialEq)]
@@ -31,6 +31,9 @@ pub struct WorkspaceSamples {
     pub pairs: Vec<[f64; 6]>,
     /// Cost-to-go of each pair, metres.
     pub costs: Vec<f64>,
+    /// The workspace itself, which [`Inputs::Geodesic`] needs for its distance fields
+    /// (`None`: only the bounds and the point cloud are known).
+    pub workspace: Option<world::Workspace>,
 }
 
 impl WorkspaceSamples {
@@ -49,6 +52,7 @@ impl WorkspaceSamples {
             points: entry.points.clone(),
             pairs,
             costs,
+            workspace: Some(entry.workspace.clone()),
         }
     }
 }
@@ -152,16 +156,18 @@ pub(crate) struct Prepared {
 const FIELDS: [&str; 6] = ["x0", "y0", "theta0", "x1", "y1", "theta1"];
 
 impl Prepared {
-    /// Converts the pairs `rows` (all when `None`) of `ws` to network input. The
-    /// lower-bound head also gets each pair's scaled Reeds-Shepp distance.
+    /// Converts the pairs `rows` (all when `None`) of `ws` to the input of a network of
+    /// architecture `cfg`. The lower-bound head also gets each pair's scaled Reeds-Shepp
+    /// distance; [`Inputs::Geodesic`] adds each pair's holonomic features, from one
+    /// distance field per goal node.
     pub fn new(
         ws: &WorkspaceSamples,
         rows: Option<&[usize]>,
-        points: usize,
-        head: HeadKind,
+        cfg: &ModelConfig,
         scale: CostScale,
         source: &str,
     ) -> Result<Prepared, NetError> {
+        let (points, head, d) = (cfg.points_per_cloud, cfg.head, cfg.pair_features());
         let name = format!("{source} workspace {}", ws.index);
         if ws.pairs.len() != ws.costs.len() {
             return Err(NetError::NoData {
@@ -178,18 +184,38 @@ impl Prepared {
                 &all
             }
         };
-        let rs = match head {
-            HeadKind::Plain => None,
-            HeadKind::LowerBound => {
-                Some(ReedsShepp::new(ws.rho).map_err(|e| NetError::InvalidConfig {
-                    field: "rho",
-                    value: format!("{} ({e})", ws.rho),
-                    reason: "rs-curves refuses this turning radius",
+        let geodesic = match cfg.inputs {
+            Inputs::Poses => None,
+            Inputs::Geodesic { resolution } => {
+                let Some(workspace) = &ws.workspace else {
+                    return Err(NetError::NoData {
+                        what: "workspace obstacles",
+                        reason: format!(
+                            "{name}: geodesic inputs need the workspace, not only its point cloud"
+                        ),
+                    });
+                };
+                Some(world::HolonomicGrid::new(workspace, resolution).map_err(|e| {
+                    NetError::InvalidConfig {
+                        field: "model.inputs.resolution",
+                        value: format!("{resolution} ({e})"),
+                        reason: "the workspace's holonomic grid cannot be built",
+                    }
                 })?)
             }
         };
+        let rs = if head == HeadKind::LowerBound || geodesic.is_some() {
+            Some(ReedsShepp::new(ws.rho).map_err(|e| NetError::InvalidConfig {
+                field: "rho",
+                value: format!("{} ({e})", ws.rho),
+                reason: "rs-curves refuses this turning radius",
+            })?)
+        } else {
+            None
+        };
+        let mut fields: HashMap<usize, world::DistanceField> = HashMap::new();
         let mut item = WorkItem {
-            x: Vec::with_capacity(rows.len() * PAIR_FEATURES),
+            x: Vec::with_capacity(rows.len() * d),
             y: Vec::with_capacity(rows.len()),
             rs: Vec::new(),
             floor: 0.0,
@@ -216,11 +242,24 @@ impl Prepared {
             }
             item.x.extend_from_slice(&enc.row(p));
             item.y.push(enc.scale_cost(c));
-            if let Some(rs) = &rs {
-                let d = rs
-                    .distance(&Pose::new(p[0], p[1], p[2]), &Pose::new(p[3], p[4], p[5]))
-                    .unwrap_or(0.0);
-                item.rs.push(enc.scale_cost(d));
+            let rs_len = rs.as_ref().map(|rs| {
+                rs.distance(&Pose::new(p[0], p[1], p[2]), &Pose::new(p[3], p[4], p[5]))
+                    .unwrap_or(0.0)
+            });
+            if let (Some(grid), Some(rs_len)) = (&geodesic, rs_len) {
+                let sample = match grid.nearest_node(p[3], p[4]) {
+                    Some(node) => fields
+                        .entry(node)
+                        .or_insert_with(|| grid.field_from_node(node))
+                        .sample(p[0], p[1]),
+                    None => (f64::INFINITY, [0.0, 0.0]),
+                };
+                item.x.extend_from_slice(&enc.geodesic(sample, rs_len, p[2]));
+            }
+            if head == HeadKind::LowerBound
+                && let Some(rs_len) = rs_len
+            {
+                item.rs.push(enc.scale_cost(rs_len));
             }
         }
         Ok(Prepared { index: ws.index, cloud: cloud_input(&ws.points, points, &name)?, item, enc })
@@ -273,8 +312,7 @@ pub(crate) fn permutation(n: usize, seed: u64) -> Vec<usize> {
 /// Prepared groups of a source, kept up to a memory budget (oldest loaded dropped first).
 pub(crate) struct GroupCache<'a> {
     source: &'a dyn SampleSource,
-    points: usize,
-    head: HeadKind,
+    cfg: ModelConfig,
     scale: CostScale,
     budget: usize,
     held: usize,
@@ -285,15 +323,13 @@ pub(crate) struct GroupCache<'a> {
 impl<'a> GroupCache<'a> {
     pub fn new(
         source: &'a dyn SampleSource,
-        points: usize,
-        head: HeadKind,
+        cfg: &ModelConfig,
         scale: CostScale,
         budget: usize,
     ) -> Self {
         GroupCache {
             source,
-            points,
-            head,
+            cfg: cfg.clone(),
             scale,
             budget,
             held: 0,
@@ -311,7 +347,7 @@ impl<'a> GroupCache<'a> {
         let name = self.source.name();
         let prepared: Vec<Prepared> = raw
             .par_iter()
-            .map(|ws| Prepared::new(ws, None, self.points, self.head, self.scale, &name))
+            .map(|ws| Prepared::new(ws, None, &self.cfg, self.scale, &name))
             .collect::<Result<_, _>>()?;
         let bytes: usize = prepared.iter().map(Prepared::bytes).sum();
         let g = Arc::new(prepared);
@@ -341,14 +377,15 @@ pub(crate) fn loss_floor(loss: Loss, enc: &FeatureEncoding) -> f32 {
 /// trained with `loss`.
 pub(crate) fn visit(p: &Prepared, k: usize, seed: u64, loss: Loss) -> WorkItem {
     let rows = choose(p.item.len(), k, seed);
+    let d = p.item.x.len().checked_div(p.item.len()).unwrap_or(PAIR_FEATURES);
     let mut it = WorkItem {
-        x: Vec::with_capacity(rows.len() * PAIR_FEATURES),
+        x: Vec::with_capacity(rows.len() * d),
         y: Vec::with_capacity(rows.len()),
         rs: Vec::new(),
         floor: loss_floor(loss, &p.enc),
     };
     for &r in &rows {
-        it.x.extend_from_slice(&p.item.x[r * PAIR_FEATURES..(r + 1) * PAIR_FEATURES]);
+        it.x.extend_from_slice(&p.item.x[r * d..(r + 1) * d]);
         it.y.push(p.item.y[r]);
         if let Some(&d) = p.item.rs.get(r) {
             it.rs.push(d);

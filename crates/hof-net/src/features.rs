@@ -16,6 +16,24 @@ pub const POSE_FEATURES: usize = 4;
 /// Features per (start, goal) pair: the c2g MLP's input width.
 pub const PAIR_FEATURES: usize = 2 * POSE_FEATURES;
 
+/// Name and version of the encoding with [`crate::Inputs::Geodesic`]: the poses' eight
+/// features, then the five of [`FeatureEncoding::geodesic`].
+pub const GEODESIC_ENCODING: &str = "xy01-cos-sin+geodesic-v1";
+/// Features the holonomic distance field adds to a pair.
+pub const GEODESIC_FEATURES: usize = 5;
+/// The detour ratio feature `D / RS − 1` is capped at this value; an unreachable start
+/// counts as this detour.
+pub const DETOUR_CAP: f64 = 4.0;
+
+/// The encoding's name for `inputs`, as model sidecars record it.
+#[must_use]
+pub fn encoding_name(inputs: &crate::Inputs) -> &'static str {
+    match inputs {
+        crate::Inputs::Poses => FEATURE_ENCODING,
+        crate::Inputs::Geodesic { .. } => GEODESIC_ENCODING,
+    }
+}
+
 /// The factor costs are divided by before the network sees them.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 pub enum CostScale {
@@ -90,6 +108,36 @@ impl FeatureEncoding {
         let a = self.raw(r[0], r[1], r[2]);
         let b = self.raw(r[3], r[4], r[5]);
         [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]]
+    }
+
+    /// The five holonomic features of a start pose with heading `theta`, given the field's
+    /// sample at its position (`distance`, unit descent direction; see
+    /// `world::DistanceField::sample`) and the obstacle-free Reeds-Shepp distance `rs` to
+    /// the goal: `D`, `RS` (scaled like costs), `min(max(D / RS − 1, 0), DETOUR_CAP)`, and
+    /// the descent direction's cosine and sine relative to the heading. An unreachable
+    /// start (`D` infinite) counts as `D = RS · (1 + DETOUR_CAP)` with no direction.
+    #[must_use]
+    #[inline]
+    pub fn geodesic(
+        &self,
+        sample: (f64, [f64; 2]),
+        rs: f64,
+        theta: f64,
+    ) -> [f32; GEODESIC_FEATURES] {
+        let (d, u) = sample;
+        let rs = if rs.is_finite() { rs.max(0.0) } else { 0.0 };
+        let d = if d.is_finite() { d } else { rs * (1.0 + DETOUR_CAP) };
+        let ratio = if rs > 1e-9 { (d / rs - 1.0).clamp(0.0, DETOUR_CAP) } else { 0.0 };
+        let (s, c) = theta.sin_cos();
+        let along = u[0] * c + u[1] * s;
+        let across = c * u[1] - s * u[0];
+        [
+            (d / self.scale) as f32,
+            (rs / self.scale) as f32,
+            ratio as f32,
+            along as f32,
+            across as f32,
+        ]
     }
 
     /// The factor costs are divided by, metres.

@@ -2,9 +2,10 @@
 //! many configurations against one goal, the planner's inner loop.
 
 use rs_curves::{Pose, ReedsShepp};
+use world::{DistanceField, HolonomicGrid};
 
 use crate::HeadKind;
-use crate::features::{FeatureEncoding, POSE_FEATURES};
+use crate::features::{FeatureEncoding, PAIR_FEATURES, POSE_FEATURES};
 use crate::gemm::{Mat, dot, gemm};
 use crate::mlp::{self, Layout};
 
@@ -18,7 +19,8 @@ const MIN_MACS_PER_LANE: usize = 8 * 256 * 256;
 
 /// The cost-to-go function the network generated for one workspace.
 ///
-/// [`C2gFunction::set_goal`] computes the goal's half of the first layer once;
+/// [`C2gFunction::set_goal`] computes the goal's half of the first layer once (and, with
+/// geodesic inputs, the workspace's holonomic distance field to the goal, one Dijkstra);
 /// [`C2gFunction::costs`] then evaluates configurations in blocks of 256 with three
 /// `sgemm` calls per block. Buffers are allocated when the function is made, so a call
 /// allocates nothing in this crate (the matrix kernel allocates its own packing buffer).
@@ -31,6 +33,8 @@ pub struct C2gFunction {
     goal: Pose,
     /// `goal features · W1g + b1`.
     goal_h: Vec<f32>,
+    /// The holonomic grid (geodesic inputs only) and its field to the goal.
+    geodesic: Option<(HolonomicGrid, DistanceField)>,
     /// One set of buffers per lane; never empty.
     lanes: Vec<Scratch>,
 }
@@ -41,8 +45,11 @@ struct Weights {
     w: usize,
     enc: FeatureEncoding,
     head: HeadKind,
-    rs: Option<ReedsShepp>,
-    /// Start rows of W1 (`4 × W`) and goal rows of W1 (`4 × W`).
+    rs: ReedsShepp,
+    /// Features that change with the configuration: the start pose's 4, then the
+    /// geodesic ones (0 or 5).
+    kc: usize,
+    /// Rows of W1 for the configuration's features (`kc × W`) and the goal's (`4 × W`).
     w1s: Vec<f32>,
     w1g: Vec<f32>,
     b1: Vec<f32>,
@@ -57,6 +64,7 @@ struct Weights {
 /// The buffers of one block of configurations.
 #[derive(Clone, Debug)]
 struct Scratch {
+    /// `BLOCK × kc` configuration features.
     xs: Vec<f32>,
     ha: Vec<f32>,
     hb: Vec<f32>,
@@ -64,9 +72,9 @@ struct Scratch {
 }
 
 impl Scratch {
-    fn new(w: usize) -> Scratch {
+    fn new(w: usize, kc: usize) -> Scratch {
         Scratch {
-            xs: vec![0.0; BLOCK * POSE_FEATURES],
+            xs: vec![0.0; BLOCK * kc],
             ha: vec![0.0; BLOCK * w],
             hb: vec![0.0; BLOCK * w],
             rsd: vec![0.0; BLOCK],
@@ -75,24 +83,30 @@ impl Scratch {
 }
 
 impl C2gFunction {
-    /// Wraps generated weights θ (length `2W² + 12W + 1`, layout of the crate's `mlp`
-    /// module). `rs` is needed by the lower-bound head. The goal starts at the origin.
+    /// Wraps generated weights θ (length `lay.params()`, layout of the crate's `mlp`
+    /// module). `rs` is used by the lower-bound head and the geodesic features, `grid` (the
+    /// workspace's holonomic grid) by the latter. The goal starts at the origin.
     pub(crate) fn new(
         theta: &[f32],
-        w: usize,
+        lay: Layout,
         enc: FeatureEncoding,
         head: HeadKind,
-        rs: Option<ReedsShepp>,
+        rs: ReedsShepp,
+        grid: Option<HolonomicGrid>,
     ) -> Self {
-        let lay = Layout::new(w);
+        let w = lay.w;
         let w1 = &theta[lay.w1()..lay.b1()];
+        let kc = lay.d - POSE_FEATURES;
+        let mut w1s = w1[..POSE_FEATURES * w].to_vec();
+        w1s.extend_from_slice(&w1[PAIR_FEATURES * w..]);
         let net = Weights {
             w,
             enc,
             head,
             rs,
-            w1s: w1[..POSE_FEATURES * w].to_vec(),
-            w1g: w1[POSE_FEATURES * w..].to_vec(),
+            kc,
+            w1s,
+            w1g: w1[POSE_FEATURES * w..PAIR_FEATURES * w].to_vec(),
             b1: theta[lay.b1()..lay.w2()].to_vec(),
             w2: theta[lay.w2()..lay.b2()].to_vec(),
             b2: theta[lay.b2()..lay.w3()].to_vec(),
@@ -105,7 +119,11 @@ impl C2gFunction {
             net,
             goal: Pose::new(0.0, 0.0, 0.0),
             goal_h: vec![0.0; w],
-            lanes: vec![Scratch::new(w)],
+            geodesic: grid.map(|g| {
+                let f = g.field([0.0, 0.0]);
+                (g, f)
+            }),
+            lanes: vec![Scratch::new(w, kc)],
         };
         f.set_goal(&Pose::new(0.0, 0.0, 0.0));
         f
@@ -117,8 +135,8 @@ impl C2gFunction {
     /// from 16 configurations on two lanes, at W = 64 from 256.
     /// Allocates one set of block buffers per lane.
     pub fn set_lanes(&mut self, lanes: usize) {
-        let w = self.net.w;
-        self.lanes.resize_with(lanes.max(1), || Scratch::new(w));
+        let (w, kc) = (self.net.w, self.net.kc);
+        self.lanes.resize_with(lanes.max(1), || Scratch::new(w, kc));
     }
 
     /// The lanes set by [`C2gFunction::set_lanes`].
@@ -131,6 +149,9 @@ impl C2gFunction {
     /// the first layer.
     pub fn set_goal(&mut self, goal: &Pose) {
         self.goal = *goal;
+        if let Some((grid, field)) = &mut self.geodesic {
+            grid.field_into([goal.x, goal.y], field);
+        }
         let (w, g) = (self.net.w, self.net.enc.pose(goal));
         self.goal_h.copy_from_slice(&self.net.b1);
         for (k, &gk) in g.iter().enumerate() {
@@ -156,9 +177,10 @@ impl C2gFunction {
         let worth = (n * w * w / MIN_MACS_PER_LANE).max(1);
         let lanes = self.lanes.len().min(worth).min(rayon::current_num_threads().max(1));
         let (net, goal, goal_h) = (&self.net, &self.goal, &self.goal_h);
+        let field = self.geodesic.as_ref().map(|g| &g.1);
         if lanes <= 1 {
             if let Some(s) = self.lanes.first_mut() {
-                net.run(s, goal, goal_h, configs, out);
+                net.run(s, goal, goal_h, field, configs, out);
             }
             return;
         }
@@ -168,7 +190,7 @@ impl C2gFunction {
             .par_iter_mut()
             .zip(configs.par_chunks(chunk))
             .zip(out.par_chunks_mut(chunk))
-            .for_each(|((s, c), o)| net.run(s, goal, goal_h, c, o));
+            .for_each(|((s, c), o)| net.run(s, goal, goal_h, field, c, o));
     }
 
     /// Width W of the hidden layers.
@@ -177,10 +199,16 @@ impl C2gFunction {
         self.net.w
     }
 
-    /// Number of generated weights and biases, `2W² + 12W + 1`.
+    /// Number of generated weights and biases, `2W² + (d + 4)W + 1`.
     #[must_use]
     pub fn generated_params(&self) -> usize {
-        Layout::new(self.net.w).params()
+        Layout::new(self.net.w, self.net.kc + POSE_FEATURES).params()
+    }
+
+    /// The holonomic distance field to the current goal, with geodesic inputs.
+    #[must_use]
+    pub fn distance_field(&self) -> Option<&DistanceField> {
+        self.geodesic.as_ref().map(|g| &g.1)
     }
 
     /// The head kind the function was generated with.
@@ -198,9 +226,17 @@ impl C2gFunction {
 
 impl Weights {
     /// Evaluates `configs` block by block with the buffers `s`.
-    fn run(&self, s: &mut Scratch, goal: &Pose, goal_h: &[f32], configs: &[Pose], out: &mut [f64]) {
+    fn run(
+        &self,
+        s: &mut Scratch,
+        goal: &Pose,
+        goal_h: &[f32],
+        field: Option<&DistanceField>,
+        configs: &[Pose],
+        out: &mut [f64],
+    ) {
         for (c, o) in configs.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
-            self.block(s, goal, goal_h, c, o);
+            self.block(s, goal, goal_h, field, c, o);
         }
     }
 
@@ -209,18 +245,29 @@ impl Weights {
         s: &mut Scratch,
         goal: &Pose,
         goal_h: &[f32],
+        field: Option<&DistanceField>,
         configs: &[Pose],
         out: &mut [f64],
     ) {
-        let (w, k) = (self.w, configs.len());
-        for (row, c) in s.xs.chunks_exact_mut(POSE_FEATURES).zip(configs) {
-            row.copy_from_slice(&self.enc.pose(c));
+        let (w, k, kc) = (self.w, configs.len(), self.kc);
+        let need_rs = self.head == HeadKind::LowerBound || field.is_some();
+        if need_rs {
+            for (d, c) in s.rsd.iter_mut().zip(configs) {
+                *d = self.rs.distance(c, goal).unwrap_or(f64::INFINITY);
+            }
+        }
+        for ((row, c), &rs) in s.xs.chunks_exact_mut(kc).zip(configs).zip(&s.rsd) {
+            row[..POSE_FEATURES].copy_from_slice(&self.enc.pose(c));
+            if let Some(f) = field {
+                let g = self.enc.geodesic(f.sample(c.x, c.y), rs, c.theta);
+                row[POSE_FEATURES..].copy_from_slice(&g);
+            }
         }
         let nk = k * w;
         gemm(
             1.0,
-            Mat::rows(&s.xs, k, POSE_FEATURES, POSE_FEATURES),
-            Mat::rows(&self.w1s, POSE_FEATURES, w, w),
+            Mat::rows(&s.xs, k, kc, kc),
+            Mat::rows(&self.w1s, kc, w, w),
             0.0,
             &mut s.ha[..nk],
             w,
@@ -230,14 +277,6 @@ impl Weights {
         relu_add(&mut s.hb[..nk], &self.b2, w);
         gemm(1.0, Mat::rows(&s.hb, k, w, w), Mat::rows(&self.w3, w, w, w), 0.0, &mut s.ha[..nk], w);
         relu_add(&mut s.ha[..nk], &self.b3, w);
-        if self.head == HeadKind::LowerBound {
-            for (d, c) in s.rsd.iter_mut().zip(configs) {
-                *d = match &self.rs {
-                    Some(rs) => rs.distance(c, goal).unwrap_or(f64::INFINITY),
-                    None => f64::INFINITY,
-                };
-            }
-        }
         for (i, (o, c)) in out.iter_mut().zip(configs).enumerate() {
             let raw = dot(&s.ha[i * w..(i + 1) * w], &self.w4) + self.b4;
             let finite = c.x.is_finite() && c.y.is_finite() && c.theta.is_finite();

@@ -22,15 +22,18 @@ mod step;
 mod train;
 
 pub use check::{GradientCheck, check_gradients};
-pub use config::{HeadKind, Loss, LrSchedule, ModelConfig, TrainConfig};
+pub use config::{HeadKind, Inputs, Loss, LrSchedule, ModelConfig, TrainConfig};
 pub use data::{MemorySource, SampleSource, WorkspaceSamples};
 pub use encoder::{HofHead, PointNetEncoder};
 pub use error::NetError;
-pub use features::{CostScale, FEATURE_ENCODING, FeatureEncoding, PAIR_FEATURES, POSE_FEATURES};
+pub use features::{
+    CostScale, DETOUR_CAP, FEATURE_ENCODING, FeatureEncoding, GEODESIC_ENCODING, GEODESIC_FEATURES,
+    PAIR_FEATURES, POSE_FEATURES, encoding_name,
+};
 pub use function::C2gFunction;
 pub use metrics::{
-    ErrorStats, EvalReport, FreeSpaceReport, HARD_RATIO, NEAR_RHO, Truth, evaluate,
-    evaluate_free_space,
+    DETOUR_EDGES, DETOUR_RATIO, DetourBin, DetourCapture, ErrorStats, EvalReport, FreeSpaceReport,
+    HARD_RATIO, NEAR_RHO, Truth, evaluate, evaluate_free_space,
 };
 pub use model::{MODEL_FORMAT_VERSION, Model, ModelCard, Provenance, SIDECAR_FILE, WEIGHTS_FILE};
 pub use train::{

@@ -10,7 +10,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::data::{Prepared, SampleSource, choose, mix};
 use crate::features::CostScale;
-use crate::mlp::Layout;
 use crate::step::predict_items;
 use crate::{Loss, Model, NetError};
 
@@ -72,8 +71,92 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[i]
 }
 
-/// Errors overall, on hard pairs and on near pairs.
+/// Edges of the detour-capture bins of cost / RS(s, t): `< 1.02` (the obstacles do not
+/// matter), `1.02–1.1`, `1.1–1.3`, `1.3–2.0` and `≥ 2.0`.
+pub const DETOUR_EDGES: [f64; 4] = [1.02, 1.1, 1.3, 2.0];
+/// Pairs with cost / RS at least this much are the detour pairs of
+/// [`DetourCapture::ratio`].
+pub const DETOUR_RATIO: f64 = 1.1;
+
+/// How a model and the obstacle-free Reeds-Shepp distance err on one set of pairs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DetourBin {
+    /// Lower edge of cost / RS (inclusive).
+    pub lo: f64,
+    /// Upper edge (exclusive; +∞ for the last bin).
+    pub hi: f64,
+    /// Pairs in the bin.
+    pub pairs: usize,
+    /// Median |RS − cost| / cost.
+    pub rs_median_rel: f64,
+    /// Median |prediction − cost| / cost.
+    pub model_median_rel: f64,
+    /// Share of the pairs whose prediction is strictly closer to the cost than RS is.
+    pub model_closer: f64,
+}
+
+/// Detour capture: how much of the obstacle-free Reeds-Shepp distance's error a model
+/// removes, by how much the obstacles lengthen each pair (cost / RS). A model that has
+/// learned nothing about obstacles has a [`DetourCapture::ratio`] of 1 or more; a perfect
+/// one, 0.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DetourCapture {
+    /// The bins of [`DETOUR_EDGES`], in order.
+    pub bins: Vec<DetourBin>,
+    /// Every pair with cost / RS ≥ [`DETOUR_RATIO`], together.
+    pub detour: DetourBin,
+    /// `detour.model_median_rel / detour.rs_median_rel`: the model-to-RS error ratio on the
+    /// detour pairs (NaN without detour pairs).
+    pub ratio: f64,
+}
+
+impl DetourCapture {
+    /// Detour capture of predictions `pred` against costs `truth`, with the obstacle-free
+    /// RS distances `rs` of the same pairs. Pairs with a cost or RS of zero are left out.
+    #[must_use]
+    pub fn of(pred: &[f64], truth: &[f64], rs: &[f64]) -> DetourCapture {
+        let rows: Vec<(f64, f64, f64)> = pred
+            .iter()
+            .zip(truth)
+            .zip(rs)
+            .filter(|((p, t), r)| p.is_finite() && **t > 1e-9 && **r > 1e-9)
+            .map(|((&p, &t), &r)| (t / r, (r - t).abs() / t, (p - t).abs() / t))
+            .collect();
+        let bin = |lo: f64, hi: f64| -> DetourBin {
+            let mut rs_err = Vec::new();
+            let mut model_err = Vec::new();
+            let mut closer = 0usize;
+            for &(ratio, er, em) in &rows {
+                if ratio >= lo && ratio < hi {
+                    rs_err.push(er);
+                    model_err.push(em);
+                    closer += usize::from(em < er);
+                }
+            }
+            rs_err.sort_by(f64::total_cmp);
+            model_err.sort_by(f64::total_cmp);
+            let n = rs_err.len();
+            DetourBin {
+                lo,
+                hi,
+                pairs: n,
+                rs_median_rel: quantile(&rs_err, 0.5),
+                model_median_rel: quantile(&model_err, 0.5),
+                model_closer: if n == 0 { f64::NAN } else { closer as f64 / n as f64 },
+            }
+        };
+        let mut edges = vec![f64::NEG_INFINITY];
+        edges.extend(DETOUR_EDGES);
+        edges.push(f64::INFINITY);
+        let bins = edges.windows(2).map(|e| bin(e[0], e[1])).collect();
+        let detour = bin(DETOUR_RATIO, f64::INFINITY);
+        let ratio = detour.model_median_rel / detour.rs_median_rel;
+        DetourCapture { bins, detour, ratio }
+    }
+}
+
+/// Errors overall, on hard pairs and on near pairs.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EvalReport {
     /// Every pair.
     pub all: ErrorStats,
@@ -83,6 +166,10 @@ pub struct EvalReport {
     pub near: ErrorStats,
     /// Mean squared error of the scaled costs (the training loss).
     pub scaled_mse: f64,
+    /// Detour capture against the obstacle-free RS distance (absent in reports written
+    /// before it existed).
+    #[serde(default)]
+    pub detour: Option<DetourCapture>,
 }
 
 /// Predictions and truths of a set of pairs, with what classifies them.
@@ -92,6 +179,8 @@ pub(crate) struct Collected {
     pub truth: Vec<f64>,
     pub euclid: Vec<f64>,
     pub rho: Vec<f64>,
+    /// Obstacle-free RS distance of each pair.
+    pub rs: Vec<f64>,
     pub scaled_se: f64,
 }
 
@@ -108,6 +197,7 @@ impl Collected {
             hard: pick(&|i| self.truth[i] > HARD_RATIO * self.euclid[i]),
             near: pick(&|i| self.euclid[i] < NEAR_RHO * self.rho[i]),
             scaled_mse: self.scaled_mse(),
+            detour: Some(DetourCapture::of(&self.pred, &self.truth, &self.rs)),
         }
     }
 
@@ -140,6 +230,8 @@ pub(crate) struct ValWorkspace {
     pub prepared: Prepared,
     pub truth: Vec<f64>,
     pub euclid: Vec<f64>,
+    /// Obstacle-free RS distance of each pair.
+    pub rs: Vec<f64>,
     pub rho: f64,
     pub bounds: world::Bounds,
 }
@@ -168,24 +260,25 @@ pub(crate) fn load_validation(
             let prepared = Prepared::new(
                 &ws,
                 Some(&rows),
-                model.points_per_cloud,
-                model.head,
+                model,
                 CostScale::WorkspaceDiagonal,
                 &source.name(),
             )?;
+            let rs = ReedsShepp::new(ws.rho).map_err(|e| NetError::InvalidConfig {
+                field: "rho",
+                value: format!("{} ({e})", ws.rho),
+                reason: "rs-curves refuses this turning radius",
+            })?;
+            let rs_len: Vec<f64> = rows
+                .iter()
+                .filter_map(|&r| ws.pairs.get(r))
+                .map(|p| {
+                    rs.distance(&Pose::new(p[0], p[1], p[2]), &Pose::new(p[3], p[4], p[5]))
+                        .unwrap_or(f64::NAN)
+                })
+                .collect();
             let truth: Vec<f64> = if rs_truth {
-                let rs = ReedsShepp::new(ws.rho).map_err(|e| NetError::InvalidConfig {
-                    field: "rho",
-                    value: format!("{} ({e})", ws.rho),
-                    reason: "rs-curves refuses this turning radius",
-                })?;
-                rows.iter()
-                    .filter_map(|&r| ws.pairs.get(r))
-                    .map(|p| {
-                        rs.distance(&Pose::new(p[0], p[1], p[2]), &Pose::new(p[3], p[4], p[5]))
-                            .unwrap_or(f64::NAN)
-                    })
-                    .collect()
+                rs_len.clone()
             } else {
                 rows.iter().filter_map(|&r| ws.costs.get(r).copied()).collect()
             };
@@ -194,7 +287,14 @@ pub(crate) fn load_validation(
                 .filter_map(|&r| ws.pairs.get(r))
                 .map(|p| (p[3] - p[0]).hypot(p[4] - p[1]))
                 .collect();
-            out.push(ValWorkspace { prepared, truth, euclid, rho: ws.rho, bounds: ws.bounds });
+            out.push(ValWorkspace {
+                prepared,
+                truth,
+                euclid,
+                rs: rs_len,
+                rho: ws.rho,
+                bounds: ws.bounds,
+            });
         }
     }
     Ok(out)
@@ -216,6 +316,7 @@ pub(crate) fn collect(
             c.pred.push(v.prepared.enc.unscale_cost(ps));
             c.truth.push(v.truth[i]);
             c.euclid.push(v.euclid[i]);
+            c.rs.push(v.rs.get(i).copied().unwrap_or(f64::NAN));
             c.rho.push(v.rho);
         }
     }
@@ -255,7 +356,7 @@ pub fn evaluate(
             reason: format!("{} is empty", source.name()),
         });
     }
-    let lay = Layout::new(model.config().width);
+    let lay = model.config().layout();
     let c = collect(&val, |v| {
         let pts: Vec<[f32; 2]> = v.prepared.cloud.chunks_exact(2).map(|p| [p[0], p[1]]).collect();
         let theta = model.theta_for_cloud(&pts, "validation")?;

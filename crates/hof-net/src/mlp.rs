@@ -3,57 +3,57 @@
 //! written with `sgemm` because its weights change with every workspace.
 
 use crate::HeadKind;
-use crate::features::PAIR_FEATURES;
 use crate::gemm::{Mat, dot, gemm};
 
 /// Offsets of the generated MLP's tensors in its flat parameter vector θ.
 ///
-/// Order: `W1 [8, W]`, `b1 [W]`, `W2 [W, W]`, `b2 [W]`, `W3 [W, W]`, `b3 [W]`, `w4 [W]`,
+/// Order: `W1 [d, W]`, `b1 [W]`, `W2 [W, W]`, `b2 [W]`, `W3 [W, W]`, `b3 [W]`, `w4 [W]`,
 /// `b4 [1]`; matrices are row-major with the input index first, so a layer is
-/// `h_out = relu(h_in · W + b)`.
+/// `h_out = relu(h_in · W + b)`. `d` is the input width (8 for the paper's inputs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Layout {
     pub w: usize,
+    pub d: usize,
 }
 
 impl Layout {
-    pub fn new(w: usize) -> Layout {
-        Layout { w }
+    pub fn new(w: usize, d: usize) -> Layout {
+        Layout { w, d }
     }
     pub fn params(&self) -> usize {
-        2 * self.w * self.w + 12 * self.w + 1
+        2 * self.w * self.w + (self.d + 4) * self.w + 1
     }
     pub fn w1(&self) -> usize {
         0
     }
     pub fn b1(&self) -> usize {
-        PAIR_FEATURES * self.w
+        self.d * self.w
     }
     pub fn w2(&self) -> usize {
-        9 * self.w
+        (self.d + 1) * self.w
     }
     pub fn b2(&self) -> usize {
-        9 * self.w + self.w * self.w
+        (self.d + 1) * self.w + self.w * self.w
     }
     pub fn w3(&self) -> usize {
-        10 * self.w + self.w * self.w
+        (self.d + 2) * self.w + self.w * self.w
     }
     pub fn b3(&self) -> usize {
-        10 * self.w + 2 * self.w * self.w
+        (self.d + 2) * self.w + 2 * self.w * self.w
     }
     pub fn w4(&self) -> usize {
-        11 * self.w + 2 * self.w * self.w
+        (self.d + 3) * self.w + 2 * self.w * self.w
     }
     pub fn b4(&self) -> usize {
-        12 * self.w + 2 * self.w * self.w
+        (self.d + 4) * self.w + 2 * self.w * self.w
     }
 
     /// Fan-in of the generated layer that parameter `j` belongs to, and whether it is a bias.
     pub fn fan_in(&self, j: usize) -> (usize, bool) {
         if j < self.b1() {
-            (PAIR_FEATURES, false)
+            (self.d, false)
         } else if j < self.w2() {
-            (PAIR_FEATURES, true)
+            (self.d, true)
         } else if j < self.b2() {
             (self.w, false)
         } else if j < self.w3() {
@@ -114,15 +114,15 @@ fn col_sums(d: &[f32], w: usize, g: &mut [f32]) {
     }
 }
 
-/// Forward pass of `rows` pairs (`x` is `rows × 8`): fills the activations and
+/// Forward pass of `rows` pairs (`x` is `rows × d`): fills the activations and
 /// `s.out[..rows]` with the raw outputs.
 pub(crate) fn forward(lay: Layout, theta: &[f32], x: &[f32], rows: usize, s: &mut Scratch) {
     let w = lay.w;
     let n = rows * w;
     gemm(
         1.0,
-        Mat::rows(x, rows, PAIR_FEATURES, PAIR_FEATURES),
-        Mat::rows(&theta[lay.w1()..], PAIR_FEATURES, w, w),
+        Mat::rows(x, rows, lay.d, lay.d),
+        Mat::rows(&theta[lay.w1()..], lay.d, w, w),
         0.0,
         &mut s.h1[..n],
         w,
@@ -216,7 +216,7 @@ pub(crate) fn backward(
     mask(d, h1);
     gemm(
         1.0,
-        Mat::rows_t(x, rows, PAIR_FEATURES, PAIR_FEATURES),
+        Mat::rows_t(x, rows, lay.d, lay.d),
         Mat::rows(d, rows, w, w),
         0.0,
         &mut g[lay.w1()..lay.b1()],

@@ -16,7 +16,7 @@ use safetensors::SafeTensors;
 use serde::{Deserialize, Serialize};
 
 use crate::encoder::PointNetEncoder;
-use crate::features::{CostScale, FEATURE_ENCODING, FeatureEncoding, PAIR_FEATURES};
+use crate::features::{CostScale, FeatureEncoding, encoding_name};
 use crate::function::C2gFunction;
 use crate::params::{F32View, Params, read_file, to_safetensors, write_atomic};
 use crate::step::head_forward;
@@ -37,9 +37,10 @@ pub struct ModelCard {
     pub format_version: u32,
     /// The architecture (encoder sizes, width, head kind, points per cloud and cloud seed).
     pub architecture: ModelConfig,
-    /// The feature encoding's name ([`FEATURE_ENCODING`]).
+    /// The feature encoding's name ([`crate::FEATURE_ENCODING`], or
+    /// [`crate::GEODESIC_ENCODING`] with geodesic inputs).
     pub feature_encoding: String,
-    /// Inputs of the generated MLP (8).
+    /// Inputs of the generated MLP (8, or 13 with geodesic inputs).
     pub input_features: usize,
     /// How costs were scaled for the network.
     pub cost_scale: CostScale,
@@ -66,8 +67,8 @@ impl ModelCard {
         ModelCard {
             format_version: MODEL_FORMAT_VERSION,
             architecture: cfg.clone(),
-            feature_encoding: FEATURE_ENCODING.into(),
-            input_features: PAIR_FEATURES,
+            feature_encoding: encoding_name(&cfg.inputs).into(),
+            input_features: cfg.pair_features(),
             cost_scale: CostScale::WorkspaceDiagonal,
             bounds: None,
             rho: None,
@@ -183,11 +184,13 @@ impl Model {
         card.architecture
             .validate()
             .map_err(|e| NetError::BadFile { path: sidecar.clone(), reason: e.to_string() })?;
-        if card.feature_encoding != FEATURE_ENCODING || card.input_features != PAIR_FEATURES {
+        let (want, inputs) =
+            (encoding_name(&card.architecture.inputs), card.architecture.pair_features());
+        if card.feature_encoding != want || card.input_features != inputs {
             return Err(NetError::BadFile {
                 path: sidecar,
                 reason: format!(
-                    "feature encoding {} with {} inputs; this build uses {FEATURE_ENCODING} with {PAIR_FEATURES}",
+                    "feature encoding {} with {} inputs; this build reads its architecture as {want} with {inputs}",
                     card.feature_encoding, card.input_features
                 ),
             });
@@ -286,7 +289,19 @@ impl Model {
             reason: "rs-curves refuses this turning radius",
         })?;
         let enc = FeatureEncoding::new(b, self.card.cost_scale);
-        Ok(C2gFunction::new(&theta, cfg.width, enc, cfg.head, Some(rs)))
+        let grid = match cfg.inputs {
+            crate::Inputs::Poses => None,
+            crate::Inputs::Geodesic { resolution } => {
+                Some(world::HolonomicGrid::new(workspace, resolution).map_err(|e| {
+                    NetError::InvalidConfig {
+                        field: "model.inputs.resolution",
+                        value: format!("{resolution} ({e})"),
+                        reason: "the workspace's holonomic grid cannot be built",
+                    }
+                })?)
+            }
+        };
+        Ok(C2gFunction::new(&theta, cfg.layout(), enc, cfg.head, rs, grid))
     }
 
     /// The generated weights for a point cloud (points in [0, 1]²), resampled to

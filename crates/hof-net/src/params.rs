@@ -13,7 +13,6 @@ use rand_chacha::ChaCha8Rng;
 use safetensors::tensor::{Dtype, SafeTensors, View};
 
 use crate::encoder::encoder_tensors;
-use crate::mlp::Layout;
 use crate::{HeadKind, ModelConfig, NetError};
 
 /// Name of the head's weight `[latent, generated]` in weight files.
@@ -83,7 +82,7 @@ impl Params {
             let data = (0..n).map(|_| uniform(&mut rng, bound)).collect();
             encoder.push(Named { name: format!("encoder.{name}"), shape, data });
         }
-        let lay = Layout::new(cfg.width);
+        let lay = cfg.layout();
         let p = lay.params();
         let latent = cfg.latent();
         let mut head_b = vec![0.0f32; p];

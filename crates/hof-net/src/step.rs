@@ -10,13 +10,12 @@
 use rayon::prelude::*;
 
 use crate::adam::{AdamStep, fused_head_update, update};
-use crate::features::PAIR_FEATURES;
 use crate::mlp::{self, BLOCK_ROWS, Layout, Scratch};
 use crate::params::Params;
 use crate::pointnet::{Acts, Plan, backward_batch, forward_batch};
 use crate::{HeadKind, ModelConfig, NetError, TrainConfig};
 
-/// The pairs of one workspace in a step: features (`n × 8`), scaled target costs, and the
+/// The pairs of one workspace in a step: features (`n × d`), scaled target costs, and the
 /// scaled Reeds-Shepp distances (lower-bound head only; empty otherwise).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct WorkItem {
@@ -83,13 +82,7 @@ pub(crate) struct Trainable {
 
 impl Trainable {
     pub fn new(cfg: &ModelConfig, params: Params, adam: AdamState) -> Result<Trainable, NetError> {
-        Ok(Trainable {
-            cfg: cfg.clone(),
-            lay: Layout::new(cfg.width),
-            plan: Plan::new(cfg),
-            params,
-            adam,
-        })
+        Ok(Trainable { cfg: cfg.clone(), lay: cfg.layout(), plan: Plan::new(cfg), params, adam })
     }
 
     /// Runs the encoder on `nb` clouds of `points` points: activations (for the backward
@@ -367,7 +360,7 @@ pub(crate) fn mlp_loss_grads(
             |s, &(b, start, rows)| {
                 let it = &items[b];
                 let th = &theta[b * p..(b + 1) * p];
-                let x = &it.x[start * PAIR_FEATURES..(start + rows) * PAIR_FEATURES];
+                let x = &it.x[start * lay.d..(start + rows) * lay.d];
                 mlp::forward(lay, th, x, rows, s);
                 let mut dout = vec![0.0f32; rows];
                 let mut loss = 0.0f64;
@@ -423,7 +416,7 @@ pub(crate) fn predict_items(
             || Scratch::new(BLOCK_ROWS, lay.w),
             |s, &(b, start, rows)| {
                 let it = &items[b];
-                let x = &it.x[start * PAIR_FEATURES..(start + rows) * PAIR_FEATURES];
+                let x = &it.x[start * lay.d..(start + rows) * lay.d];
                 mlp::forward(lay, &theta[b * p..(b + 1) * p], x, rows, s);
                 (0..rows)
                     .map(|r| {

@@ -441,8 +441,7 @@ pub fn train(
     let mut csv = LossCsv::open(&dir.join(LOSS_CSV), (start_step > 0).then_some(start_step))?;
     let mut cache = GroupCache::new(
         train,
-        model_cfg.points_per_cloud,
-        model_cfg.head,
+        model_cfg,
         CostScale::WorkspaceDiagonal,
         tc.cache_mib.saturating_mul(1 << 20),
     );
@@ -584,7 +583,7 @@ pub fn train(
 
     // The saved model is the best one; report its errors on the validation pairs.
     let best = Model::load(dir)?;
-    let lay = crate::mlp::Layout::new(model_cfg.width);
+    let lay = model_cfg.layout();
     let validation = collect(&val_set, |v| {
         let pts: Vec<[f32; 2]> = v.prepared.cloud.chunks_exact(2).map(|p| [p[0], p[1]]).collect();
         let theta = best.theta_for_cloud(&pts, "validation")?;

@@ -63,6 +63,22 @@ impl Footprint {
         }
     }
 
+    /// The radius of the largest disc centred on the reference point that lies inside the
+    /// footprint: 0 for a point, the radius of a disc, and for a rectangle the distance from
+    /// the reference point to its nearest side (0 when the point lies outside it). Any pose
+    /// of the footprint covers this disc, so a path that this disc cannot take, the car
+    /// cannot either.
+    #[must_use]
+    pub fn inscribed_radius(&self) -> f64 {
+        match *self {
+            Footprint::Point => 0.0,
+            Footprint::Disc { radius } => radius,
+            Footprint::Rectangle { length, width, ref_to_center } => {
+                (0.5 * width).min(0.5 * length - ref_to_center.abs()).max(0.0)
+            }
+        }
+    }
+
     /// The rectangle's corners at `pose`, counter-clockwise from the rear right, or `None`
     /// for a point or a disc.
     #[must_use]

@@ -40,6 +40,7 @@ fn free_samples(count: usize, pairs: usize, seed: u64) -> Vec<WorkspaceSamples> 
                 points,
                 pairs: ps,
                 costs: cs,
+                workspace: None,
             }
         })
         .collect()

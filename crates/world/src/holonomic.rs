@@ -1,0 +1,463 @@
+//! Holonomic distances among the obstacles: shortest paths of the footprint's inscribed disc
+//! over a grid of the workspace, ignoring the car's turning radius.
+//!
+//! This is the second term of the classical Hybrid A* heuristic, and one of the inputs of
+//! the obstacle-aware learned cost-to-go: where a wall stands between two poses, the
+//! holonomic distance goes around it while the obstacle-free Reeds-Shepp distance does not.
+//!
+//! The grid's nodes sit at cell centres. Every node and every edge of a 16-neighbour stencil
+//! (the eight neighbours and the eight knight moves) is checked once, exactly, with
+//! [`CollisionChecker`] for the inscribed disc, so every grid path is a real collision-free
+//! path of that disc. The stencil's distances overestimate straight lines by at most 2.7 %.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use rs_curves::Pose;
+
+use crate::{Bounds, CollisionChecker, Footprint, Workspace, WorldError};
+
+/// The 16-neighbour stencil: the 8 neighbours counter-clockwise from +x, then the 8 knight
+/// moves counter-clockwise; in each half, entry `k + 4` is the opposite of entry `k`.
+const STENCIL: [(i32, i32); 16] = [
+    (1, 0),
+    (1, 1),
+    (0, 1),
+    (-1, 1),
+    (-1, 0),
+    (-1, -1),
+    (0, -1),
+    (1, -1),
+    (2, 1),
+    (1, 2),
+    (-1, 2),
+    (-2, 1),
+    (-2, -1),
+    (-1, -2),
+    (1, -2),
+    (2, -1),
+];
+
+/// Index of the stencil entry opposite to entry `k`.
+const fn opposite(k: usize) -> usize {
+    if k < 8 { (k + 4) % 8 } else { 8 + (k - 8 + 4) % 8 }
+}
+
+/// Most nodes a grid may have (a 4,096 × 4,096 grid).
+pub const MAX_HOLONOMIC_NODES: usize = 1 << 24;
+
+/// A workspace's free space as a grid graph for the footprint's inscribed disc.
+///
+/// Build it once per workspace with [`HolonomicGrid::new`]; then [`HolonomicGrid::field`]
+/// runs one Dijkstra from a goal (a few hundred microseconds on a 40 × 40 grid).
+#[derive(Debug, Clone)]
+pub struct HolonomicGrid {
+    bounds: Bounds,
+    nx: usize,
+    ny: usize,
+    hx: f64,
+    hy: f64,
+    /// Length of each stencil edge, metres.
+    lengths: [f64; 16],
+    /// Bit `k` set: the edge from this node along `STENCIL[k]` is collision-free (which
+    /// implies that both ends are free). A node with no bit set is unreachable from anywhere
+    /// but itself.
+    edges: Vec<u16>,
+    /// Whether the node itself is free.
+    free: Vec<bool>,
+    checker: CollisionChecker,
+}
+
+impl HolonomicGrid {
+    /// The grid of `workspace` with cells of about `resolution` metres (the cells fit the
+    /// bounds exactly, so they are at most that size). The disc is the footprint's
+    /// inscribed disc at the reference point ([`Footprint::inscribed_radius`]).
+    ///
+    /// Fails when the workspace does not validate, or `resolution` is not finite and
+    /// positive or gives more than [`MAX_HOLONOMIC_NODES`] nodes.
+    pub fn new(workspace: &Workspace, resolution: f64) -> Result<HolonomicGrid, WorldError> {
+        WorldError::positive(|| "resolution".into(), resolution)?;
+        let bounds = workspace.bounds;
+        let cells = |extent: f64| (extent / resolution).ceil().max(1.0);
+        let (fx, fy) = (cells(bounds.width()), cells(bounds.height()));
+        if fx * fy > MAX_HOLONOMIC_NODES as f64 {
+            return Err(WorldError::InvalidValue {
+                field: "resolution".into(),
+                value: resolution,
+                expected: "coarse enough for at most 2^24 grid nodes",
+            });
+        }
+        let (nx, ny) = (fx as usize, fy as usize);
+        let (hx, hy) = (bounds.width() / fx, bounds.height() / fy);
+        let r = workspace.robot.inscribed_radius();
+        let mut disc = workspace.clone();
+        disc.robot = if r > 0.0 { Footprint::Disc { radius: r } } else { Footprint::Point };
+        // The turning radius does not matter to straight edges; 1 is always valid.
+        let checker = CollisionChecker::new(&disc, 1.0)?;
+        let lengths = STENCIL.map(|(dx, dy)| (f64::from(dx) * hx).hypot(f64::from(dy) * hy));
+        let mut grid = HolonomicGrid {
+            bounds,
+            nx,
+            ny,
+            hx,
+            hy,
+            lengths,
+            edges: vec![0; nx * ny],
+            free: vec![false; nx * ny],
+            checker,
+        };
+        for j in 0..ny {
+            for i in 0..nx {
+                let [x, y] = grid.node_xy(i, j);
+                grid.free[j * nx + i] = grid.checker.pose_free(&Pose::new(x, y, 0.0));
+            }
+        }
+        // Each undirected edge once: the first half of each stencil half, both ends set.
+        for j in 0..ny {
+            for i in 0..nx {
+                let a = j * nx + i;
+                if !grid.free[a] {
+                    continue;
+                }
+                for k in [0, 1, 2, 3, 8, 9, 10, 11] {
+                    let Some(b) = grid.step(i, j, k) else { continue };
+                    if !grid.free[b] {
+                        continue;
+                    }
+                    let [x, y] = grid.node_xy(i, j);
+                    let (dx, dy) = STENCIL[k];
+                    let heading = (f64::from(dy) * hy).atan2(f64::from(dx) * hx);
+                    if grid.checker.arc_free(&Pose::new(x, y, heading), 0.0, lengths[k]) {
+                        grid.edges[a] |= 1 << k;
+                        grid.edges[b] |= 1 << opposite(k);
+                    }
+                }
+            }
+        }
+        Ok(grid)
+    }
+
+    /// Nodes along x and y.
+    #[must_use]
+    pub fn dims(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
+
+    /// Cell sizes along x and y, metres.
+    #[must_use]
+    pub fn cell(&self) -> (f64, f64) {
+        (self.hx, self.hy)
+    }
+
+    /// Radius of the disc the grid was checked for.
+    #[must_use]
+    pub fn disc_radius(&self) -> f64 {
+        match *self.checker.footprint() {
+            Footprint::Disc { radius } => radius,
+            _ => 0.0,
+        }
+    }
+
+    /// Position of node `(i, j)`: the centre of cell `(i, j)`.
+    fn node_xy(&self, i: usize, j: usize) -> [f64; 2] {
+        [
+            self.bounds.xmin + (i as f64 + 0.5) * self.hx,
+            self.bounds.ymin + (j as f64 + 0.5) * self.hy,
+        ]
+    }
+
+    /// The node one stencil step `k` from `(i, j)`, if inside the grid.
+    fn step(&self, i: usize, j: usize, k: usize) -> Option<usize> {
+        let (dx, dy) = STENCIL.get(k).copied()?;
+        let ii = usize::try_from(i as i64 + i64::from(dx)).ok()?;
+        let jj = usize::try_from(j as i64 + i64::from(dy)).ok()?;
+        (ii < self.nx && jj < self.ny).then_some(jj * self.nx + ii)
+    }
+
+    /// Continuous node coordinates of a position: node `(i, j)` sits at `(i, j)`.
+    fn node_coords(&self, x: f64, y: f64) -> (f64, f64) {
+        ((x - self.bounds.xmin) / self.hx - 0.5, (y - self.bounds.ymin) / self.hy - 0.5)
+    }
+
+    /// The free node nearest to `(x, y)` among the (up to) 5 × 5 around it, preferring
+    /// nodes with edges, then the nearer; `None` when there is none or the position is not
+    /// finite.
+    #[must_use]
+    pub fn nearest_node(&self, x: f64, y: f64) -> Option<usize> {
+        if !(x.is_finite() && y.is_finite()) {
+            return None;
+        }
+        let (u, v) = self.node_coords(x, y);
+        let (ci, cj) = (u.round(), v.round());
+        let mut best: Option<(bool, f64, usize)> = None;
+        for dj in -2..=2 {
+            for di in -2..=2 {
+                let (fi, fj) = (ci + f64::from(di), cj + f64::from(dj));
+                if fi < 0.0 || fj < 0.0 || fi >= self.nx as f64 || fj >= self.ny as f64 {
+                    continue;
+                }
+                let n = fj as usize * self.nx + fi as usize;
+                if !self.free.get(n).copied().unwrap_or(false) {
+                    continue;
+                }
+                let [px, py] = self.node_xy(fi as usize, fj as usize);
+                let d = (px - x).hypot(py - y);
+                let isolated = self.edges.get(n).is_none_or(|&e| e == 0);
+                let key = (isolated, d, n);
+                if best.is_none_or(|b| (key.0, key.1) < (b.0, b.1)) {
+                    best = Some(key);
+                }
+            }
+        }
+        best.map(|b| b.2)
+    }
+
+    /// The distance field to the node nearest `goal` ([`HolonomicGrid::nearest_node`]):
+    /// every node's grid distance to it, and `+∞` where it cannot be reached. A goal with
+    /// no free node near it gives a field that is `+∞` everywhere
+    /// ([`DistanceField::reachable`] is false).
+    #[must_use]
+    pub fn field(&self, goal: [f64; 2]) -> DistanceField {
+        let mut f = DistanceField::empty(self);
+        self.field_into(goal, &mut f);
+        f
+    }
+
+    /// [`HolonomicGrid::field`] into an existing field of this grid, reusing its memory.
+    pub fn field_into(&self, goal: [f64; 2], out: &mut DistanceField) {
+        out.reset(self);
+        if let Some(n) = self.nearest_node(goal[0], goal[1]) {
+            self.dijkstra(n, out);
+        }
+    }
+
+    /// The field to node `node` (an index from [`HolonomicGrid::nearest_node`]); `+∞`
+    /// everywhere for an index out of range or a blocked node.
+    #[must_use]
+    pub fn field_from_node(&self, node: usize) -> DistanceField {
+        let mut f = DistanceField::empty(self);
+        if self.free.get(node).copied().unwrap_or(false) {
+            self.dijkstra(node, &mut f);
+        }
+        f
+    }
+
+    fn dijkstra(&self, source: usize, out: &mut DistanceField) {
+        let Some(v) = out.values.get_mut(source) else { return };
+        *v = 0.0;
+        out.source = Some(source);
+        // Non-negative f64 order like their bit patterns.
+        let mut heap = BinaryHeap::new();
+        heap.push(Reverse((0u64, source)));
+        while let Some(Reverse((bits, a))) = heap.pop() {
+            let d = f64::from_bits(bits);
+            if d > out.values[a] {
+                continue;
+            }
+            let (i, j) = (a % self.nx, a / self.nx);
+            let mut e = self.edges[a];
+            while e != 0 {
+                let k = e.trailing_zeros() as usize;
+                e &= e - 1;
+                let Some(b) = self.step(i, j, k) else { continue };
+                let nd = d + self.lengths[k];
+                if nd < out.values[b] {
+                    out.values[b] = nd;
+                    heap.push(Reverse((nd.to_bits(), b)));
+                }
+            }
+        }
+    }
+}
+
+/// Grid distances to one goal node, interpolated between nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DistanceField {
+    bounds: Bounds,
+    nx: usize,
+    ny: usize,
+    hx: f64,
+    hy: f64,
+    values: Vec<f64>,
+    source: Option<usize>,
+}
+
+impl DistanceField {
+    fn empty(grid: &HolonomicGrid) -> DistanceField {
+        DistanceField {
+            bounds: grid.bounds,
+            nx: grid.nx,
+            ny: grid.ny,
+            hx: grid.hx,
+            hy: grid.hy,
+            values: vec![f64::INFINITY; grid.nx * grid.ny],
+            source: None,
+        }
+    }
+
+    fn reset(&mut self, grid: &HolonomicGrid) {
+        self.bounds = grid.bounds;
+        (self.nx, self.ny, self.hx, self.hy) = (grid.nx, grid.ny, grid.hx, grid.hy);
+        self.values.clear();
+        self.values.resize(grid.nx * grid.ny, f64::INFINITY);
+        self.source = None;
+    }
+
+    /// Whether the goal had a free node to start from.
+    #[must_use]
+    pub fn reachable(&self) -> bool {
+        self.source.is_some()
+    }
+
+    /// The goal node's position, if any.
+    #[must_use]
+    pub fn source_xy(&self) -> Option<[f64; 2]> {
+        let n = self.source?;
+        let (i, j) = (n % self.nx, n / self.nx);
+        Some([
+            self.bounds.xmin + (i as f64 + 0.5) * self.hx,
+            self.bounds.ymin + (j as f64 + 0.5) * self.hy,
+        ])
+    }
+
+    /// The value at node `(i, j)`, `+∞` outside the grid.
+    fn at(&self, i: i64, j: i64) -> f64 {
+        if i < 0 || j < 0 || i >= self.nx as i64 || j >= self.ny as i64 {
+            return f64::INFINITY;
+        }
+        self.values.get(j as usize * self.nx + i as usize).copied().unwrap_or(f64::INFINITY)
+    }
+
+    /// The holonomic distance from `(x, y)` to the goal node: bilinear between the four
+    /// nodes around the position, over those that can reach the goal (their weights
+    /// renormalised), and `+∞` where none can. Positions outside the grid's node span
+    /// clamp to its edge.
+    #[must_use]
+    pub fn distance(&self, x: f64, y: f64) -> f64 {
+        self.sample(x, y).0
+    }
+
+    /// The distance ([`DistanceField::distance`]) and the unit direction of steepest
+    /// descent at `(x, y)`, `[0, 0]` where the field is flat or unreachable there.
+    #[must_use]
+    pub fn sample(&self, x: f64, y: f64) -> (f64, [f64; 2]) {
+        if !(x.is_finite() && y.is_finite()) {
+            return (f64::INFINITY, [0.0, 0.0]);
+        }
+        let u = ((x - self.bounds.xmin) / self.hx - 0.5).clamp(0.0, (self.nx - 1) as f64);
+        let v = ((y - self.bounds.ymin) / self.hy - 0.5).clamp(0.0, (self.ny - 1) as f64);
+        let (i, j) = (u.floor() as i64, v.floor() as i64);
+        let (fu, fv) = (u - i as f64, v - j as f64);
+        let corners = [
+            (self.at(i, j), (1.0 - fu) * (1.0 - fv)),
+            (self.at(i + 1, j), fu * (1.0 - fv)),
+            (self.at(i, j + 1), (1.0 - fu) * fv),
+            (self.at(i + 1, j + 1), fu * fv),
+        ];
+        let (mut sum, mut weight) = (0.0, 0.0);
+        for &(value, w) in &corners {
+            if value.is_finite() {
+                sum += value * w;
+                weight += w;
+            }
+        }
+        if weight <= 1e-12 {
+            // Every corner with weight is unreachable: take the best reachable corner.
+            let best = corners.iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
+            return (best, [0.0, 0.0]);
+        }
+        let d = sum / weight;
+        let [c00, c10, c01, c11] = corners.map(|c| c.0);
+        if !(c00.is_finite() && c10.is_finite() && c01.is_finite() && c11.is_finite()) {
+            return (d, [0.0, 0.0]);
+        }
+        let gx = ((1.0 - fv) * (c10 - c00) + fv * (c11 - c01)) / self.hx;
+        let gy = ((1.0 - fu) * (c01 - c00) + fu * (c11 - c10)) / self.hy;
+        let norm = gx.hypot(gy);
+        if norm <= 1e-12 {
+            return (d, [0.0, 0.0]);
+        }
+        (d, [-gx / norm, -gy / norm])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Obstacle;
+
+    fn room(obstacles: Vec<Obstacle>) -> Workspace {
+        let mut ws = Workspace::open("t", Bounds { xmin: 0.0, xmax: 10.0, ymin: 0.0, ymax: 10.0 });
+        ws.obstacles = obstacles;
+        ws
+    }
+
+    #[test]
+    fn open_space_distances_are_close_to_euclidean() {
+        let grid = HolonomicGrid::new(&room(vec![]), 0.25).unwrap();
+        assert_eq!(grid.dims(), (40, 40));
+        let f = grid.field([5.125, 5.125]);
+        assert!(f.reachable());
+        for &(x, y) in &[(0.125, 0.125), (9.875, 5.125), (2.0, 8.0), (5.125, 5.125)] {
+            let e = (x - 5.125f64).hypot(y - 5.125);
+            let d = f.distance(x, y);
+            assert!(d >= e - 1e-9 && d <= e * 1.03 + 1e-9, "{x} {y}: {d} vs {e}");
+        }
+        // The descent direction points at the goal, within the stencil's unevenness
+        // (about 15°).
+        let (_, u) = f.sample(1.0, 5.125);
+        assert!(u[0] > 0.96, "{u:?}");
+    }
+
+    #[test]
+    fn a_wall_makes_the_distance_go_around_it() {
+        // A wall from y = 0 to y = 8 at x = 5; the way round is over its top.
+        let wall = Obstacle::Aabb { min: [4.8, 0.0], max: [5.2, 8.0] };
+        let grid = HolonomicGrid::new(&room(vec![wall]), 0.2).unwrap();
+        let f = grid.field([7.0, 1.0]);
+        let d = f.distance(3.0, 1.0);
+        // Over the wall's top corners (4.8, 8) and (5.2, 8): 2·hypot(1.8, 7) + 0.4 metres.
+        // The grid path keeps to nodes and edges clear of the wall, so it is a few per cent
+        // longer, never shorter.
+        let around = 2.0 * 1.8f64.hypot(7.0) + 0.4;
+        assert!(d > around - 1e-9 && d < around * 1.06, "{d} vs {around}");
+        // Descent from the left side leads up, towards the gap.
+        let (_, u) = f.sample(3.0, 1.0);
+        assert!(u[1] > 0.7, "{u:?}");
+        // Inside the wall the field starts from the nearest free node beside it.
+        let (i, j) = (grid.nearest_node(5.0, 4.0).unwrap() % 50, 0);
+        assert!(i <= 23 || i >= 26, "{i} {j}");
+    }
+
+    #[test]
+    fn a_sealed_goal_is_unreachable_and_a_bad_resolution_is_an_error() {
+        let walls = vec![
+            Obstacle::Aabb { min: [0.0, 4.0], max: [10.0, 4.5] },
+            Obstacle::Aabb { min: [0.0, 5.5], max: [10.0, 6.0] },
+        ];
+        let grid = HolonomicGrid::new(&room(walls), 0.25).unwrap();
+        let f = grid.field([5.0, 5.0]);
+        assert!(f.reachable());
+        assert!(f.distance(5.0, 1.0).is_infinite());
+        assert!(f.distance(9.0, 5.0).is_finite());
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-6] {
+            assert!(HolonomicGrid::new(&room(vec![]), bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn the_inscribed_disc_closes_narrow_gaps() {
+        // A 0.6 m gap: open to a point, closed to a disc of radius 0.4.
+        let walls = vec![
+            Obstacle::Aabb { min: [4.8, 0.0], max: [5.2, 4.7] },
+            Obstacle::Aabb { min: [4.8, 5.3], max: [5.2, 10.0] },
+        ];
+        let mut ws = room(walls);
+        let point = HolonomicGrid::new(&ws, 0.1).unwrap();
+        assert!(point.field([8.0, 5.0]).distance(2.0, 5.0).is_finite());
+        ws.robot = Footprint::Disc { radius: 0.4 };
+        let disc = HolonomicGrid::new(&ws, 0.1).unwrap();
+        assert!((disc.disc_radius() - 0.4).abs() < 1e-12);
+        assert!(disc.field([8.0, 5.0]).distance(2.0, 5.0).is_infinite());
+    }
+}
