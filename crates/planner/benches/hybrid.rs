@@ -52,7 +52,7 @@ fn main() {
         b.iter(|| {
             black_box(
                 ClassicalHeuristic::new(&p.workspace, p.rho, &HeuristicConfig::default())
-                    .map(|h| h.blocked_cells()),
+                    .map(|h| h.cells()),
             )
         })
     });

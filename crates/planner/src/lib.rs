@@ -14,9 +14,7 @@ mod trajectory;
 pub use config::{MAX_FALLBACKS, PlannerConfig};
 pub use cost::{CostToGo, EuclideanCost, Floored, NetworkCost, RsCost};
 pub use error::PlanError;
-pub use heuristic::{
-    ClassicalHeuristic, HeuristicConfig, MAX_HEURISTIC_CELLS, MaxCost, inscribed_radius,
-};
+pub use heuristic::{ClassicalHeuristic, HeuristicConfig, MaxCost};
 pub use hybrid_astar::{HybridAStar, HybridAStarConfig, HybridStats};
 pub use planner::{Control, Planner, Step};
 pub use trajectory::{Arc, Finish, Trajectory, TrajectorySample, plan_result};

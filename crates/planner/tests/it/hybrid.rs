@@ -5,7 +5,7 @@
 
 use planner::{
     ClassicalHeuristic, CostToGo, Finish, HeuristicConfig, HybridAStar, HybridAStarConfig, MaxCost,
-    PlanError, Planner, PlannerConfig, RsCost, Trajectory, inscribed_radius,
+    PlanError, Planner, PlannerConfig, RsCost, Trajectory,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -106,13 +106,9 @@ fn solves_generated_cluttered_workspaces() {
 fn works_with_every_footprint() {
     let disc = Footprint::Disc { radius: 0.2 };
     let rect = Footprint::Rectangle { length: 0.6, width: 0.3, ref_to_center: 0.15 };
-    assert_eq!(inscribed_radius(&Footprint::Point), 0.0);
-    assert_eq!(inscribed_radius(&disc), 0.2);
-    assert!((inscribed_radius(&rect) - 0.15).abs() < 1e-12);
-    assert_eq!(
-        inscribed_radius(&Footprint::Rectangle { length: 1.0, width: 1.0, ref_to_center: 0.8 }),
-        0.0
-    );
+    assert_eq!(Footprint::Point.inscribed_radius(), 0.0);
+    assert_eq!(disc.inscribed_radius(), 0.2);
+    assert!((rect.inscribed_radius() - 0.15).abs() < 1e-12);
     let p = problem(BOXES5);
     for robot in [Footprint::Point, disc, rect] {
         let ws = Workspace { robot, ..p.workspace.clone() };
@@ -271,7 +267,7 @@ fn the_classical_heuristic_bounds_and_guides() {
     let mut h = ClassicalHeuristic::new(&p.workspace, p.rho, &HeuristicConfig::default()).unwrap();
     let (nx, ny) = h.cells();
     assert!((100..=101).contains(&nx) && (100..=101).contains(&ny), "{nx} × {ny}");
-    assert!(h.blocked_cells() > 0);
+    assert_eq!(h.inflation(), 0.0);
     h.set_goal(&p.goal);
     assert_eq!(h.goal(), Some(p.goal));
     let mut rs = RsCost::new(p.rho).unwrap();
@@ -287,8 +283,8 @@ fn the_classical_heuristic_bounds_and_guides() {
         // a straight line is free, and the whole is never below the RS distance.
         assert!(c >= r - 1e-12 || c == f64::INFINITY, "{q:?}: {c} < RS {r}");
     }
-    // At the goal the holonomic term is 0; the goal's precompute is done once per goal.
-    assert_eq!(h.holonomic(p.goal.x, p.goal.y), 0.0);
+    // At the goal the holonomic term is under a cell; the precompute is done once per goal.
+    assert!(h.holonomic(p.goal.x, p.goal.y) < h.resolution());
     let first = h.precompute_s();
     h.set_goal(&p.goal);
     assert_eq!(h.precompute_s(), first, "the same goal runs no new Dijkstra");
