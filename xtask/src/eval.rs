@@ -94,8 +94,10 @@ pub fn load_models(models_dir: &Path) -> Result<Vec<(NamedModel, Arc<HofModel>)>
         );
         let trained_on =
             if label.starts_with("uniform") { TrainedOn::Uniform } else { TrainedOn::Adaptive };
+        // The lower-bound *variant* is the extra model trained beside the profile's own
+        // head; a profile whose own head is the lower-bound one has none.
         let named = NamedModel {
-            lower_bound_head: model.lower_bound_head(),
+            lower_bound_head: model.lower_bound_head() && label.ends_with("lower-bound"),
             label,
             trained_on,
             model: model.clone(),

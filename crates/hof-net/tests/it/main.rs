@@ -426,3 +426,80 @@ fn invalid_configurations_name_the_field() {
     let text = "(width: 8, colour: 3)";
     assert!(ron::from_str::<ModelConfig>(text).unwrap_err().to_string().contains("colour"));
 }
+
+/// A 10 m room split by a wall with a gap at the top, and pairs on both sides of it.
+fn walled_samples(pairs: usize, cloud: &[[f32; 2]]) -> (world::Workspace, WorkspaceSamples) {
+    let mut ws = open10();
+    ws.obstacles = vec![world::Obstacle::Aabb { min: [4.8, 0.0], max: [5.2, 8.0] }];
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut ps = Vec::new();
+    while ps.len() < pairs {
+        let x0 = rng.random::<f64>() * 4.5;
+        let x1 = 5.5 + rng.random::<f64>() * 4.5;
+        let (y0, y1) = (rng.random::<f64>() * 10.0, rng.random::<f64>() * 10.0);
+        ps.push([x0, y0, rng.random::<f64>() * 6.0 - 3.0, x1, y1, rng.random::<f64>() * 6.0 - 3.0]);
+    }
+    let samples = WorkspaceSamples {
+        index: 0,
+        bounds: ws.bounds,
+        rho: 1.0,
+        obstacle_free: false,
+        points: cloud.to_vec(),
+        costs: vec![1.0; ps.len()],
+        pairs: ps,
+        workspace: Some(ws.clone()),
+    };
+    (ws, samples)
+}
+
+#[test]
+fn geodesic_inputs_are_the_same_in_training_and_in_the_generated_function() {
+    for head in [HeadKind::Plain, HeadKind::LowerBound] {
+        let cfg = ModelConfig {
+            width: 16,
+            inputs: Inputs::Geodesic { resolution: 0.25 },
+            ..tiny_model(head)
+        };
+        assert_eq!(cfg.pair_features(), 13);
+        let m = Model::init(&cfg, 3).unwrap();
+        assert_eq!(m.card().feature_encoding, GEODESIC_ENCODING);
+        // The cloud Model::function draws, so that both paths see the same workspace code.
+        let mut rng = ChaCha8Rng::seed_from_u64(cfg.cloud_seed);
+        let (ws, mut samples) = walled_samples(200, &[]);
+        samples.points = ws.point_cloud(cfg.points_per_cloud, &mut rng);
+        // Costs := the generated function's predictions; training's features must then
+        // reproduce them.
+        let mut f = m.function(&ws, 1.0).unwrap();
+        assert_eq!(f.generated_params(), cfg.generated_params());
+        for (p, c) in samples.pairs.iter().zip(samples.costs.iter_mut()) {
+            f.set_goal(&Pose::new(p[3], p[4], p[5]));
+            let mut out = [0.0];
+            f.costs(&[Pose::new(p[0], p[1], p[2])], &mut out);
+            *c = out[0];
+        }
+        assert!(f.distance_field().is_some_and(world::DistanceField::reachable));
+        let src = MemorySource { name: "walled".into(), groups: vec![vec![samples]] };
+        let r = evaluate(&m, &src, 200, 1, Truth::Dataset).unwrap();
+        assert!(r.all.mse < 1e-8 && r.all.median_rel < 1e-5, "{head:?}: {r:?}");
+    }
+}
+
+#[test]
+fn geodesic_gradients_match_autograd() {
+    let cfg = ModelConfig {
+        inputs: Inputs::Geodesic { resolution: 0.5 },
+        ..tiny_model(HeadKind::LowerBound)
+    };
+    let (_, a) = walled_samples(11, &[[0.5, 0.1], [0.5, 0.5], [0.5, 0.7]]);
+    let (_, mut b) = walled_samples(9, &[[0.2, 0.3]]);
+    b.index = 1;
+    let c = check_gradients(&cfg, 3, &[a, b], 40, Loss::Mse).unwrap();
+    assert!(c.max_autograd_error < 1e-4, "{c:?}");
+    // Geodesic inputs need the workspace itself.
+    let mut bare = free_samples(1, 5, 2);
+    bare[0].workspace = None;
+    let e = check_gradients(&cfg, 3, &bare, 4, Loss::Mse).unwrap_err();
+    assert!(err_text(&e).contains("geodesic inputs need the workspace"), "{e}");
+    let bad = ModelConfig { inputs: Inputs::Geodesic { resolution: -1.0 }, ..cfg };
+    assert!(err_text(&bad.validate().unwrap_err()).contains("model.inputs.resolution"));
+}
