@@ -14,6 +14,10 @@
 //!   touch at a vertex of one lying on the other (or, for a circle, when its centre comes
 //!   within its radius), so these tests together are exact, not a bound.
 //!
+//! Non-convex polygons are split into convex pieces once, and a map's blocked cells are
+//! merged into rectangles once ([`crate::GridMap`]); each piece is a convex obstacle here,
+//! and touching the union means touching a piece, so the checks stay exact.
+//!
 //! Candidate obstacles come from a uniform grid over the bounds; each motion is cut into
 //! pieces of at most a quarter turn so that every piece has a tight bounding box.
 
@@ -25,7 +29,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use crate::bounds::Bounds;
 use crate::error::WorldError;
 use crate::footprint::Footprint;
-use crate::geom::{Aabb, Arc, ConvexPoly, Curve, Quad};
+use crate::geom::{Aabb, Arc, ConvexPoly, Curve, PolyRef, Quad};
 use crate::obstacle::Obstacle;
 use crate::workspace::Workspace;
 
@@ -33,7 +37,13 @@ use crate::workspace::Workspace;
 #[derive(Debug, Clone)]
 enum Shape {
     Poly(ConvexPoly),
-    Circle { c: DVec2, r: f64 },
+    /// An axis-aligned rectangle (a map's merged cells), kept as its box: its polygon form is
+    /// built on the stack when a test needs it.
+    Rect(Aabb),
+    Circle {
+        c: DVec2,
+        r: f64,
+    },
 }
 
 /// A uniform grid over the bounds; each cell lists the shapes whose (grown) boxes touch it.
@@ -52,13 +62,17 @@ struct Grid {
     boxes: Vec<Aabb>,
 }
 
-/// Cells per axis at most.
+/// Cells per axis at most for up to 1024 obstacles; more obstacles (a map's rectangles) get
+/// up to two cells per axis per √n, at most [`MAX_CELLS_MANY`].
 const MAX_CELLS: usize = 64;
+const MAX_CELLS_MANY: usize = 1024;
 
 impl Grid {
     fn new(region: Aabb, boxes: &[Aabb]) -> Grid {
         let size = (region.max - region.min).max(DVec2::splat(f64::MIN_POSITIVE));
         let side = size.max_element();
+        let max_cells =
+            ((2.0 * (boxes.len() as f64).sqrt()) as usize).clamp(MAX_CELLS, MAX_CELLS_MANY);
         let mut extents: Vec<f64> = boxes.iter().map(|b| (b.max - b.min).max_element()).collect();
         extents.sort_by(f64::total_cmp);
         // Cells about the size of a typical obstacle keep both the lists and the walks short.
@@ -66,10 +80,10 @@ impl Grid {
             .get(extents.len() / 2)
             .copied()
             .unwrap_or(side)
-            .max(side / MAX_CELLS as f64)
+            .max(side / max_cells as f64)
             .min(side);
-        let nx = ((size.x / h).ceil() as usize).clamp(1, MAX_CELLS);
-        let ny = ((size.y / h).ceil() as usize).clamp(1, MAX_CELLS);
+        let nx = ((size.x / h).ceil() as usize).clamp(1, max_cells);
+        let ny = ((size.y / h).ceil() as usize).clamp(1, max_cells);
         let mut grid = Grid {
             origin: region.min,
             inv: DVec2::new(nx as f64 / size.x, ny as f64 / size.y),
@@ -80,21 +94,38 @@ impl Grid {
             first: Vec::with_capacity(boxes.len()),
             boxes: boxes.to_vec(),
         };
-        let mut cells: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
-        for (k, b) in boxes.iter().enumerate() {
+        // Two passes (count, then fill) keep it to two flat arrays however many cells.
+        let mut count = vec![0u32; nx * ny + 1];
+        for b in boxes {
             let (x0, x1, y0, y1) = grid.range(b);
             grid.first.push((x0, y0));
             for iy in y0..=y1 {
-                for ix in x0..=x1 {
-                    cells[iy * nx + ix].push(k as u32);
+                for c in &mut count[iy * nx + x0..=iy * nx + x1] {
+                    *c += 1;
                 }
             }
         }
-        grid.start.push(0);
-        for c in cells {
-            grid.items.extend_from_slice(&c);
-            grid.start.push(grid.items.len() as u32);
+        let mut start = Vec::with_capacity(nx * ny + 1);
+        let mut total = 0u32;
+        for c in &count[..nx * ny] {
+            start.push(total);
+            total += c;
         }
+        start.push(total);
+        let mut fill = start.clone();
+        let mut items = vec![0u32; total as usize];
+        for (k, b) in boxes.iter().enumerate() {
+            let (x0, x1, y0, y1) = grid.range(b);
+            for iy in y0..=y1 {
+                for ix in x0..=x1 {
+                    let slot = &mut fill[iy * nx + ix];
+                    items[*slot as usize] = k as u32;
+                    *slot += 1;
+                }
+            }
+        }
+        grid.start = start;
+        grid.items = items;
         grid
     }
 
@@ -250,19 +281,27 @@ impl CollisionChecker {
         let mut shapes = Vec::with_capacity(workspace.obstacles.len());
         let mut boxes = Vec::with_capacity(workspace.obstacles.len());
         for o in &workspace.obstacles {
-            let (shape, aabb) = match o {
+            match o {
                 Obstacle::Circle { center, radius } => {
                     let c = DVec2::from(*center);
-                    (Shape::Circle { c, r: *radius }, Aabb { min: c - *radius, max: c + *radius })
+                    shapes.push(Shape::Circle { c, r: *radius });
+                    boxes.push(Aabb { min: c - *radius, max: c + *radius }.inflate(pad));
+                }
+                Obstacle::Grid(map) => {
+                    for (min, max) in map.rectangles() {
+                        let b = Aabb { min, max };
+                        shapes.push(Shape::Rect(b));
+                        boxes.push(b.inflate(pad));
+                    }
                 }
                 _ => {
-                    let poly = ConvexPoly::new(o.vertices_unchecked().unwrap_or_default());
-                    let aabb = poly.as_ref().aabb;
-                    (Shape::Poly(poly), aabb)
+                    for piece in o.convex_pieces_unchecked() {
+                        let poly = ConvexPoly::new(piece);
+                        boxes.push(poly.as_ref().aabb.inflate(pad));
+                        shapes.push(Shape::Poly(poly));
+                    }
                 }
-            };
-            shapes.push(shape);
-            boxes.push(aabb.inflate(pad));
+            }
         }
         let grid = Grid::new(outer, &boxes);
         Ok(CollisionChecker {
@@ -307,6 +346,7 @@ impl CollisionChecker {
                 let cell = self.grid.cell(self.grid.ix(p.x), self.grid.iy(p.y));
                 !cell.iter().any(|&k| match &self.shapes[k as usize] {
                     Shape::Poly(poly) => poly.as_ref().contains(p),
+                    Shape::Rect(b) => b.overlaps(&Aabb::point(p)),
                     Shape::Circle { c, r } => c.distance_squared(p) <= r * r,
                 })
             }
@@ -317,6 +357,7 @@ impl CollisionChecker {
                 let cell = self.grid.cell(self.grid.ix(p.x), self.grid.iy(p.y));
                 !cell.iter().any(|&k| match &self.shapes[k as usize] {
                     Shape::Poly(poly) => poly.as_ref().within(p, rr),
+                    Shape::Rect(b) => Quad::aabb(b).as_ref().within(p, rr),
                     Shape::Circle { c, r } => c.distance_squared(p) <= (r + rr) * (r + rr),
                 })
             }
@@ -332,6 +373,7 @@ impl CollisionChecker {
                 let q = quad.as_ref();
                 !self.grid.any(&q.aabb, |k| match &self.shapes[k] {
                     Shape::Poly(poly) => q.overlaps(&poly.as_ref()),
+                    Shape::Rect(b) => q.overlaps(&Quad::aabb(b).as_ref()),
                     Shape::Circle { c, r } => q.within(*c, *r),
                 })
             }
@@ -440,6 +482,7 @@ impl CollisionChecker {
                 }
                 !self.grid.any(&b, |k| match &self.shapes[k] {
                     Shape::Poly(poly) => curve.near_poly(&poly.as_ref(), &b, rr),
+                    Shape::Rect(r) => curve.near_poly(&Quad::aabb(r).as_ref(), &b, rr),
                     Shape::Circle { c, r } => curve.distance_to_point(*c) <= r + rr,
                 })
             }
@@ -452,15 +495,16 @@ impl CollisionChecker {
                 if !swept.inside(&self.inner) {
                     return false;
                 }
+                let against = |poly: PolyRef<'_>| {
+                    corners.iter().zip(&boxes).any(|(c, b)| c.hits_poly(&poly, b))
+                        || poly.v.iter().any(|v| {
+                            let rel = motion.trace_relative(*v);
+                            rel.hits_poly(&q, &rel.aabb())
+                        })
+                };
                 !self.grid.any(&swept, |k| match &self.shapes[k] {
-                    Shape::Poly(poly) => {
-                        let poly = poly.as_ref();
-                        corners.iter().zip(&boxes).any(|(c, b)| c.hits_poly(&poly, b))
-                            || poly.v.iter().any(|v| {
-                                let rel = motion.trace_relative(*v);
-                                rel.hits_poly(&q, &rel.aabb())
-                            })
-                    }
+                    Shape::Poly(poly) => against(poly.as_ref()),
+                    Shape::Rect(r) => against(Quad::aabb(r).as_ref()),
                     Shape::Circle { c, r } => {
                         let rel = motion.trace_relative(*c);
                         rel.near_poly(&q, &rel.aabb(), *r)

@@ -37,13 +37,14 @@ pub enum WorldError {
         /// How many points were given.
         count: usize,
     },
-    /// A polygon that is not convex, repeats a point, or winds more than once.
+    /// A polygon outline that is not simple: it repeats a point, doubles back, touches or
+    /// crosses itself, or has zero area.
     #[error(
-        "`{field}`: the polygon is not convex at point {index} = [{}, {}] ({reason}); give the vertices of a convex polygon in order",
+        "`{field}`: the polygon is not simple at point {index} = [{}, {}]: {reason}; give the outline of a simple polygon (convex or not, either winding) in order",
         point[0],
         point[1]
     )]
-    NonConvexPolygon {
+    BadPolygon {
         /// Dotted path of the polygon's `points`.
         field: String,
         /// Index of the offending vertex.
@@ -51,7 +52,37 @@ pub enum WorldError {
         /// The offending vertex.
         point: [f64; 2],
         /// What is wrong there.
+        reason: String,
+    },
+    /// A required field is missing.
+    #[error("`{field}` is missing: {reason}")]
+    MissingField {
+        /// Dotted path of the field.
+        field: String,
+        /// When it is required.
         reason: &'static str,
+    },
+    /// A map YAML file or its image that cannot be used.
+    #[error("map `{}`{}: {reason}", path.display(), if field.is_empty() { String::new() } else { format!(", `{field}`") })]
+    Map {
+        /// The YAML or image file.
+        path: PathBuf,
+        /// The YAML key at fault (`image` for the image itself), or empty.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A map with more cells than [`crate::MAX_MAP_CELLS`] (or none).
+    #[error("map `{}` is {width} × {height} cells; at most {max_cells} cells (and at least one) are supported", path.display())]
+    MapTooLarge {
+        /// The image file (empty for a grid built in memory).
+        path: PathBuf,
+        /// Cells along x.
+        width: u64,
+        /// Cells along y.
+        height: u64,
+        /// The limit.
+        max_cells: u64,
     },
     /// A box given neither as `min`/`max` nor as `center`/`size`, or as both.
     #[error(

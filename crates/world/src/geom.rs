@@ -206,6 +206,18 @@ impl Quad {
         Quad { v, n, c, aabb }
     }
 
+    /// The closed axis-aligned box as a polygon (normals and offsets exact).
+    #[inline]
+    pub fn aabb(b: &Aabb) -> Quad {
+        let (lo, hi) = (b.min, b.max);
+        Quad {
+            v: [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)],
+            n: [DVec2::NEG_Y, DVec2::X, DVec2::Y, DVec2::NEG_X],
+            c: [-lo.y, hi.x, hi.y, -lo.x],
+            aabb: *b,
+        }
+    }
+
     /// A borrowed view.
     #[inline]
     pub fn as_ref(&self) -> PolyRef<'_> {

@@ -7,7 +7,9 @@ mod error;
 mod footprint;
 mod generator;
 mod geom;
+mod map;
 mod obstacle;
+mod polygon;
 mod result;
 mod workspace;
 
@@ -16,6 +18,9 @@ pub use checker::CollisionChecker;
 pub use error::WorldError;
 pub use footprint::Footprint;
 pub use generator::{GeneratorConfig, ObstacleMix};
+pub use map::{
+    FREE, GridMap, MAX_MAP_CELLS, MapMode, MapYaml, OCCUPIED, OccupancyGrid, UNKNOWN, UnknownCells,
+};
 pub use obstacle::Obstacle;
 pub use result::PlanResult;
 pub use workspace::{Problem, Workspace};

@@ -1,12 +1,17 @@
-//! Obstacles: axis-aligned and rotated boxes, circles, convex polygons, and their JSON form.
+//! Obstacles: axis-aligned and rotated boxes, circles, simple polygons, occupancy-grid maps,
+//! and their JSON form.
 
 use glam::DVec2;
 use parry2d_f64::math::Pose as ParryPose;
 use parry2d_f64::shape::SharedShape;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
+use std::path::Path;
+use std::sync::Arc;
 
 use crate::error::{WorldError, join};
+use crate::map::{GridMap, UnknownCells};
+use crate::polygon::simple_ccw;
 
 /// One obstacle: a closed set (touching it is a collision).
 ///
@@ -15,8 +20,12 @@ use crate::error::{WorldError, join};
 /// - `{"type": "box", "center": [cx, cy], "size": [sx, sy]}`, with an optional
 ///   `"angle": a` (radians, counter-clockwise about the centre) → [`Obstacle::Box`];
 /// - `{"type": "circle", "center": [cx, cy], "radius": r}` → [`Obstacle::Circle`];
-/// - `{"type": "polygon", "points": [[x, y], ...]}` (a convex polygon, in either winding
-///   order) → [`Obstacle::Polygon`].
+/// - `{"type": "polygon", "points": [[x, y], ...]}` (any simple polygon, convex or not, in
+///   either winding order) → [`Obstacle::Polygon`];
+/// - `{"type": "map", "file": "lot.yaml"}`, with an optional `"unknown": "free"` (default
+///   `"occupied"`) → [`Obstacle::Grid`]: the blocked cells of a ROS `map_server` map, the
+///   path relative to the file being read. A workspace's `"map"` key is the usual way to
+///   name one (see [`crate::Workspace`]).
 ///
 /// Unknown keys are errors. Values are checked by [`Obstacle::validate`], which
 /// [`crate::Workspace`] runs on reading.
@@ -46,17 +55,20 @@ pub enum Obstacle {
         /// Radius (> 0).
         radius: f64,
     },
-    /// A convex polygon, vertices in order (clockwise or counter-clockwise).
+    /// A simple polygon (convex or not), vertices in order (clockwise or counter-clockwise).
     Polygon {
         /// The vertices `[x, y]`.
         points: Vec<[f64; 2]>,
     },
+    /// The blocked cells of an occupancy-grid map (shared: cloning is cheap).
+    Grid(Arc<GridMap>),
 }
 
 impl Obstacle {
     /// Checks every value, naming fields under `field` (e.g. `workspace.obstacles[3]`):
-    /// finite coordinates, positive sizes and radii, `min < max`, and a convex polygon of at
-    /// least three distinct points.
+    /// finite coordinates, positive sizes and radii, `min < max`, and a simple polygon of at
+    /// least three points (no repeated point, no doubling back, no self-contact, non-zero
+    /// area). A map was checked when it was read.
     pub fn validate(&self, field: &str) -> Result<(), WorldError> {
         let point = |name: &str, p: [f64; 2]| -> Result<(), WorldError> {
             WorldError::finite(|| format!("{}[0]", join(field, name)), p[0])?;
@@ -90,18 +102,32 @@ impl Obstacle {
                 WorldError::positive(|| join(field, "radius"), *radius)?;
                 Ok(())
             }
-            Obstacle::Polygon { points } => convex_ccw(points, &join(field, "points")).map(|_| ()),
+            Obstacle::Polygon { points } => {
+                let field = join(field, "points");
+                let poly = simple_ccw(points, &field)?;
+                if poly.convex_pieces().is_none() {
+                    return Err(WorldError::BadPolygon {
+                        field,
+                        index: 0,
+                        point: points[0],
+                        reason: "rounding defeated its split into convex pieces".into(),
+                    });
+                }
+                Ok(())
+            }
+            Obstacle::Grid(_) => Ok(()),
         }
     }
 
-    /// The vertices counter-clockwise (collinear vertices dropped), or `None` for a circle.
-    /// Fails like [`Obstacle::validate`].
+    /// The outline counter-clockwise (collinear vertices dropped; not convex for a
+    /// non-convex polygon), or `None` for a circle or a map. Fails like
+    /// [`Obstacle::validate`].
     pub fn vertices(&self) -> Result<Option<Vec<[f64; 2]>>, WorldError> {
         self.validate("obstacle")?;
         Ok(self.vertices_unchecked().map(|v| v.into_iter().map(|p| [p.x, p.y]).collect()))
     }
 
-    /// The vertices counter-clockwise for a validated polygonal obstacle.
+    /// The outline counter-clockwise for a validated polygonal obstacle.
     pub(crate) fn vertices_unchecked(&self) -> Option<Vec<DVec2>> {
         match self {
             Obstacle::Aabb { min, max } => Some(vec![
@@ -117,8 +143,20 @@ impl Obstacle {
                 let w = DVec2::new(-s, co) * (0.5 * size[1]);
                 Some(vec![c - u - w, c + u - w, c + u + w, c - u + w])
             }
-            Obstacle::Circle { .. } => None,
-            Obstacle::Polygon { points } => convex_ccw(points, "points").ok(),
+            Obstacle::Circle { .. } | Obstacle::Grid(_) => None,
+            Obstacle::Polygon { points } => simple_ccw(points, "points").ok().map(|p| p.outline),
+        }
+    }
+
+    /// Convex pieces, counter-clockwise, whose union is a validated polygonal obstacle
+    /// (boxes and convex polygons are one piece); empty for a circle or a map.
+    pub(crate) fn convex_pieces_unchecked(&self) -> Vec<Vec<DVec2>> {
+        match self {
+            Obstacle::Polygon { points } => simple_ccw(points, "points")
+                .ok()
+                .and_then(|p| p.convex_pieces())
+                .unwrap_or_default(),
+            _ => self.vertices_unchecked().map(|v| vec![v]).unwrap_or_default(),
         }
     }
 
@@ -129,6 +167,7 @@ impl Obstacle {
             Obstacle::Circle { center, radius } => {
                 [center[0] - radius, center[0] + radius, center[1] - radius, center[1] + radius]
             }
+            Obstacle::Grid(map) => map.blocked_extent(),
             _ => {
                 let v = self.vertices_unchecked().unwrap_or_default();
                 let mut e = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
@@ -145,6 +184,7 @@ impl Obstacle {
     pub fn perimeter(&self) -> f64 {
         match self {
             Obstacle::Circle { radius, .. } => TAU * radius,
+            Obstacle::Grid(map) => map.boundary().map(|(a, b)| a.distance(b)).sum(),
             _ => {
                 let v = self.vertices_unchecked().unwrap_or_default();
                 (0..v.len()).map(|i| v[i].distance(v[(i + 1) % v.len()])).sum()
@@ -153,10 +193,26 @@ impl Obstacle {
     }
 
     /// The point at arc length `s` (wrapped into `[0, perimeter)`) along the boundary of a
-    /// validated obstacle, counter-clockwise from its first vertex (circles: from angle 0).
+    /// validated obstacle, counter-clockwise from its first vertex (circles: from angle 0;
+    /// maps: along the boundary runs in their stored order).
     #[must_use]
     pub fn boundary_point(&self, s: f64) -> [f64; 2] {
         match self {
+            Obstacle::Grid(map) => {
+                let total = self.perimeter();
+                let mut s = if total > 0.0 { s.rem_euclid(total) } else { 0.0 };
+                let mut last = [0.0, 0.0];
+                for (a, b) in map.boundary() {
+                    let len = a.distance(b);
+                    if s <= len && len > 0.0 {
+                        let p = a.lerp(b, s / len);
+                        return [p.x, p.y];
+                    }
+                    s -= len;
+                    last = [b.x, b.y];
+                }
+                last
+            }
             Obstacle::Circle { center, radius } => {
                 let (sn, c) = (s / radius).sin_cos();
                 [center[0] + radius * c, center[1] + radius * sn]
@@ -199,75 +255,46 @@ impl Obstacle {
                 (ParryPose::from_translation(DVec2::from(*center)), SharedShape::ball(*radius))
             }
             Obstacle::Polygon { .. } => {
-                let v = self.vertices_unchecked().unwrap_or_default();
-                let shape = SharedShape::convex_polyline(v.clone())
-                    .or_else(|| SharedShape::convex_hull(&v))
-                    .ok_or_else(|| WorldError::NonConvexPolygon {
-                        field: "obstacle.points".into(),
-                        index: 0,
-                        point: v.first().map_or([0.0; 2], |p| [p.x, p.y]),
-                        reason: "parry2d rejected it as degenerate",
-                    })?;
-                (ParryPose::identity(), shape)
+                let degenerate = |v: &[DVec2]| WorldError::BadPolygon {
+                    field: "obstacle.points".into(),
+                    index: 0,
+                    point: v.first().map_or([0.0; 2], |p| [p.x, p.y]),
+                    reason: "parry2d rejected a convex piece as degenerate".into(),
+                };
+                let mut parts = Vec::new();
+                for v in self.convex_pieces_unchecked() {
+                    let shape = SharedShape::convex_polyline(v.clone())
+                        .or_else(|| SharedShape::convex_hull(&v))
+                        .ok_or_else(|| degenerate(&v))?;
+                    parts.push((ParryPose::identity(), shape));
+                }
+                if parts.len() == 1 {
+                    parts.remove(0)
+                } else {
+                    (ParryPose::identity(), SharedShape::compound(parts))
+                }
+            }
+            Obstacle::Grid(map) => {
+                let parts: Vec<_> = map
+                    .rectangles()
+                    .map(|(a, b)| {
+                        (
+                            ParryPose::from_translation((a + b) * 0.5),
+                            SharedShape::cuboid(0.5 * (b.x - a.x), 0.5 * (b.y - a.y)),
+                        )
+                    })
+                    .collect();
+                if parts.is_empty() {
+                    return Err(WorldError::Map {
+                        path: map.resolved_path().unwrap_or(Path::new("")).to_owned(),
+                        field: String::new(),
+                        reason: "no blocked cell: nothing to give parry2d".into(),
+                    });
+                }
+                (ParryPose::identity(), SharedShape::compound(parts))
             }
         })
     }
-}
-
-/// Checks that `points` is a convex polygon and returns its vertices counter-clockwise with
-/// collinear vertices dropped.
-pub(crate) fn convex_ccw(points: &[[f64; 2]], field: &str) -> Result<Vec<DVec2>, WorldError> {
-    if points.len() < 3 {
-        return Err(WorldError::TooFewPoints { field: field.to_owned(), count: points.len() });
-    }
-    for (i, p) in points.iter().enumerate() {
-        WorldError::finite(|| format!("{field}[{i}][0]"), p[0])?;
-        WorldError::finite(|| format!("{field}[{i}][1]"), p[1])?;
-    }
-    let v: Vec<DVec2> = points.iter().map(|p| DVec2::from(*p)).collect();
-    let k = v.len();
-    let bad = |index: usize, reason: &'static str| WorldError::NonConvexPolygon {
-        field: field.to_owned(),
-        index,
-        point: points[index],
-        reason,
-    };
-    for i in 0..k {
-        if v[i] == v[(i + 1) % k] {
-            return Err(bad((i + 1) % k, "it repeats the previous point"));
-        }
-    }
-    let scale = v.iter().fold(0.0_f64, |m, p| m.max(p.abs().max_element())).max(1.0);
-    let area2: f64 = (0..k).map(|i| v[i].perp_dot(v[(i + 1) % k])).sum();
-    if area2.abs() <= 1e-12 * scale * scale {
-        return Err(bad(0, "the polygon has zero area"));
-    }
-    let sign = area2.signum();
-    let mut turning = 0.0;
-    let mut keep = Vec::with_capacity(k);
-    for i in 0..k {
-        let (a, b, c) = (v[(i + k - 1) % k], v[i], v[(i + 1) % k]);
-        let (e1, e2) = (b - a, c - b);
-        let turn = e1.perp_dot(e2) * sign;
-        let tol = 1e-12 * e1.length() * e2.length();
-        if turn < -tol {
-            return Err(bad(i, "the outline turns the other way there"));
-        }
-        turning += (e1.perp_dot(e2) * sign).atan2(e1.dot(e2));
-        if turn > tol {
-            keep.push(b);
-        }
-    }
-    if turning > 1.5 * TAU {
-        return Err(bad(0, "the outline winds around more than once"));
-    }
-    if keep.len() < 3 {
-        return Err(bad(0, "the polygon has zero area"));
-    }
-    if sign < 0.0 {
-        keep.reverse();
-    }
-    Ok(keep)
 }
 
 /// The JSON/RON shape of an obstacle, before its form is resolved.
@@ -293,11 +320,43 @@ pub(crate) enum ObstacleRaw {
     Polygon {
         points: Vec<[f64; 2]>,
     },
+    Map {
+        /// `None` only when writing a map built in memory (it cannot be read back).
+        file: Option<String>,
+        #[serde(default, skip_serializing_if = "is_default_unknown")]
+        unknown: UnknownCells,
+    },
+}
+
+fn is_default_unknown(u: &UnknownCells) -> bool {
+    *u == UnknownCells::default()
+}
+
+/// Loads the map `file` (relative to `base` when it is relative), naming `field` in errors.
+pub(crate) fn load_map(
+    file: Option<String>,
+    unknown: UnknownCells,
+    base: Option<&Path>,
+    field: &str,
+) -> Result<Obstacle, WorldError> {
+    let Some(file) = file else {
+        return Err(WorldError::MissingField {
+            field: join(field, "file"),
+            reason: "a map needs the path of its map_server YAML file",
+        });
+    };
+    let path = Path::new(&file);
+    let resolved = match base {
+        Some(dir) if path.is_relative() => dir.join(path),
+        _ => path.to_owned(),
+    };
+    Ok(Obstacle::Grid(Arc::new(GridMap::load(&file, &resolved, unknown)?)))
 }
 
 impl ObstacleRaw {
-    /// Resolves the box form and validates, naming fields under `field`.
-    pub(crate) fn resolve(self, field: &str) -> Result<Obstacle, WorldError> {
+    /// Resolves the box form and validates, naming fields under `field`; a map's relative
+    /// path is taken relative to `base` (the current directory when `None`).
+    pub(crate) fn resolve(self, field: &str, base: Option<&Path>) -> Result<Obstacle, WorldError> {
         let o = match self {
             ObstacleRaw::Box { min, max, center, size, angle } => match (min, max, center, size) {
                 (Some(min), Some(max), None, None) => {
@@ -333,6 +392,7 @@ impl ObstacleRaw {
             },
             ObstacleRaw::Circle { center, radius } => Obstacle::Circle { center, radius },
             ObstacleRaw::Polygon { points } => Obstacle::Polygon { points },
+            ObstacleRaw::Map { file, unknown } => return load_map(file, unknown, base, field),
         };
         o.validate(field)?;
         Ok(o)
@@ -343,7 +403,7 @@ impl TryFrom<ObstacleRaw> for Obstacle {
     type Error = WorldError;
 
     fn try_from(raw: ObstacleRaw) -> Result<Obstacle, WorldError> {
-        raw.resolve("obstacle")
+        raw.resolve("obstacle", None)
     }
 }
 
@@ -366,6 +426,9 @@ impl From<Obstacle> for ObstacleRaw {
             },
             Obstacle::Circle { center, radius } => ObstacleRaw::Circle { center, radius },
             Obstacle::Polygon { points } => ObstacleRaw::Polygon { points },
+            Obstacle::Grid(map) => {
+                ObstacleRaw::Map { file: map.file().map(str::to_owned), unknown: map.unknown() }
+            }
         }
     }
 }

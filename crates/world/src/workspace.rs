@@ -9,14 +9,22 @@ use std::path::Path;
 use crate::bounds::Bounds;
 use crate::error::{WorldError, join};
 use crate::footprint::Footprint;
-use crate::obstacle::{Obstacle, ObstacleRaw};
+use crate::map::UnknownCells;
+use crate::obstacle::{Obstacle, ObstacleRaw, load_map};
 
 /// The space a car moves in: bounds, obstacles, and the car's footprint.
 ///
 /// JSON (the `workspace` object of the problem schema):
-/// `{"name": "...", "bounds": [xmin, xmax, ymin, ymax], "obstacles": [...], "robot": {...}}`.
-/// `obstacles` defaults to none and `robot` to a point; unknown keys are errors, and every
-/// value is checked on reading (see [`Workspace::validate`]).
+/// `{"name": "...", "bounds": [xmin, xmax, ymin, ymax], "map": "lot.yaml", "obstacles":
+/// [...], "robot": {...}}`. `obstacles` defaults to none and `robot` to a point; unknown keys
+/// are errors, and every value is checked on reading (see [`Workspace::validate`]).
+///
+/// `map` (optional) names a ROS `map_server` YAML file, relative to the file being read
+/// ([`Problem::load`], [`Workspace::load`]; the current directory for `from_json_str`), or is
+/// `{"file": "lot.yaml", "unknown": "free"}` to let unknown cells be free (they block the
+/// car by default). Its blocked cells become obstacle 0, an [`Obstacle::Grid`], before the
+/// listed obstacles. Without `bounds`, the grid's extent is the bounds; `bounds` is required
+/// when there is no map. Written back, the map is the path as it was given.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "WorkspaceRaw", into = "WorkspaceRaw")]
 pub struct Workspace {
@@ -52,16 +60,48 @@ impl Workspace {
         self.validate_at("")
     }
 
-    /// Parses a workspace from JSON.
+    /// Parses a workspace from JSON (a map's relative path is relative to the current
+    /// directory).
     pub fn from_json_str(s: &str) -> Result<Workspace, WorldError> {
         let raw: WorkspaceRaw = serde_json::from_str(s).map_err(|e| parse_error("JSON", e))?;
-        raw.resolve("")
+        raw.resolve("", None)
     }
 
-    /// Parses a workspace from RON.
+    /// Parses a workspace from RON (a map's relative path is relative to the current
+    /// directory).
     pub fn from_ron_str(s: &str) -> Result<Workspace, WorldError> {
         let raw: WorkspaceRaw = ron::from_str(s).map_err(|e| parse_error("RON", e))?;
-        raw.resolve("")
+        raw.resolve("", None)
+    }
+
+    /// Parses a workspace from JSON, a map's relative path taken relative to `dir`.
+    pub fn from_json_str_in(s: &str, dir: &Path) -> Result<Workspace, WorldError> {
+        let raw: WorkspaceRaw = serde_json::from_str(s).map_err(|e| parse_error("JSON", e))?;
+        raw.resolve("", Some(dir))
+    }
+
+    /// Reads a workspace file: RON when the extension is `.ron`, JSON otherwise; a map's
+    /// relative path is relative to the file's folder.
+    pub fn load(path: impl AsRef<Path>) -> Result<Workspace, WorldError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| WorldError::Io { path: path.to_owned(), source })?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let raw: WorkspaceRaw = if is_ron(path) {
+            ron::from_str(&text).map_err(|e| parse_error("RON", e))?
+        } else {
+            serde_json::from_str(&text).map_err(|e| parse_error("JSON", e))?
+        };
+        raw.resolve("", Some(dir))
+    }
+
+    /// The occupancy-grid map, when the workspace has one (obstacle 0).
+    #[must_use]
+    pub fn map(&self) -> Option<&crate::map::GridMap> {
+        match self.obstacles.first() {
+            Some(Obstacle::Grid(m)) => Some(m),
+            _ => None,
+        }
     }
 
     /// Pretty JSON in the problem schema's `workspace` form.
@@ -152,6 +192,7 @@ fn boundary_pieces(obstacles: &[Obstacle]) -> Vec<Piece> {
             Obstacle::Circle { center, radius } if *radius > 0.0 => {
                 out.push(Piece::Circle(DVec2::from(*center), *radius))
             }
+            Obstacle::Grid(map) => out.extend(map.boundary().map(|(a, b)| Piece::Line(a, b))),
             _ => {
                 if let Some(v) = o.vertices_unchecked() {
                     for i in 0..v.len() {
@@ -173,24 +214,90 @@ fn boundary_pieces(obstacles: &[Obstacle]) -> Vec<Piece> {
 #[serde(deny_unknown_fields)]
 pub(crate) struct WorkspaceRaw {
     name: String,
-    bounds: [f64; 4],
+    // Optional keys read and written as their plain value (RON would want `Some(..)`).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "plain_some",
+        serialize_with = "plain_value"
+    )]
+    bounds: Option<[f64; 4]>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "plain_some",
+        serialize_with = "plain_value"
+    )]
+    map: Option<MapRef>,
     #[serde(default)]
     obstacles: Vec<ObstacleRaw>,
     #[serde(default)]
     robot: Footprint,
 }
 
+/// A workspace's `map`: the YAML path, or the path with settings.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(untagged)]
+enum MapRef {
+    File(String),
+    Full(MapSettings),
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MapSettings {
+    file: String,
+    #[serde(default)]
+    unknown: UnknownCells,
+}
+
+fn plain_some<'de, D, T>(d: D) -> Result<Option<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    T::deserialize(d).map(Some)
+}
+
+fn plain_value<S, T>(v: &Option<T>, s: S) -> Result<S::Ok, S::Error>
+where
+    S: serde::Serializer,
+    T: Serialize,
+{
+    match v {
+        Some(v) => v.serialize(s),
+        None => s.serialize_none(),
+    }
+}
+
+fn is_ron(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ron"))
+}
+
 impl WorkspaceRaw {
-    fn resolve(self, field: &str) -> Result<Workspace, WorldError> {
-        let [xmin, xmax, ymin, ymax] = self.bounds;
-        let bounds = Bounds { xmin, xmax, ymin, ymax };
+    fn resolve(self, field: &str, base: Option<&Path>) -> Result<Workspace, WorldError> {
+        let mut obstacles = Vec::with_capacity(self.obstacles.len() + 1);
+        if let Some(m) = self.map {
+            let (file, unknown) = match m {
+                MapRef::File(file) => (file, UnknownCells::default()),
+                MapRef::Full(MapSettings { file, unknown }) => (file, unknown),
+            };
+            obstacles.push(load_map(Some(file), unknown, base, &join(field, "map"))?);
+        }
+        let bounds = match (self.bounds, obstacles.first()) {
+            (Some([xmin, xmax, ymin, ymax]), _) => Bounds { xmin, xmax, ymin, ymax },
+            (None, Some(Obstacle::Grid(map))) => map.grid().extent(),
+            (None, _) => {
+                return Err(WorldError::MissingField {
+                    field: join(field, "bounds"),
+                    reason: "a workspace without a map needs its bounds [xmin, xmax, ymin, ymax]",
+                });
+            }
+        };
         bounds.validate(&join(field, "bounds"))?;
-        let obstacles = self
-            .obstacles
-            .into_iter()
-            .enumerate()
-            .map(|(i, o)| o.resolve(&join(field, &format!("obstacles[{i}]"))))
-            .collect::<Result<Vec<_>, _>>()?;
+        for (i, o) in self.obstacles.into_iter().enumerate() {
+            obstacles.push(o.resolve(&join(field, &format!("obstacles[{i}]")), base)?);
+        }
         self.robot.validate(&join(field, "robot"))?;
         Ok(Workspace { name: self.name, bounds, obstacles, robot: self.robot })
     }
@@ -200,16 +307,32 @@ impl TryFrom<WorkspaceRaw> for Workspace {
     type Error = WorldError;
 
     fn try_from(raw: WorkspaceRaw) -> Result<Workspace, WorldError> {
-        raw.resolve("")
+        raw.resolve("", None)
     }
 }
 
 impl From<Workspace> for WorkspaceRaw {
     fn from(w: Workspace) -> WorkspaceRaw {
+        let mut obstacles = w.obstacles.into_iter().peekable();
+        // A map read from a file at position 0 goes back to the `map` key.
+        let map = match obstacles.peek() {
+            Some(Obstacle::Grid(m)) => m.file().map(|file| {
+                if m.unknown() == UnknownCells::default() {
+                    MapRef::File(file.to_owned())
+                } else {
+                    MapRef::Full(MapSettings { file: file.to_owned(), unknown: m.unknown() })
+                }
+            }),
+            _ => None,
+        };
+        if map.is_some() {
+            obstacles.next();
+        }
         WorkspaceRaw {
             name: w.name,
-            bounds: w.bounds.into(),
-            obstacles: w.obstacles.into_iter().map(ObstacleRaw::from).collect(),
+            bounds: Some(w.bounds.into()),
+            map,
+            obstacles: obstacles.map(ObstacleRaw::from).collect(),
             robot: w.robot,
         }
     }
@@ -248,25 +371,34 @@ impl Problem {
     /// Parses a problem from JSON.
     pub fn from_json_str(s: &str) -> Result<Problem, WorldError> {
         let raw: ProblemRaw = serde_json::from_str(s).map_err(|e| parse_error("JSON", e))?;
-        raw.resolve()
+        raw.resolve(None)
     }
 
     /// Parses a problem from RON.
     pub fn from_ron_str(s: &str) -> Result<Problem, WorldError> {
         let raw: ProblemRaw = ron::from_str(s).map_err(|e| parse_error("RON", e))?;
-        raw.resolve()
+        raw.resolve(None)
     }
 
-    /// Reads a problem file: RON when the extension is `.ron`, JSON otherwise.
+    /// Parses a problem from JSON, a map's relative path taken relative to `dir`.
+    pub fn from_json_str_in(s: &str, dir: &Path) -> Result<Problem, WorldError> {
+        let raw: ProblemRaw = serde_json::from_str(s).map_err(|e| parse_error("JSON", e))?;
+        raw.resolve(Some(dir))
+    }
+
+    /// Reads a problem file: RON when the extension is `.ron`, JSON otherwise. A map's
+    /// relative path is relative to the file's folder.
     pub fn load(path: impl AsRef<Path>) -> Result<Problem, WorldError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path)
             .map_err(|source| WorldError::Io { path: path.to_owned(), source })?;
-        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ron")) {
-            Problem::from_ron_str(&text)
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let raw: ProblemRaw = if is_ron(path) {
+            ron::from_str(&text).map_err(|e| parse_error("RON", e))?
         } else {
-            Problem::from_json_str(&text)
-        }
+            serde_json::from_str(&text).map_err(|e| parse_error("JSON", e))?
+        };
+        raw.resolve(Some(dir))
     }
 
     /// Pretty JSON in the problem schema.
@@ -306,8 +438,8 @@ pub(crate) struct ProblemRaw {
 }
 
 impl ProblemRaw {
-    fn resolve(self) -> Result<Problem, WorldError> {
-        let workspace = self.workspace.resolve("workspace")?;
+    fn resolve(self, base: Option<&Path>) -> Result<Problem, WorldError> {
+        let workspace = self.workspace.resolve("workspace", base)?;
         let start = check_pose("start", self.start)?;
         let goal = check_pose("goal", self.goal)?;
         let rho = WorldError::positive(|| "rho".into(), self.rho)?;
@@ -319,7 +451,7 @@ impl TryFrom<ProblemRaw> for Problem {
     type Error = WorldError;
 
     fn try_from(raw: ProblemRaw) -> Result<Problem, WorldError> {
-        raw.resolve()
+        raw.resolve(None)
     }
 }
 

@@ -147,7 +147,7 @@ fn bad_input_is_an_error_naming_field_and_value() {
     let invalid = |e: &E| matches!(e, E::InvalidValue { .. });
     let inverted = |e: &E| matches!(e, E::InvertedRange { .. });
     let parse = |e: &E| matches!(e, E::Parse { .. });
-    let nonconvex = |e: &E| matches!(e, E::NonConvexPolygon { .. });
+    let not_simple = |e: &E| matches!(e, E::BadPolygon { .. });
     let cases = vec![
         Bad {
             what: "rho = 0",
@@ -194,16 +194,20 @@ fn bad_input_is_an_error_naming_field_and_value() {
             mentions: &["workspace.obstacles[1].points", "got 2"],
         },
         Bad {
-            what: "non-convex polygon",
+            what: "bow-tie polygon",
             json: problem_with(
                 &ws_with_obstacle(
-                    r#"{"type": "polygon", "points": [[3, 3], [6, 3], [4, 4], [6, 6], [3, 6]]}"#,
+                    r#"{"type": "polygon", "points": [[3, 3], [6, 6], [6, 3], [3, 6]]}"#,
                 ),
                 GOOD_TAIL,
             ),
             ron: false,
-            expect: nonconvex,
-            mentions: &["workspace.obstacles[1].points", "point 2 = [4, 4]"],
+            expect: not_simple,
+            mentions: &[
+                "workspace.obstacles[1].points",
+                "point 0 = [3, 3]",
+                "crosses or touches the edge from point 2",
+            ],
         },
         Bad {
             what: "self-intersecting star",
@@ -214,8 +218,44 @@ fn bad_input_is_an_error_naming_field_and_value() {
                 GOOD_TAIL,
             ),
             ron: false,
-            expect: nonconvex,
-            mentions: &["winds around more than once"],
+            expect: not_simple,
+            mentions: &["workspace.obstacles[1].points", "crosses or touches"],
+        },
+        Bad {
+            what: "outline touching itself at a vertex",
+            json: problem_with(
+                &ws_with_obstacle(
+                    r#"{"type": "polygon", "points": [[3, 3], [7, 3], [5, 5], [7, 7], [3, 7], [5, 5]]}"#,
+                ),
+                GOOD_TAIL,
+            ),
+            ron: false,
+            expect: not_simple,
+            mentions: &["crosses or touches"],
+        },
+        Bad {
+            what: "outline doubling back",
+            json: problem_with(
+                &ws_with_obstacle(
+                    r#"{"type": "polygon", "points": [[3, 3], [6, 3], [6, 6], [6, 4], [3, 6]]}"#,
+                ),
+                GOOD_TAIL,
+            ),
+            ron: false,
+            expect: not_simple,
+            mentions: &["point 2 = [6, 6]", "doubles back"],
+        },
+        Bad {
+            what: "repeated point",
+            json: problem_with(
+                &ws_with_obstacle(
+                    r#"{"type": "polygon", "points": [[3, 3], [6, 3], [6, 3], [3, 6]]}"#,
+                ),
+                GOOD_TAIL,
+            ),
+            ron: false,
+            expect: not_simple,
+            mentions: &["point 2 = [6, 3]", "repeats the previous point"],
         },
         Bad {
             what: "collinear polygon",
@@ -224,8 +264,22 @@ fn bad_input_is_an_error_naming_field_and_value() {
                 GOOD_TAIL,
             ),
             ron: false,
-            expect: nonconvex,
+            expect: not_simple,
             mentions: &["zero area"],
+        },
+        Bad {
+            what: "no bounds and no map",
+            json: problem_with(r#"{"name": "w", "obstacles": []}"#, GOOD_TAIL),
+            ron: false,
+            expect: |e| matches!(e, E::MissingField { .. }),
+            mentions: &["workspace.bounds"],
+        },
+        Bad {
+            what: "missing map file",
+            json: problem_with(r#"{"name": "w", "map": "no/such/map.yaml"}"#, GOOD_TAIL),
+            ron: false,
+            expect: |e| matches!(e, E::Io { .. }),
+            mentions: &["no/such/map.yaml"],
         },
         Bad {
             what: "negative radius",

@@ -43,6 +43,7 @@ fn presets_are_deterministic_and_respect_their_settings() {
                         .iter()
                         .flat_map(|p| points.iter().map(move |q| (p[0] - q[0]).hypot(p[1] - q[1])))
                         .fold(0.0, f64::max),
+                    Obstacle::Grid(_) => panic!("generators draw no maps"),
                 };
                 assert!(
                     size >= cfg.size[0] / cfg.aspect - 1e-9,
@@ -87,6 +88,7 @@ fn cluttered_mixes_all_four_kinds_and_five_is_boxes() {
                 Obstacle::Box { .. } => 1,
                 Obstacle::Circle { .. } => 2,
                 Obstacle::Polygon { .. } => 3,
+                Obstacle::Grid(_) => panic!("generators draw no maps"),
             }] += 1;
         }
     }
