@@ -13,6 +13,29 @@ use crate::error::WorldError;
 /// pixel buffer is allocated.
 pub const MAX_MAP_CELLS: u64 = 1 << 26;
 
+/// The largest map YAML file read (1 MiB): a map's YAML is a few lines.
+const MAX_YAML_BYTES: u64 = 1 << 20;
+/// The largest image file read (1 GiB).
+const MAX_IMAGE_BYTES: u64 = 1 << 30;
+
+/// Reads at most `limit` bytes of `path`; a longer file (or a device that never ends) is an
+/// error naming it.
+fn read_capped(path: &Path, limit: u64, field: &str) -> Result<Vec<u8>, WorldError> {
+    use std::io::Read;
+    let io = |source| WorldError::Io { path: path.to_owned(), source };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 > limit {
+        return Err(WorldError::Map {
+            path: path.to_owned(),
+            field: field.to_owned(),
+            reason: format!("the file is larger than {limit} bytes"),
+        });
+    }
+    Ok(bytes)
+}
+
 /// The ROS occupancy value of an occupied cell.
 pub const OCCUPIED: i8 = 100;
 /// The ROS occupancy value of a free cell.
@@ -249,8 +272,12 @@ impl OccupancyGrid {
     /// alpha, RGB or RGBA), with the image path relative to the YAML file.
     pub fn load_ros(yaml: impl AsRef<Path>) -> Result<(OccupancyGrid, MapYaml), WorldError> {
         let yaml = yaml.as_ref();
-        let text = std::fs::read_to_string(yaml)
-            .map_err(|source| WorldError::Io { path: yaml.to_owned(), source })?;
+        let bytes = read_capped(yaml, MAX_YAML_BYTES, "")?;
+        let text = String::from_utf8(bytes).map_err(|_| WorldError::Map {
+            path: yaml.to_owned(),
+            field: String::new(),
+            reason: "not UTF-8 text".into(),
+        })?;
         let meta = MapYaml::parse(&text, yaml)?;
         let image_path = match Path::new(&meta.image) {
             p if p.is_absolute() => p.to_owned(),
@@ -262,15 +289,24 @@ impl OccupancyGrid {
 
     /// Decodes the image at `path` as `map_server` does with the YAML's settings.
     pub fn from_image(path: &Path, meta: &MapYaml) -> Result<OccupancyGrid, WorldError> {
-        let bytes = std::fs::read(path)
-            .map_err(|source| WorldError::Io { path: path.to_owned(), source })?;
+        let bytes = read_capped(path, MAX_IMAGE_BYTES, "image")?;
+        OccupancyGrid::from_image_bytes(&bytes, meta, path)
+    }
+
+    /// Decodes an image file's bytes (PGM or PNG, told apart by their content) as
+    /// `map_server` does with the YAML's settings; `path` only names it in errors.
+    pub fn from_image_bytes(
+        bytes: &[u8],
+        meta: &MapYaml,
+        path: &Path,
+    ) -> Result<OccupancyGrid, WorldError> {
         let bad = |reason: String| WorldError::Map {
             path: path.to_owned(),
             field: "image".into(),
             reason,
         };
         let reader = || {
-            image::io::Reader::new(std::io::Cursor::new(&bytes))
+            image::io::Reader::new(std::io::Cursor::new(bytes))
                 .with_guessed_format()
                 .map_err(|e| bad(e.to_string()))
         };

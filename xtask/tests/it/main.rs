@@ -5,6 +5,7 @@
 
 mod determinism;
 mod faults;
+mod maps;
 mod model;
 mod planner;
 mod regressions;

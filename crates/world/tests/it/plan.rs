@@ -35,3 +35,27 @@ fn rrt_plans_on_the_example_map() {
         assert!(checker.path_free(pose, edge), "edge {edge} from {pose:?} collides");
     }
 }
+
+/// The parking lot drawn by `examples/parking_lot.rs` (40 m × 30 m at 10 cm, a 4.5 m × 1.8 m
+/// car, ρ = 5 m): both problems load, their poses are free, and RRT parks the car.
+#[test]
+fn rrt_parks_in_the_example_parking_lot() {
+    for name in ["parking_entrance_to_bay", "parking_bay_to_bay"] {
+        let path = format!("{}/../../docs/examples/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        let p = Problem::load(&path).unwrap();
+        let b = p.workspace.bounds;
+        assert!((b.xmax - 40.0).abs() < 1e-9 && (b.ymax - 30.0).abs() < 1e-9, "{b:?}");
+        let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+        assert!(checker.pose_free(&p.start), "{name}: start");
+        assert!(checker.pose_free(&p.goal), "{name}: goal");
+        let cfg = RrtConfig { budget: Budget::iterations(300_000), ..RrtConfig::default() };
+        let outcome = Rrt::new(cfg, &checker).unwrap().plan(&p.start, &p.goal, 1).unwrap();
+        let sol = outcome
+            .solution
+            .unwrap_or_else(|| panic!("{name}: no path in {} iterations", outcome.iterations));
+        eprintln!("{name}: {:.2} m after {} iterations", sol.length, outcome.iterations);
+        for (pose, edge) in sol.poses.iter().zip(&sol.edges) {
+            assert!(checker.path_free(pose, edge), "{name}: edge {edge} from {pose:?} collides");
+        }
+    }
+}
