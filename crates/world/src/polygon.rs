@@ -140,8 +140,16 @@ impl SimplePolygon {
 
 /// Ear clipping of a simple counter-clockwise outline without collinear vertices: triangles
 /// as indices into `v`.
+///
+/// Only vertices that are reflex (or straight) in the outline can lie inside a candidate
+/// ear: clipping an ear only narrows its neighbours' angles, so a convex vertex stays convex.
 fn ear_clip(v: &[DVec2]) -> Option<Vec<[usize; 3]>> {
-    let mut idx: Vec<usize> = (0..v.len()).collect();
+    let n = v.len();
+    let mut reflex: Vec<usize> = (0..n)
+        .filter(|&i| cross(v[i] - v[(i + n - 1) % n], v[(i + 1) % n] - v[i]) <= 0.0)
+        .collect();
+    let mut alive = vec![true; n];
+    let mut idx: Vec<usize> = (0..n).collect();
     let mut out = Vec::with_capacity(v.len().saturating_sub(2));
     let mut guard = 0usize;
     let limit = v.len() * v.len() + 16;
@@ -159,14 +167,21 @@ fn ear_clip(v: &[DVec2]) -> Option<Vec<[usize; 3]>> {
             // A straight vertex left behind by earlier clips: drop it, no area lost.
             if (b - a).dot(c - b) > 0.0 {
                 idx.remove(i % m);
+                alive[ib] = false;
                 continue;
             }
         }
         let is_ear = turn > 0.0
-            && idx.iter().all(|&j| j == ia || j == ib || j == ic || !in_triangle(v[j], a, b, c));
+            && reflex.iter().all(|&j| {
+                !alive[j] || j == ia || j == ib || j == ic || !in_triangle(v[j], a, b, c)
+            });
         if is_ear {
             out.push([ia, ib, ic]);
             idx.remove(i % m);
+            alive[ib] = false;
+            if guard % 64 == 0 {
+                reflex.retain(|&j| alive[j]);
+            }
             // Step back so the neighbour that just became convex is tried next.
             i = (i + idx.len() - 1) % idx.len();
         } else {
@@ -276,6 +291,39 @@ mod tests {
         cw.reverse();
         let poly = simple_ccw(&cw, "p").unwrap();
         assert!((area(&poly.outline) - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn big_comb_and_star_pieces_are_convex_and_keep_the_area() {
+        // 100 teeth: 402 vertices.
+        let mut pts = vec![[0.0, 0.0], [199.0, 0.0]];
+        for t in (0..100).rev() {
+            let x = 2.0 * f64::from(t);
+            pts.extend([[x + 1.0, 3.0], [x, 3.0]]);
+            if t > 0 {
+                pts.extend([[x, 1.0], [x - 1.0, 1.0]]);
+            }
+        }
+        let mut star = Vec::new();
+        for i in 0..300 {
+            let a = f64::from(i) / 300.0 * std::f64::consts::TAU;
+            let r = if i % 2 == 0 { 2.0 } else { 0.7 + 0.2 * (f64::from(i) * 0.37).sin() };
+            star.push([r * a.cos(), r * a.sin()]);
+        }
+        for (pts, want) in [(pts, 199.0 + 100.0 * 2.0), (star, f64::NAN)] {
+            let poly = simple_ccw(&pts, "p").unwrap();
+            let pieces = poly.convex_pieces().unwrap();
+            let total: f64 = pieces.iter().map(|p| area(p)).sum();
+            let outline = area(&poly.outline);
+            assert!((total - outline).abs() < 1e-9 * outline, "{total} vs {outline}");
+            assert!(want.is_nan() || (outline - want).abs() < 1e-9, "{outline}");
+            for p in &pieces {
+                let k = p.len();
+                assert!((0..k).all(|i| {
+                    cross(p[(i + 1) % k] - p[i], p[(i + 2) % k] - p[(i + 1) % k]) > 0.0
+                }));
+            }
+        }
     }
 
     #[test]
