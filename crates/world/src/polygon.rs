@@ -179,7 +179,7 @@ fn ear_clip(v: &[DVec2]) -> Option<Vec<[usize; 3]>> {
             out.push([ia, ib, ic]);
             idx.remove(i % m);
             alive[ib] = false;
-            if guard % 64 == 0 {
+            if guard.is_multiple_of(64) {
                 reflex.retain(|&j| alive[j]);
             }
             // Step back so the neighbour that just became convex is tried next.
