@@ -8,7 +8,9 @@ mod footprint;
 mod generator;
 mod geom;
 mod holonomic;
+mod map;
 mod obstacle;
+mod polygon;
 mod result;
 mod workspace;
 
@@ -18,6 +20,9 @@ pub use error::WorldError;
 pub use footprint::Footprint;
 pub use generator::{GeneratorConfig, ObstacleMix};
 pub use holonomic::{DistanceField, HolonomicGrid, MAX_HOLONOMIC_NODES};
+pub use map::{
+    FREE, GridMap, MAX_MAP_CELLS, MapMode, MapYaml, OCCUPIED, OccupancyGrid, UNKNOWN, UnknownCells,
+};
 pub use obstacle::Obstacle;
 pub use result::PlanResult;
 pub use workspace::{Problem, Workspace};
