@@ -480,7 +480,8 @@ fn geodesic_inputs_are_the_same_in_training_and_in_the_generated_function() {
         assert!(f.distance_field().is_some_and(world::DistanceField::reachable));
         let src = MemorySource { name: "walled".into(), groups: vec![vec![samples]] };
         let r = evaluate(&m, &src, 200, 1, Truth::Dataset).unwrap();
-        assert!(r.all.mse < 1e-8 && r.all.median_rel < 1e-5, "{head:?}: {r:?}");
+        // (An untrained plain head may predict costs ≤ 0, which have no relative error.)
+        assert!(r.all.pairs == 200 && r.all.mse < 1e-8 && r.all.mae < 1e-4, "{head:?}: {r:?}");
     }
 }
 
@@ -490,8 +491,13 @@ fn geodesic_gradients_match_autograd() {
         inputs: Inputs::Geodesic { resolution: 0.5 },
         ..tiny_model(HeadKind::LowerBound)
     };
-    let (_, a) = walled_samples(11, &[[0.5, 0.1], [0.5, 0.5], [0.5, 0.7]]);
-    let (_, mut b) = walled_samples(9, &[[0.2, 0.3]]);
+    // Seven distinct points each (the model's cloud size): repeated points tie in the max
+    // pools, where candle's autograd and the training path may route the gradient apart.
+    let cloud = |k: usize| -> Vec<[f32; 2]> {
+        (0..7).map(|i| [0.1 + 0.11 * i as f32, 0.05 + 0.13 * ((i + k) % 7) as f32]).collect()
+    };
+    let (_, a) = walled_samples(11, &cloud(0));
+    let (_, mut b) = walled_samples(9, &cloud(3));
     b.index = 1;
     let c = check_gradients(&cfg, 3, &[a, b], 40, Loss::Mse).unwrap();
     assert!(c.max_autograd_error < 1e-4, "{c:?}");
