@@ -6,38 +6,36 @@ use anyhow::{Context, Result};
 use std::path::PathBuf;
 
 use ::eval::{BenchConfig, CostModel};
-
-use crate::evaluation;
-use crate::profile::Profile;
+use runs::{Layout, Profile};
 
 /// Arguments of `cargo xtask bench`.
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Profile name or path: its bounds, ρ and trained models are timed.
     #[arg(long, default_value = "quick")]
-    pub profile: String,
+    profile: String,
     /// Random pairs per geometry timing.
     #[arg(long, default_value_t = 20_000)]
-    pub pairs: usize,
+    pairs: usize,
     /// Repetitions per timing (the median is printed).
     #[arg(long, default_value_t = 5)]
-    pub repeats: usize,
+    repeats: usize,
     /// RRT* budget on boxes5, seconds.
     #[arg(long, default_value_t = 1.0)]
-    pub rrt_star_s: f64,
+    rrt_star_s: f64,
     /// Also write the table to this file.
     #[arg(long)]
-    pub out: Option<PathBuf>,
+    out: Option<PathBuf>,
     /// The profile's output folder (default `datasets/<profile>/`).
     #[arg(long)]
-    pub root: Option<PathBuf>,
+    root: Option<PathBuf>,
 }
 
 /// Runs `cargo xtask bench`.
-pub fn run(args: Args) -> Result<()> {
+pub(crate) fn run(args: Args) -> Result<()> {
     let src = Profile::load_source(&args.profile)?;
     let root = args.root.clone().unwrap_or_else(|| src.profile.output_dir());
-    let loaded = evaluation::load_models(&root.join("models"))?;
+    let loaded = runs::load_models(&Layout::new(&root).models())?;
     let models: Vec<(String, &dyn CostModel)> =
         loaded.iter().map(|(m, hof)| (m.label.clone(), hof.as_ref() as &dyn CostModel)).collect();
     let cfg = BenchConfig {
@@ -46,7 +44,7 @@ pub fn run(args: Args) -> Result<()> {
         rrt_star_s: args.rrt_star_s,
         ..BenchConfig::default()
     };
-    let rows = ::eval::run_benches(&cfg, &evaluation::suite_context(&src.profile), &models)?;
+    let rows = ::eval::run_benches(&cfg, &runs::suite_context(&src.profile), &models)?;
     let machine = ::eval::MachineInfo::detect();
     let table = format!(
         "In-process timings, profile `{}`, {} ({} logical cores), one thread, medians of {}:\n\n{}",

@@ -10,24 +10,24 @@ use rs_curves::Pose;
 
 /// Arguments of `cargo xtask c2g`.
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Model folder (`model.safetensors` + `model.ron`), e.g. `datasets/quick/models/adaptive`.
     #[arg(long)]
-    pub model: PathBuf,
+    model: PathBuf,
     /// Problem JSON (schema of `shared/reference/problems/README.md`): its workspace and ρ
     /// are used; its start and goal are not.
     #[arg(long)]
-    pub problem: PathBuf,
+    problem: PathBuf,
     /// CSV of `x0,y0,th0,x1,y1,th1` rows (start, then goal; a header line and extra columns
     /// are allowed); printed back with a `cost` column.
     #[arg(long)]
-    pub csv: PathBuf,
+    csv: PathBuf,
 }
 
 const COLUMNS: [&str; 6] = ["x0", "y0", "th0", "x1", "y1", "th1"];
 
 /// Runs `cargo xtask c2g`.
-pub fn run(args: Args) -> Result<()> {
+pub(crate) fn run(args: Args) -> Result<()> {
     let model = Model::load(&args.model)?;
     let problem = world::Problem::load(&args.problem)
         .with_context(|| format!("reading problem {}", args.problem.display()))?;
@@ -58,7 +58,7 @@ pub fn run(args: Args) -> Result<()> {
             writeln!(out, "{},cost", COLUMNS.join(","))?;
             header_done = true;
         }
-        let v = crate::rs::numbers(path, lineno, &fields, &COLUMNS)?;
+        let v = crate::console::numbers(path, lineno, &fields, &COLUMNS)?;
         if let Some((name, field)) =
             COLUMNS.iter().zip(&fields).zip(&v).find_map(|(nf, x)| (!x.is_finite()).then_some(nf))
         {

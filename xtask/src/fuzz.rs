@@ -16,25 +16,25 @@ use std::time::{Duration, Instant};
 
 /// Arguments of `cargo xtask fuzz`.
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Fuzz only this target (repeatable; default: every file in `fuzz/fuzz_targets/`).
     #[arg(long)]
-    pub target: Vec<String>,
+    target: Vec<String>,
     /// Seconds to fuzz each target.
     #[arg(long, default_value_t = 60)]
-    pub seconds: u64,
+    seconds: u64,
     /// Fuzzing processes per target, sharing one corpus (default: every core).
     #[arg(long)]
-    pub jobs: Option<usize>,
+    jobs: Option<usize>,
     /// `none` (coverage only, the default: the workspace forbids `unsafe`) or `address`.
     #[arg(long, default_value = "none")]
-    pub sanitizer: String,
+    sanitizer: String,
     /// Restarts of a process after a finding before the target stops.
     #[arg(long, default_value_t = 2)]
-    pub max_findings: usize,
+    max_findings: usize,
     /// Build the targets and list them, fuzz nothing.
     #[arg(long)]
-    pub build_only: bool,
+    build_only: bool,
 }
 
 /// The fuzz crate's folder, its target folder, and the host triple.
@@ -157,19 +157,19 @@ fn build(layout: &Layout, targets: &[String], sanitizer: &str) -> Result<()> {
 
 /// What one target's run found.
 #[derive(Debug, Default)]
-pub struct TargetReport {
+pub(crate) struct TargetReport {
     /// Target name.
-    pub name: String,
+    name: String,
     /// Inputs executed, over every process.
-    pub executions: u64,
+    executions: u64,
     /// Wall seconds fuzzed.
-    pub seconds: f64,
+    seconds: f64,
     /// Inputs in the corpus afterwards.
-    pub corpus: usize,
+    corpus: usize,
     /// Artifact files written by this run (crashes, timeouts, out-of-memory inputs).
-    pub findings: Vec<PathBuf>,
+    findings: Vec<PathBuf>,
     /// The first lines that explain each finding (the panic message).
-    pub messages: Vec<String>,
+    messages: Vec<String>,
 }
 
 /// One running libFuzzer process.
@@ -279,6 +279,10 @@ fn fuzz_target(
     if name == "profile_ron" {
         seeds.push(crate::project_root().join("datasets"));
     }
+    if name == "problem_json" {
+        // The reference problems, kept once in the world crate.
+        seeds.push(crate::project_root().join("crates/world/data"));
+    }
     let before: std::collections::BTreeSet<PathBuf> = list_files(&artifacts).into_iter().collect();
 
     let start = Instant::now();
@@ -343,7 +347,7 @@ fn fuzz_target(
 }
 
 /// Runs `cargo xtask fuzz`.
-pub fn run(args: Args) -> Result<()> {
+pub(crate) fn run(args: Args) -> Result<()> {
     let layout = Layout::find()?;
     let all = all_targets(&layout.fuzz)?;
     let targets = if args.target.is_empty() { all.clone() } else { args.target.clone() };

@@ -1,5 +1,7 @@
-//! `cargo xtask`: the c2g command line. One module per subcommand; algorithms live in the
-//! library crates, this binary only parses arguments, wires crates together and prints.
+//! `cargo xtask`: the c2g command line. One module per subcommand (none imports another's;
+//! `progress` draws the bars); the run itself is the `runs` crate, algorithms live in the
+//! library crates, and this binary only parses arguments, shows progress and prints.
+#![warn(unreachable_pub)]
 
 // `gen` is a reserved word in edition 2024; the file keeps the subcommand's name.
 mod c2g;
@@ -8,7 +10,7 @@ mod fuzz;
 mod generate;
 mod merge;
 mod plan;
-mod profile;
+mod console;
 mod rs;
 mod train;
 mod verify;
@@ -87,8 +89,7 @@ fn init_tracing(quiet: bool) {
 }
 
 /// The repository root, found from this crate's manifest directory.
-#[allow(dead_code)]
-pub fn project_root() -> PathBuf {
+fn project_root() -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     dir.parent().map(PathBuf::from).unwrap_or(dir)
 }

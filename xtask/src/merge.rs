@@ -1,22 +1,22 @@
 //! `cargo xtask merge`: joins the slice manifests written by `gen --shard K/N` into each
 //! dataset's `manifest.ron`, then writes its ratio histogram.
 
-use crate::profile::Profile;
 use anyhow::{Context, Result, bail};
+use runs::{Layout, Profile};
 use std::path::PathBuf;
 
 /// Arguments of `cargo xtask merge`.
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Merge every dataset of this profile's output folder (`datasets/<name>/`).
     #[arg(long)]
-    pub profile: Option<String>,
+    profile: Option<String>,
     /// Dataset folders, or profile output folders.
-    pub dirs: Vec<PathBuf>,
+    dirs: Vec<PathBuf>,
 }
 
 /// Runs `cargo xtask merge`.
-pub fn run(args: Args) -> Result<()> {
+pub(crate) fn run(args: Args) -> Result<()> {
     let mut roots = args.dirs.clone();
     if let Some(name) = &args.profile {
         roots.push(Profile::load(name)?.output_dir());
@@ -25,7 +25,7 @@ pub fn run(args: Args) -> Result<()> {
         bail!("name a profile (--profile NAME) or dataset folders to merge");
     }
     for root in roots {
-        let dirs = crate::generate::dataset_dirs(&root);
+        let dirs = Layout::new(&root).existing_datasets();
         if dirs.is_empty() {
             bail!("{} holds no dataset to merge", root.display());
         }
@@ -36,7 +36,7 @@ pub fn run(args: Args) -> Result<()> {
                 &format!("{} (manifest copy)", dir.display()),
             )
             .with_context(|| format!("reading the profile recorded in {}", dir.display()))?;
-            crate::generate::write_histogram(&dir, &profile)?;
+            runs::write_histogram(&dir, &profile.sampler.histogram_bins)?;
             println!(
                 "{}: merged {} shards, {} pairs into manifest.ron; ratio_histogram.csv written",
                 dir.display(),

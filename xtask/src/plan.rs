@@ -8,71 +8,109 @@ use tree_sampler::{
 };
 use world::{CollisionChecker, PlanResult, Problem};
 
+/// Which planner `plan` runs.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum PlannerArg {
+    /// RRT with Reeds-Shepp steering (tree-sampler), stopping at its first solution.
+    Rrt,
+    /// RRT* with Reeds-Shepp steering (tree-sampler), anytime until the budget.
+    Rrtstar,
+    /// The c2g planner (planner crate) following the `--cost` cost-to-go.
+    C2g,
+}
+
+/// The c2g planner's cost-to-go.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum CostArg {
+    /// The trained network of `--model`.
+    Network,
+    /// max(network, RS distance).
+    Floored,
+    /// The exact Reeds-Shepp distance, the free-space oracle.
+    Rs,
+    /// The Euclidean distance, an ablation.
+    Euclid,
+}
+
+impl CostArg {
+    fn needs_model(self) -> bool {
+        matches!(self, CostArg::Network | CostArg::Floored)
+    }
+
+    fn as_str(self) -> &'static str {
+        match self {
+            CostArg::Network => "network",
+            CostArg::Floored => "floored",
+            CostArg::Rs => "rs",
+            CostArg::Euclid => "euclid",
+        }
+    }
+}
+
 /// Arguments of `cargo xtask plan`.
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub(crate) struct Args {
     /// Problem file: JSON in the schema of `shared/reference/problems/README.md` (RON when
     /// the name ends in `.ron`). A folder solves each `.json`/`.ron` file in it, one after
     /// the other, prints one JSON line each and a summary on stderr (success, median and
     /// p90 planning time, median length).
     #[arg(long)]
-    pub problem: PathBuf,
-    /// Planner: `rrt`, `rrtstar` or `c2g`.
-    #[arg(long, default_value = "rrtstar")]
-    pub planner: String,
+    problem: PathBuf,
+    /// Planner.
+    #[arg(long, value_enum, default_value = "rrtstar")]
+    planner: PlannerArg,
     /// Model folder of the c2g planner (`model.ron` + `model.safetensors`); not needed with
     /// `--cost rs` or `--cost euclid`.
     #[arg(long, value_name = "DIR")]
-    pub model: Option<PathBuf>,
-    /// Cost-to-go of the c2g planner: `network`, `floored` (max(network, RS distance)),
-    /// `rs` (the exact RS distance, the free-space oracle) or `euclid` (an ablation).
-    #[arg(long, default_value = "network")]
-    pub cost: String,
+    model: Option<PathBuf>,
+    /// Cost-to-go of the c2g planner.
+    #[arg(long, value_enum, default_value = "network")]
+    cost: CostArg,
     /// Wall-clock limit in seconds (default 1 s, or none when `--iterations` is given).
     #[arg(long)]
-    pub time_limit: Option<f64>,
+    time_limit: Option<f64>,
     /// Iteration limit; alone it makes a run reproducible bit for bit.
     #[arg(long)]
-    pub iterations: Option<u64>,
+    iterations: Option<u64>,
     /// Random seed (the first seed with `--seeds`).
     #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    seed: u64,
     /// Spacing of the printed waypoints, metres.
     #[arg(long, default_value_t = 0.05)]
-    pub step: f64,
+    step: f64,
     /// Instead of one result, run seeds `seed..seed + N` and print the medians of
     /// iterations/s, first-solution time and length, and length at 1 s and at the limit.
     #[arg(long, value_name = "N")]
-    pub seeds: Option<u64>,
+    seeds: Option<u64>,
     /// c2g planner: instead of the paper's greedy descent, a best-first search over the same
     /// controls with the cost-to-go as heuristic, popping at most N nodes (beyond the paper;
     /// 0, the default, is the greedy descent).
     #[arg(long, value_name = "N", default_value_t = 0)]
-    pub search: usize,
+    search: usize,
     /// With `--search N`: run the search only where the greedy descent fails.
     #[arg(long, requires = "search")]
-    pub search_fallback: bool,
+    search_fallback: bool,
     /// c2g planner with a network: threads that share each step's batch of candidates
     /// (same costs and path, sooner at W = 256). 1, the default, times a trajectory on one
     /// core, as eval does.
     #[arg(long, value_name = "N", default_value_t = 1)]
-    pub threads: usize,
+    threads: usize,
     /// c2g planner: its settings (`planner::PlannerConfig`) from a RON file, or JSON when the
     /// name ends in `.json`; fields left out keep their defaults. `--step`, and `--search`
     /// when given, override the file, in every configuration of its fallback chain.
     #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
+    config: Option<PathBuf>,
 }
 
 /// Runs `cargo xtask plan`.
-pub fn run(args: Args) -> Result<()> {
+pub(crate) fn run(args: Args) -> Result<()> {
     if args.problem.is_dir() {
         return run_folder(&args);
     }
     let problem = Problem::load(&args.problem)
         .with_context(|| format!("reading problem {}", args.problem.display()))?;
     let model = load_model(&args)?;
-    if let (Some(n), false) = (args.seeds, args.planner == "c2g") {
+    if let (Some(n), false) = (args.seeds, args.planner == PlannerArg::C2g) {
         return tree_seed_report(&args, &problem, n);
     }
     let config = load_config(&args)?;
@@ -95,11 +133,11 @@ fn load_config(args: &Args) -> Result<planner::PlannerConfig> {
 
 /// The network a c2g run with `--cost network|floored` needs, loaded once.
 fn load_model(args: &Args) -> Result<Option<hof_net::Model>> {
-    if args.planner != "c2g" || !matches!(args.cost.as_str(), "network" | "floored") {
+    if args.planner != PlannerArg::C2g || !args.cost.needs_model() {
         return Ok(None);
     }
     let Some(dir) = &args.model else {
-        bail!("--cost {} needs --model DIR (or use --cost rs|euclid)", args.cost);
+        bail!("--cost {} needs --model DIR (or use --cost rs|euclid)", args.cost.as_str());
     };
     let model =
         hof_net::Model::load(dir).with_context(|| format!("loading model {}", dir.display()))?;
@@ -113,10 +151,9 @@ fn solve(
     model: Option<&hof_net::Model>,
     config: &planner::PlannerConfig,
 ) -> Result<PlanResult> {
-    match args.planner.as_str() {
-        "rrt" | "rrtstar" => tree_planner(args, problem),
-        "c2g" => c2g_planner(args, problem, model, config),
-        other => bail!("unknown planner `{other}`: expected rrt, rrtstar or c2g"),
+    match args.planner {
+        PlannerArg::Rrt | PlannerArg::Rrtstar => tree_planner(args, problem),
+        PlannerArg::C2g => c2g_planner(args, problem, model, config),
     }
 }
 
@@ -180,7 +217,7 @@ fn tree_plan(
     seed: u64,
 ) -> Result<PlanOutcome> {
     let budget = tree_budget(args);
-    let out = if args.planner == "rrt" {
+    let out = if args.planner == PlannerArg::Rrt {
         let cfg = RrtConfig { budget, ..RrtConfig::default() };
         Rrt::new(cfg, checker)?.plan(&problem.start, &problem.goal, seed)?
     } else {
@@ -191,7 +228,7 @@ fn tree_plan(
 }
 
 fn tree_name(args: &Args) -> &'static str {
-    if args.planner == "rrt" { "rrt" } else { "rrt_star" }
+    if args.planner == PlannerArg::Rrt { "rrt" } else { "rrt_star" }
 }
 
 /// `--seeds N` with RRT or RRT*: the medians over `n` seeds, printed as JSON.
@@ -236,34 +273,7 @@ fn tree_planner(args: &Args, problem: &Problem) -> Result<PlanResult> {
             "{name}"
         );
     }
-    let result = match &out.solution {
-        Some(s) => PlanResult {
-            problem: problem.name.clone(),
-            planner: name.into(),
-            success: true,
-            length: Some(s.length),
-            planning_time_s: out.elapsed_s,
-            iterations: out.iterations,
-            waypoints: s.waypoints(args.step).iter().map(|p| [p.x, p.y, p.theta]).collect(),
-            failure: None,
-            gear_switches: u32::try_from(s.gear_switches()).ok(),
-        },
-        None => PlanResult {
-            problem: problem.name.clone(),
-            planner: name.into(),
-            success: false,
-            length: None,
-            planning_time_s: out.elapsed_s,
-            iterations: out.iterations,
-            waypoints: Vec::new(),
-            failure: Some(format!(
-                "no path within the budget ({} iterations, {:.3} s)",
-                out.iterations, out.elapsed_s
-            )),
-            gear_switches: None,
-        },
-    };
-    Ok(result)
+    Ok(out.to_plan_result(&problem.name, name, args.step))
 }
 
 /// The c2g planner (planner crate) following the chosen cost-to-go (`model` for
@@ -288,12 +298,12 @@ fn c2g_planner(
     });
     let (searches, chained) = (config.search_expansions > 0, config.fallback.is_some());
     let mut planner = Planner::new(config, rho)?;
-    let mut cost: Box<dyn CostToGo> = match args.cost.as_str() {
-        "rs" => Box::new(RsCost::new(rho)?),
-        "euclid" => Box::new(EuclideanCost::new()),
-        "network" | "floored" => {
+    let mut cost: Box<dyn CostToGo> = match args.cost {
+        CostArg::Rs => Box::new(RsCost::new(rho)?),
+        CostArg::Euclid => Box::new(EuclideanCost::new()),
+        CostArg::Network | CostArg::Floored => {
             let Some(model) = model else {
-                bail!("--cost {} needs --model DIR (or use --cost rs|euclid)", args.cost);
+                bail!("--cost {} needs --model DIR (or use --cost rs|euclid)", args.cost.as_str());
             };
             let t = std::time::Instant::now();
             let mut net = NetworkCost::new(model, &problem.workspace, rho)?;
@@ -304,12 +314,18 @@ fn c2g_planner(
                 encoder_s = t.elapsed().as_secs_f64(),
                 "generated the workspace's c2g function"
             );
-            if args.cost == "floored" { Box::new(Floored::new(net, rho)?) } else { Box::new(net) }
+            if args.cost == CostArg::Floored {
+                Box::new(Floored::new(net, rho)?)
+            } else {
+                Box::new(net)
+            }
         }
-        other => bail!("unknown cost `{other}`: expected network, floored, rs or euclid"),
     };
-    let mut name =
-        if args.cost == "network" { "c2g".to_string() } else { format!("c2g_{}", args.cost) };
+    let mut name = if args.cost == CostArg::Network {
+        "c2g".to_string()
+    } else {
+        format!("c2g_{}", args.cost.as_str())
+    };
     if searches {
         name.push_str("+search");
     }

@@ -13,7 +13,7 @@ use rs_curves::{Dubins, Pose, ReedsShepp};
 /// Arguments of `cargo xtask rs`.
 #[derive(clap::Args)]
 #[command(group(clap::ArgGroup::new("mode").required(true).args(["csv", "bench"])))]
-pub struct Args {
+pub(crate) struct Args {
     /// CSV of `x0,y0,th0,x1,y1,th1,rho` rows (a header line and extra columns are allowed);
     /// writes those columns plus `length` and `path` to stdout.
     #[arg(long, value_name = "FILE")]
@@ -30,7 +30,7 @@ pub struct Args {
 }
 
 /// Runs `cargo xtask rs`.
-pub fn run(args: Args) -> anyhow::Result<()> {
+pub(crate) fn run(args: Args) -> anyhow::Result<()> {
     match (args.csv, args.bench) {
         (Some(path), _) => csv(&path),
         (None, Some(n)) => bench(n, args.seed, args.rho),
@@ -62,7 +62,7 @@ fn csv(path: &PathBuf) -> anyhow::Result<()> {
         if i == 0 && fields.first().is_some_and(|f| f.parse::<f64>().is_err()) {
             continue;
         }
-        let v = numbers(path, lineno, &fields, &COLUMNS)?;
+        let v = crate::console::numbers(path, lineno, &fields, &COLUMNS)?;
         let at = |e: rs_curves::RsError| anyhow::anyhow!("{}:{lineno}: {e}", path.display());
         let rs = ReedsShepp::new(v[6]).map_err(at)?;
         let a = Pose { x: v[0], y: v[1], theta: v[2] };
@@ -165,32 +165,4 @@ fn bench(n: usize, seed: u64, rho: f64) -> anyhow::Result<()> {
 fn thread_cpu_ns() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
     text.split_whitespace().next()?.parse().ok()
-}
-
-/// The first `N` fields of CSV line `lineno` of `path` as numbers, named by `columns` in the
-/// errors (too few columns, a field that is not a number). Shared by `rs --csv` and `c2g`.
-pub fn numbers<const N: usize>(
-    path: &std::path::Path,
-    lineno: usize,
-    fields: &[&str],
-    columns: &[&str; N],
-) -> anyhow::Result<[f64; N]> {
-    if fields.len() < N {
-        bail!(
-            "{}:{lineno}: expected at least {N} columns ({}), found {}",
-            path.display(),
-            columns.join(","),
-            fields.len()
-        );
-    }
-    let mut v = [0.0f64; N];
-    for ((slot, field), name) in v.iter_mut().zip(fields).zip(columns) {
-        *slot = field.parse().map_err(|e| {
-            anyhow::anyhow!(
-                "{}:{lineno}: column `{name}` = {field:?} is not a number ({e})",
-                path.display()
-            )
-        })?;
-    }
-    Ok(v)
 }

@@ -105,7 +105,7 @@ pub enum DatasetError {
         reason: String,
     },
     /// A shard holds a value that breaks the dataset's invariants (NaN, negative cost,
-    /// out-of-range index) or that a caller-supplied triplet check rejected.
+    /// out-of-range index) (see [`DatasetError::CheckFailed`] for a caller check).
     #[error("shard {path}, {location}: {reason}")]
     InvalidData {
         /// The shard file.
@@ -114,6 +114,17 @@ pub enum DatasetError {
         location: String,
         /// What is wrong.
         reason: String,
+    },
+    /// A caller-supplied [`crate::TripletCheck`] rejected a workspace or a row.
+    #[error("shard {path}, {location}: {source}")]
+    CheckFailed {
+        /// The shard file.
+        path: PathBuf,
+        /// Where in the shard: a workspace index, a row.
+        location: String,
+        /// The check's own error.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// Data handed to the writer does not fit the header (wrong workspace range, ragged
     /// arrays, non-finite values).

@@ -12,13 +12,16 @@ use std::path::{Path, PathBuf};
 /// checks), supplied by the caller: the xtask passes tree-sampler's triplet check.
 ///
 /// `prepare` runs once per workspace (build a collision checker there); `check` once per
-/// pair. Both return a message describing the violation.
+/// pair. Both return the check's own error, which `verify` keeps as the source of
+/// [`DatasetError::CheckFailed`].
 pub trait TripletCheck {
     /// Per-workspace state built by `prepare`.
     type Prepared;
+    /// What a violated invariant is reported as.
+    type Error: std::error::Error + Send + Sync + 'static;
 
     /// Prepares the checks of one workspace.
-    fn prepare(&self, entry: &WorkspaceEntry) -> Result<Self::Prepared, String>;
+    fn prepare(&self, entry: &WorkspaceEntry) -> Result<Self::Prepared, Self::Error>;
 
     /// Checks one pair `(x0, y0, θ0, x1, y1, θ1)` with its cost and sample kind.
     fn check(
@@ -27,7 +30,7 @@ pub trait TripletCheck {
         pair: &[f64; 6],
         cost: f64,
         kind: u8,
-    ) -> Result<(), String>;
+    ) -> Result<(), Self::Error>;
 }
 
 /// No caller invariants: `verify` checks only what dataset-io knows.
@@ -36,12 +39,13 @@ pub struct NoCheck;
 
 impl TripletCheck for NoCheck {
     type Prepared = ();
+    type Error = std::convert::Infallible;
 
-    fn prepare(&self, _: &WorkspaceEntry) -> Result<(), String> {
+    fn prepare(&self, _: &WorkspaceEntry) -> Result<(), Self::Error> {
         Ok(())
     }
 
-    fn check(&self, (): &(), _: &[f64; 6], _: f64, _: u8) -> Result<(), String> {
+    fn check(&self, (): &(), _: &[f64; 6], _: f64, _: u8) -> Result<(), Self::Error> {
         Ok(())
     }
 }
@@ -176,8 +180,11 @@ pub fn verify_with_progress<C: TripletCheck>(
                     format!("cloud point {p:?} outside [0, 1]²"),
                 ));
             }
-            prepared
-                .push(checks.prepare(w).map_err(|r| invalid(format!("workspace {}", w.index), r))?);
+            prepared.push(checks.prepare(w).map_err(|e| DatasetError::CheckFailed {
+                path: path.clone(),
+                location: format!("workspace {}", w.index),
+                source: Box::new(e),
+            })?);
         }
         let mut per_ws = vec![0u64; data.workspaces.len()];
         for (row, (((pair, &cost), &wi), &kind)) in data
@@ -197,7 +204,11 @@ pub fn verify_with_progress<C: TripletCheck>(
                 ));
             }
             if let Some(p) = prepared.get(slot) {
-                checks.check(p, pair, cost, kind).map_err(|r| invalid(at(), r))?;
+                checks.check(p, pair, cost, kind).map_err(|e| DatasetError::CheckFailed {
+                    path: path.clone(),
+                    location: at(),
+                    source: Box::new(e),
+                })?;
             }
             if let Some(c) = per_ws.get_mut(slot) {
                 *c += 1;

@@ -1,9 +1,48 @@
 //! The `eval` section of a run profile: suite sizes, baseline budgets, figure settings.
 
+use planner::PlannerConfig;
 use serde::{Deserialize, Serialize};
 use tree_sampler::{Budget, RrtConfig, RrtStarConfig};
 
-use crate::EvalError;
+use crate::{EvalError, SuiteKind, TrainedOn};
+
+/// A c2g planner variant that a profile adds to the lineup without code (`eval.variants`):
+/// its row label, the cost-to-go it follows and its whole planner configuration.
+///
+/// ```ron
+/// variants: [
+///     (label: "c2g-adaptive+wide", cost: Network(Adaptive), planner: (curvature_levels: 13)),
+///     (label: "c2g-oracle+c2f", cost: Oracle, planner: (search_expansions: 2000,
+///         search_first: true, fallback: Some((search_expansions: 5000, search_first: true)))),
+/// ]
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerEntry {
+    /// The row label in tables, files and figures: unique, and none of the built-in labels'
+    /// forms (`RS`, `RRT`, `RRT*`, `c2g-oracle`, ...) so that no two rows share one.
+    pub label: String,
+    /// The cost-to-go the planner follows.
+    pub cost: EntryCost,
+    /// The planner's configuration, fallback chain included (a coarse-to-fine chain is a
+    /// config with a `fallback`). Default: the planner's defaults.
+    #[serde(default)]
+    pub planner: PlannerConfig,
+    /// The suites it runs on; empty, the default, is every suite.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub suites: Vec<SuiteKind>,
+}
+
+/// The cost-to-go of a [`PlannerEntry`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum EntryCost {
+    /// The exact obstacle-free Reeds-Shepp distance (the oracle).
+    Oracle,
+    /// The plain-head network trained on this dataset.
+    Network(TrainedOn),
+    /// That network's prediction floored by the Reeds-Shepp distance.
+    Floored(TrainedOn),
+}
 
 /// How the evaluation of one profile is run. Every field has a documented default sized for
 /// the `quick` profile (a few dozen problems a suite, RRT* at one second a problem), so that
@@ -73,6 +112,10 @@ pub struct EvalConfig {
     pub figure_goals: Vec<[f64; 3]>,
     /// Trajectory panels drawn per suite figure. Default 4.
     pub figure_trajectories: usize,
+    /// Planner variants added after the built-in c2g rows, each with its own label, cost
+    /// and configuration ([`PlannerEntry`]). Default none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub variants: Vec<PlannerEntry>,
 }
 
 impl Default for EvalConfig {
@@ -105,6 +148,7 @@ impl Default for EvalConfig {
                 [0.3, 0.25, -std::f64::consts::FRAC_PI_4],
             ],
             figure_trajectories: 4,
+            variants: Vec::new(),
         }
     }
 }
@@ -118,6 +162,17 @@ impl EvalConfig {
         };
         self.rrt.validate().map_err(|e| EvalError::upstream("eval.rrt", e))?;
         self.rrt_star.validate().map_err(|e| EvalError::upstream("eval.rrt_star", e))?;
+        for (i, v) in self.variants.iter().enumerate() {
+            let builtin = ["RS", "RRT", "RRT*"].contains(&v.label.as_str())
+                || v.label.starts_with("c2g-oracle");
+            if v.label.trim().is_empty() || builtin {
+                return bad("variants.label", format!("{:?}", v.label), "must be non-empty and not a built-in label");
+            }
+            if self.variants.iter().take(i).any(|w| w.label == v.label) {
+                return bad("variants.label", format!("{:?}", v.label), "must be unique");
+            }
+            v.planner.validate().map_err(|e| EvalError::upstream("eval.variants.planner", e))?;
+        }
         if !(self.min_separation_rho.is_finite() && self.min_separation_rho >= 0.0) {
             return bad(
                 "min_separation_rho",

@@ -54,12 +54,19 @@ pub enum EvalError {
     },
     /// An upstream crate (world, tree-sampler, dataset-io, hof-net, planner) returned an
     /// error.
-    #[error("{stage}: {message}")]
+    #[error("{stage}: {source}")]
     Upstream {
         /// Which crate or step.
         stage: &'static str,
-        /// The upstream error, rendered.
-        message: String,
+        /// The upstream error itself (downcast it to the crate's error type to match on it).
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// The lineup or the runner's own bookkeeping is inconsistent (a bug, not an input).
+    #[error("eval: {what}")]
+    Inconsistent {
+        /// What did not match.
+        what: String,
     },
 }
 
@@ -69,8 +76,11 @@ impl EvalError {
         EvalError::Io { path: path.into(), source }
     }
 
-    /// Wraps an upstream error, keeping its message.
-    pub(crate) fn upstream(stage: &'static str, e: impl std::fmt::Display) -> EvalError {
-        EvalError::Upstream { stage, message: e.to_string() }
+    /// Wraps an upstream error, keeping it as the source.
+    pub(crate) fn upstream(
+        stage: &'static str,
+        e: impl std::error::Error + Send + Sync + 'static,
+    ) -> EvalError {
+        EvalError::Upstream { stage, source: Box::new(e) }
     }
 }

@@ -173,7 +173,7 @@ pub struct FigureFiles {
 /// paper), RS green, the best-first search (`+search`) teal and its coarse-first variant
 /// (`+coarse`) a darker teal, other c2g variants in related shades.
 #[must_use]
-pub fn planner_color(label: &str) -> RGBColor {
+pub(crate) fn planner_color(label: &str) -> RGBColor {
     let l = label.to_ascii_lowercase();
     if l.starts_with("rrt*") || l.starts_with("rrtstar") {
         RGBColor(255, 127, 14)

@@ -17,11 +17,11 @@ mod seeds;
 mod suite;
 
 pub use bench::{BenchConfig, BenchRow, bench_table, run_benches};
-pub use config::EvalConfig;
+pub use config::{EntryCost, EvalConfig, PlannerEntry};
 pub use error::EvalError;
 pub use figures::{
     BarFigure, DrawnPath, FigureFiles, HeatPanel, HeatmapFigure, HistogramFigure, Rect, Shape,
-    TrajectoryFigure, TrajectoryPanel, planner_color, write_bars, write_heatmaps, write_histogram,
+    TrajectoryFigure, TrajectoryPanel, write_bars, write_heatmaps, write_histogram,
     write_trajectories,
 };
 pub use metrics::{Outcome, PlannerSummary, mean, quantile, summarize};
@@ -37,12 +37,6 @@ pub use report::{
 pub use runner::{
     RunRecord, SuiteSummary, failure_kind, reference_label, run_suites, summarize_suites,
 };
-pub use scenes::{
-    FigureEntry, FigureInputs, cross_section, draw_figures, figures_dir, footprint_outline,
-    main_c2g_label, rect, shapes_of, uniform_c2g_label,
-};
+pub use scenes::{FigureEntry, FigureInputs, draw_figures, figures_dir, main_c2g_label};
 pub use seeds::{derive_seed, rng_for};
-pub use suite::{
-    Suite, SuiteContext, SuiteKind, SuiteProblem, build_suites, five_obstacle_workspace,
-    open_workspace,
-};
+pub use suite::{Suite, SuiteContext, SuiteKind, SuiteProblem, build_suites};

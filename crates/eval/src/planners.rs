@@ -10,10 +10,10 @@ use planner::{CostToGo, Floored, Planner, PlannerConfig, RsCost, plan_result};
 use rs_curves::{Pose, ReedsShepp};
 use serde::{Deserialize, Serialize};
 use tree_sampler::{PlanOutcome, Rrt, RrtStar};
-use world::{CollisionChecker, PlanResult, Problem, Workspace};
+use world::{CollisionChecker, FailureKind, PlanResult, Problem, Workspace};
 
 use crate::suite::SuiteKind;
-use crate::{EvalConfig, EvalError};
+use crate::{EntryCost, EvalConfig, EvalError, PlannerEntry};
 
 /// Spacing of the waypoints of RS and RRT/RRT* paths, in units of ρ (as the c2g planner's
 /// default samples).
@@ -111,6 +111,11 @@ pub enum PlannerKind {
         #[serde(default, skip_serializing_if = "is_false")]
         coarse: bool,
     },
+    /// Variant `index` of [`Lineup::variants`] (the profile's `eval.variants`).
+    Entry {
+        /// Index of the variant.
+        index: usize,
+    },
 }
 
 /// Leaves a `false` search flag out of the records, so that they read as before it existed.
@@ -123,8 +128,10 @@ fn is_false(b: &bool) -> bool {
 pub struct Lineup {
     /// The trained models (may be empty: then only the model-free planners run).
     pub models: Vec<NamedModel>,
-    /// Settings of the c2g planner.
+    /// Settings of the c2g planner (the profile's `planner` section).
     pub planner: PlannerConfig,
+    /// The profile's own variants (`EvalConfig::variants`), run after the built-in c2g rows.
+    pub variants: Vec<PlannerEntry>,
 }
 
 impl Lineup {
@@ -140,6 +147,9 @@ impl Lineup {
             PlannerKind::C2gOracle { search } => {
                 format!("c2g-oracle{}", if *search { "+search" } else { "" })
             }
+            PlannerKind::Entry { index } => {
+                self.variants.get(*index).map_or_else(|| "?".into(), |v| v.label.clone())
+            }
             PlannerKind::C2g { model, floored, no_expansion, search, coarse } => {
                 let name = self.models.get(*model).map_or("?", |m| m.label.as_str());
                 let floor = if *floored { "+floor" } else { "" };
@@ -153,6 +163,12 @@ impl Lineup {
                 format!("c2g-{name}{noexp}{floor}{search}")
             }
         }
+    }
+
+    /// The plain-head model trained on `on`, the first in lineup order.
+    #[must_use]
+    pub fn model_for(&self, on: TrainedOn) -> Option<&NamedModel> {
+        self.models.iter().find(|m| m.trained_on == on && !m.lower_bound_head)
     }
 
     /// The planners run on a suite of `kind`, in table order.
@@ -185,6 +201,15 @@ impl Lineup {
                 out.push(c2g(false, false, true, true));
             }
         }
+        for (index, v) in self.variants.iter().enumerate() {
+            let model_ok = match v.cost {
+                EntryCost::Oracle => true,
+                EntryCost::Network(on) | EntryCost::Floored(on) => self.model_for(on).is_some(),
+            };
+            if model_ok && (v.suites.is_empty() || v.suites.contains(&kind)) {
+                out.push(PlannerKind::Entry { index });
+            }
+        }
         out.push(PlannerKind::C2gOracle { search: false });
         if cfg.search_variant {
             out.push(PlannerKind::C2gOracle { search: true });
@@ -201,7 +226,13 @@ impl Lineup {
 }
 
 /// A failed run's record.
-fn failure(problem: &Problem, label: &str, time_s: f64, reason: String) -> PlanResult {
+fn failure(
+    problem: &Problem,
+    label: &str,
+    time_s: f64,
+    kind: FailureKind,
+    reason: String,
+) -> PlanResult {
     PlanResult {
         problem: problem.name.clone(),
         planner: label.to_string(),
@@ -211,6 +242,7 @@ fn failure(problem: &Problem, label: &str, time_s: f64, reason: String) -> PlanR
         iterations: 0,
         waypoints: Vec::new(),
         failure: Some(reason),
+        failure_kind: Some(kind),
         gear_switches: None,
     }
 }
@@ -249,7 +281,13 @@ pub fn run_one(
             let time_s = t0.elapsed().as_secs_f64();
             if !free {
                 return Ok((
-                    failure(problem, &label, time_s, "the optimal RS curve collides".into()),
+                    failure(
+                        problem,
+                        &label,
+                        time_s,
+                        FailureKind::PathCollides,
+                        "the optimal RS curve collides".into(),
+                    ),
                     0.0,
                 ));
             }
@@ -267,6 +305,7 @@ pub fn run_one(
                 iterations: 1,
                 waypoints,
                 failure: None,
+                failure_kind: None,
                 gear_switches: Some(path.gear_switches() as u32),
             };
             Ok((record, 0.0))
@@ -303,9 +342,8 @@ pub fn run_one(
             if *coarse {
                 config = config.coarse_first(cfg.search_expansions);
             }
-            let m = lineup.models.get(*model).ok_or_else(|| EvalError::Upstream {
-                stage: "eval",
-                message: format!("planner {label} names model {model}, which the lineup lacks"),
+            let m = lineup.models.get(*model).ok_or_else(|| EvalError::Inconsistent {
+                what: format!("planner {label} names model {model}, which the lineup lacks"),
             })?;
             let t0 = Instant::now();
             let inner = m.model.instantiate(&problem.workspace, rho)?;
@@ -317,6 +355,34 @@ pub fn run_one(
             } else {
                 let mut cost = inner;
                 c2g_record(problem, &label, &config, checker, &mut cost)
+            };
+            Ok((record, setup_s))
+        }
+        PlannerKind::Entry { index } => {
+            let v = lineup.variants.get(*index).ok_or_else(|| EvalError::Inconsistent {
+                what: format!("planner variant {index} is not in the lineup"),
+            })?;
+            let on = match v.cost {
+                EntryCost::Oracle => {
+                    let mut cost =
+                        RsCost::new(rho).map_err(|e| EvalError::upstream("planner", e))?;
+                    return Ok((c2g_record(problem, &label, &v.planner, checker, &mut cost), 0.0));
+                }
+                EntryCost::Network(on) | EntryCost::Floored(on) => on,
+            };
+            let m = lineup.model_for(on).ok_or_else(|| EvalError::Inconsistent {
+                what: format!("planner {label} needs a {} model", on.as_str()),
+            })?;
+            let t0 = Instant::now();
+            let inner = m.model.instantiate(&problem.workspace, rho)?;
+            let setup_s = t0.elapsed().as_secs_f64();
+            let record = if matches!(v.cost, EntryCost::Floored(_)) {
+                let mut cost =
+                    Floored::new(inner, rho).map_err(|e| EvalError::upstream("planner", e))?;
+                c2g_record(problem, &label, &v.planner, checker, &mut cost)
+            } else {
+                let mut cost = inner;
+                c2g_record(problem, &label, &v.planner, checker, &mut cost)
             };
             Ok((record, setup_s))
         }
@@ -334,7 +400,10 @@ fn c2g_record<C: CostToGo + ?Sized>(
     let t0 = Instant::now();
     let mut planner = match Planner::new(config.clone(), problem.rho) {
         Ok(p) => p,
-        Err(e) => return failure(problem, label, t0.elapsed().as_secs_f64(), e.to_string()),
+        Err(e) => {
+            let time_s = t0.elapsed().as_secs_f64();
+            return failure(problem, label, time_s, e.failure_kind(), e.to_string());
+        }
     };
     let outcome = planner.plan(checker, cost, &problem.start, &problem.goal);
     let time_s = t0.elapsed().as_secs_f64();
@@ -353,24 +422,11 @@ fn tree_record(
 ) -> PlanResult {
     let out = match outcome {
         Ok(o) => o,
-        Err(e) => return failure(problem, label, time_s, e.to_string()),
+        Err(e) => return failure(problem, label, time_s, FailureKind::Other, e.to_string()),
     };
-    let Some(sol) = &out.solution else {
-        let mut r = failure(problem, label, time_s, "no solution within the budget".into());
-        r.iterations = out.iterations;
-        return r;
-    };
-    PlanResult {
-        problem: problem.name.clone(),
-        planner: label.to_string(),
-        success: true,
-        length: Some(sol.length),
-        planning_time_s: time_s,
-        iterations: out.iterations,
-        waypoints: sol.waypoints(WAYPOINT_STEP_RHO * rho).iter().map(pose3).collect(),
-        failure: None,
-        gear_switches: Some(sol.gear_switches() as u32),
-    }
+    let mut record = out.to_plan_result(&problem.name, label, WAYPOINT_STEP_RHO * rho);
+    record.planning_time_s = time_s;
+    record
 }
 
 #[cfg(test)]
@@ -381,7 +437,8 @@ mod tests {
 
     #[test]
     fn search_variants_are_labelled_and_records_read_as_before() {
-        let lineup = Lineup { models: Vec::new(), planner: PlannerConfig::default() };
+        let lineup =
+            Lineup { models: Vec::new(), planner: PlannerConfig::default(), variants: Vec::new() };
         let oracle = PlannerKind::C2gOracle { search: true };
         assert_eq!(lineup.label(&oracle), "c2g-oracle+search");
         assert_eq!(lineup.label(&PlannerKind::C2gOracle { search: false }), "c2g-oracle");
@@ -451,5 +508,41 @@ mod tests {
             greedy: Some(Box::new(greedy)),
         };
         assert_eq!(crate::runner::failure_kind(&e.to_string()), "search exhausted", "{e}");
+    }
+
+    #[test]
+    fn a_profile_variant_is_a_named_row_with_its_own_planner() {
+        let text = r#"(variants: [
+            (label: "c2g-rs-wide", cost: Oracle, planner: (curvature_levels: 13),
+             suites: [free_space]),
+            (label: "c2g-adaptive+wide", cost: Network(Adaptive)),
+        ])"#;
+        let cfg: EvalConfig = ron::from_str(text).unwrap();
+        cfg.validate().unwrap();
+        let lineup = Lineup {
+            models: Vec::new(),
+            planner: PlannerConfig::default(),
+            variants: cfg.variants.clone(),
+        };
+        // The oracle variant runs where its suites say; the network one needs its model.
+        let free = lineup.planners_for(SuiteKind::FreeSpace, &cfg);
+        let entry = PlannerKind::Entry { index: 0 };
+        assert!(free.contains(&entry));
+        assert!(!free.contains(&PlannerKind::Entry { index: 1 }));
+        assert!(!lineup.planners_for(SuiteKind::FiveObstacles, &cfg).contains(&entry));
+        assert_eq!(lineup.label(&entry), "c2g-rs-wide");
+        let problem = Problem::from_json_str(world::OPEN10_JSON).unwrap();
+        let checker = CollisionChecker::new(&problem.workspace, problem.rho).unwrap();
+        let (r, _) = run_one(&entry, &lineup, &cfg, &problem, &checker, 0).unwrap();
+        assert!(r.success && r.planner == "c2g-rs-wide", "{r:?}");
+        // Labels are unique and not built-in ones.
+        let dup: EvalConfig = ron::from_str(
+            r#"(variants: [(label: "x", cost: Oracle), (label: "x", cost: Oracle)])"#,
+        )
+        .unwrap();
+        assert!(dup.validate().unwrap_err().to_string().contains("unique"));
+        let builtin: EvalConfig =
+            ron::from_str(r#"(variants: [(label: "RRT*", cost: Oracle)])"#).unwrap();
+        assert!(builtin.validate().is_err());
     }
 }

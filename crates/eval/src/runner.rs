@@ -65,7 +65,8 @@ pub struct SuiteSummary {
     /// Mean seconds to generate a network's cost-to-go for one workspace, per c2g planner
     /// label that uses a model.
     pub setup_mean_s: Vec<(String, f64)>,
-    /// Failures per planner, grouped by the kind of failure (the reason's leading words).
+    /// Failures per planner, grouped by the kind of failure (`FailureKind::label`, or the
+    /// reason's leading words for records without a kind).
     #[serde(default)]
     pub failures: Vec<(String, Vec<(String, usize)>)>,
 }
@@ -138,15 +139,13 @@ pub fn run_suites(
             .with_max_len(1)
             .map(|job| {
                 let sp =
-                    job.suite.problems.get(job.problem).ok_or_else(|| EvalError::Upstream {
-                        stage: "eval",
-                        message: format!("problem {} missing", job.problem),
+                    job.suite.problems.get(job.problem).ok_or_else(|| EvalError::Inconsistent {
+                        what: format!("problem {} missing", job.problem),
                     })?;
                 let label = lineup.label(&job.kind);
                 let checker = checkers.get(&sp.problem.workspace.name).ok_or_else(|| {
-                    EvalError::Upstream {
-                        stage: "eval",
-                        message: format!("no checker for workspace {}", sp.problem.workspace.name),
+                    EvalError::Inconsistent {
+                        what: format!("no checker for workspace {}", sp.problem.workspace.name),
                     }
                 })?;
                 let tag = format!("run/{}/{}", job.suite.kind.as_str(), label);
@@ -264,7 +263,12 @@ pub fn summarize_suites(suites: &[Suite], records: &[RunRecord]) -> Vec<SuiteSum
                     .iter()
                     .filter(|r| r.suite == s.kind && &r.planner == l && !r.result.success)
                 {
-                    let k = failure_kind(r.result.failure.as_deref().unwrap_or("unknown"));
+                    // The typed kind; records written before it existed fall back on the
+                    // reason's leading words.
+                    let k = match r.result.failure_kind {
+                        Some(kind) => kind.label(),
+                        None => failure_kind(r.result.failure.as_deref().unwrap_or("unknown")),
+                    };
                     match kinds.iter_mut().find(|(name, _)| *name == k) {
                         Some((_, n)) => *n += 1,
                         None => kinds.push((k, 1)),

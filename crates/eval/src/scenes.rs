@@ -32,13 +32,13 @@ pub struct FigureEntry {
 
 /// The bounds as a figure rectangle.
 #[must_use]
-pub fn rect(b: &Bounds) -> Rect {
+pub(crate) fn rect(b: &Bounds) -> Rect {
     [b.xmin, b.xmax, b.ymin, b.ymax]
 }
 
 /// The obstacles of a workspace as outlines.
 #[must_use]
-pub fn shapes_of(ws: &Workspace) -> Vec<Shape> {
+pub(crate) fn shapes_of(ws: &Workspace) -> Vec<Shape> {
     ws.obstacles
         .iter()
         .filter_map(|o| match o {
@@ -53,7 +53,7 @@ pub fn shapes_of(ws: &Workspace) -> Vec<Shape> {
 /// The car's outline in its body frame. A point robot is drawn as a 0.5 ρ × 0.25 ρ
 /// rectangle ahead of its reference point, only so that its heading can be seen.
 #[must_use]
-pub fn footprint_outline(robot: &Footprint, rho: f64) -> Vec<[f64; 2]> {
+pub(crate) fn footprint_outline(robot: &Footprint, rho: f64) -> Vec<[f64; 2]> {
     let rectangle = |length: f64, width: f64, ahead: f64| {
         let (l, w) = (0.5 * length, 0.5 * width);
         vec![[ahead - l, -w], [ahead + l, -w], [ahead + l, w], [ahead - l, w]]
@@ -74,7 +74,7 @@ pub fn footprint_outline(robot: &Footprint, rho: f64) -> Vec<[f64; 2]> {
 
 /// The cost-to-go from every cell centre of an `n × n` grid over the bounds, at θ = 0, to
 /// `goal`; cells where `checker` says the car collides are `NaN`.
-pub fn cross_section(
+pub(crate) fn cross_section(
     ws: &Workspace,
     checker: Option<&CollisionChecker>,
     goal: &Pose,
@@ -126,7 +126,7 @@ pub fn main_c2g_label(out: &EvalOutput) -> String {
 
 /// The label of the uniform-trained plain network, if one was evaluated.
 #[must_use]
-pub fn uniform_c2g_label(out: &EvalOutput) -> Option<String> {
+pub(crate) fn uniform_c2g_label(out: &EvalOutput) -> Option<String> {
     out.models
         .iter()
         .find(|m| m.trained_on == TrainedOn::Uniform && !m.lower_bound_head)

@@ -14,7 +14,7 @@ use crate::seeds::{derive_seed, rng_for};
 use crate::{EvalConfig, EvalError};
 
 /// The five-obstacle map of the reference problems (`shared/reference/problems/boxes5.json`).
-const BOXES5: &str = include_str!("../data/boxes5.json");
+const BOXES5: &str = world::BOXES5_JSON;
 
 /// Draws tried per problem before a suite gives up.
 const MAX_DRAWS: usize = 10_000;
@@ -137,7 +137,7 @@ pub fn build_suites(cfg: &EvalConfig, ctx: &SuiteContext) -> Result<Vec<Suite>, 
 
 /// The obstacle-free workspace with the training bounds and robot.
 #[must_use]
-pub fn open_workspace(ctx: &SuiteContext, name: &str) -> Workspace {
+pub(crate) fn open_workspace(ctx: &SuiteContext, name: &str) -> Workspace {
     let mut ws = Workspace::open(name, ctx.generator.bounds);
     ws.robot = ctx.generator.robot;
     ws
@@ -145,7 +145,7 @@ pub fn open_workspace(ctx: &SuiteContext, name: &str) -> Workspace {
 
 /// boxes5, mapped affinely from its `[0, 10]²` onto the training bounds, with the training
 /// robot.
-pub fn five_obstacle_workspace(ctx: &SuiteContext) -> Result<Workspace, EvalError> {
+pub(crate) fn five_obstacle_workspace(ctx: &SuiteContext) -> Result<Workspace, EvalError> {
     let p = Problem::from_json_str(BOXES5).map_err(|e| EvalError::upstream("world", e))?;
     let src = p.workspace.bounds;
     let dst = ctx.generator.bounds;

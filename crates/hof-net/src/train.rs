@@ -399,7 +399,8 @@ pub fn train(
         None
     };
     if opts.resume && resumed.is_none() {
-        tracing::warn!("--resume: no {} yet, starting from step 0", ckpt_path.display());
+        // A fresh start (the pipeline always asks to resume) is normal, not a warning.
+        tracing::info!("no checkpoint {} yet: starting from step 0", ckpt_path.display());
     }
     let (mut st, params, adam) = match resumed {
         Some((st, params, adam)) => {

@@ -20,8 +20,8 @@ use planner::{CostToGo, Floored, NetworkCost, Planner, PlannerConfig, RsCost};
 use rs_curves::Pose;
 use world::{CollisionChecker, Problem};
 
-const OPEN10: &str = include_str!("data/open10.json");
-const BOXES5: &str = include_str!("data/boxes5.json");
+const OPEN10: &str = world::OPEN10_JSON;
+const BOXES5: &str = world::BOXES5_JSON;
 const WIDTHS: [usize; 2] = [64, 256];
 const SEED: u64 = 20210;
 

@@ -2,8 +2,10 @@
 //! the exact Reeds-Shepp distance (the free-space oracle), the Euclidean distance (an
 //! ablation) and `Floored`, any cost-to-go raised to at least the Reeds-Shepp distance.
 
+#[cfg(feature = "network")]
 use hof_net::{C2gFunction, Model, NetError};
 use rs_curves::{Pose, ReedsShepp};
+#[cfg(feature = "network")]
 use world::Workspace;
 
 use crate::PlanError;
@@ -63,13 +65,16 @@ impl<T: CostToGo + ?Sized> CostToGo for Box<T> {
 
 /// The cost-to-go a trained `hof_net::Model` generated for one workspace: its
 /// `C2gFunction`, which evaluates a batch of poses with three matrix products and allocates
-/// nothing, together with the turning radius it was generated for.
+/// nothing, together with the turning radius it was generated for. Needs the `network`
+/// feature (on by default), which brings in hof-net and candle.
+#[cfg(feature = "network")]
 #[derive(Debug, Clone)]
 pub struct NetworkCost {
     function: C2gFunction,
     rho: f64,
 }
 
+#[cfg(feature = "network")]
 impl NetworkCost {
     /// Runs the model's encoder and head on `workspace` once and keeps the generated MLP.
     /// A model trained for another ρ is a [`PlanError::RhoMismatch`]; a model trained on
@@ -109,6 +114,7 @@ impl NetworkCost {
     }
 }
 
+#[cfg(feature = "network")]
 impl CostToGo for NetworkCost {
     fn name(&self) -> &str {
         "network"

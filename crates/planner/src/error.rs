@@ -76,6 +76,18 @@ pub enum PlanError {
         /// The planner's turning radius.
         planner_rho: f64,
     },
+    /// The collision checker was built for another turning radius than the planner's: its
+    /// RS finishes would be checked along curves the car does not drive.
+    #[error(
+        "the collision checker was built for rho = {checker_rho} but the planner drives rho = \
+         {planner_rho}; build both with the problem's rho"
+    )]
+    CheckerRhoMismatch {
+        /// The checker's turning radius.
+        checker_rho: f64,
+        /// The planner's turning radius.
+        planner_rho: f64,
+    },
     /// Every sampled control either collides, leaves the bounds or has a non-finite cost.
     #[error("no feasible control at step {step} from {pose:?} ({candidates} candidates tried)")]
     NoFeasibleControl {
@@ -151,11 +163,16 @@ pub enum PlanError {
     },
     /// The network refused to generate a cost-to-go for this workspace (a model trained on
     /// workspaces of another size, a broken model file, ...).
+    #[cfg(feature = "network")]
     #[error("network: {0}")]
     Network(#[source] hof_net::NetError),
     /// Reeds-Shepp curves rejected an input (a bug if it happens after validation).
     #[error("Reeds-Shepp: {0}")]
     Rs(#[from] rs_curves::RsError),
+    /// The world crate rejected an input (a workspace, bounds or a collision checker built
+    /// on the way to planning), so that `?` composes in a function returning `PlanError`.
+    #[error("world: {0}")]
+    World(#[from] world::WorldError),
 }
 
 /// What ended an exhausted search: the budget, or an empty open list.
@@ -198,23 +215,34 @@ impl PlanError {
         )
     }
 
-    /// A short stable name of the failure kind (`"no_feasible_control"`, ...), for counting.
+    /// The kind of failure, as the result record stores it.
+    #[must_use]
+    pub fn failure_kind(&self) -> world::FailureKind {
+        use world::FailureKind as K;
+        match self {
+            PlanError::InvalidConfig { .. } | PlanError::InvalidFallback { .. } => K::InvalidConfig,
+            PlanError::InvalidRadius { .. } => K::InvalidRadius,
+            PlanError::NonFinitePose { .. } => K::NonFinitePose,
+            PlanError::OutOfBounds { .. } => K::OutOfBounds,
+            PlanError::InCollision { .. } => K::InCollision,
+            PlanError::RhoMismatch { .. } => K::RhoMismatch,
+            PlanError::CheckerRhoMismatch { .. } => K::CheckerRhoMismatch,
+            PlanError::NoFeasibleControl { .. } => K::NoFeasibleControl,
+            PlanError::Oscillation { .. } => K::Oscillation,
+            PlanError::Stalled { .. } => K::Stalled,
+            PlanError::StepCap { .. } => K::StepCap,
+            PlanError::SearchExhausted { .. } => K::SearchExhausted,
+            #[cfg(feature = "network")]
+            PlanError::Network(_) => K::Network,
+            PlanError::Rs(_) => K::ReedsShepp,
+            PlanError::World(_) => K::World,
+        }
+    }
+
+    /// A short stable name of the failure kind (`"no_feasible_control"`, ...), for counting:
+    /// [`PlanError::failure_kind`]'s name.
     #[must_use]
     pub fn kind(&self) -> &'static str {
-        match self {
-            PlanError::InvalidConfig { .. } | PlanError::InvalidFallback { .. } => "invalid_config",
-            PlanError::InvalidRadius { .. } => "invalid_radius",
-            PlanError::NonFinitePose { .. } => "non_finite_pose",
-            PlanError::OutOfBounds { .. } => "out_of_bounds",
-            PlanError::InCollision { .. } => "in_collision",
-            PlanError::RhoMismatch { .. } => "rho_mismatch",
-            PlanError::NoFeasibleControl { .. } => "no_feasible_control",
-            PlanError::Oscillation { .. } => "oscillation",
-            PlanError::Stalled { .. } => "stalled",
-            PlanError::StepCap { .. } => "step_cap",
-            PlanError::SearchExhausted { .. } => "search_exhausted",
-            PlanError::Network(_) => "network",
-            PlanError::Rs(_) => "reeds_shepp",
-        }
+        self.failure_kind().as_str()
     }
 }

@@ -9,7 +9,9 @@ mod planner;
 mod trajectory;
 
 pub use config::{MAX_FALLBACKS, PlannerConfig};
-pub use cost::{CostToGo, EuclideanCost, Floored, NetworkCost, RsCost};
+#[cfg(feature = "network")]
+pub use cost::NetworkCost;
+pub use cost::{CostToGo, EuclideanCost, Floored, RsCost};
 pub use error::PlanError;
 pub use planner::{Control, Planner, Step};
 pub use trajectory::{Arc, Finish, Trajectory, TrajectorySample, plan_result};

@@ -194,6 +194,12 @@ impl Planner {
         start: &Pose,
         goal: &Pose,
     ) -> Result<Trajectory, PlanError> {
+        if (checker.rho() - self.rho).abs() > 1e-9 * self.rho.max(1.0) {
+            return Err(PlanError::CheckerRhoMismatch {
+                checker_rho: checker.rho(),
+                planner_rho: self.rho,
+            });
+        }
         let start = validate_pose("start", start, checker)?;
         let goal = validate_pose("goal", goal, checker)?;
         if let Some(r) = cost.rho()

@@ -190,6 +190,7 @@ impl Trajectory {
             iterations: self.steps as u64,
             waypoints: self.samples.iter().map(|s| [s.pose.x, s.pose.y, s.pose.theta]).collect(),
             failure: None,
+            failure_kind: None,
             gear_switches: Some(self.gear_switches),
         }
     }
@@ -215,6 +216,7 @@ pub fn plan_result(
             iterations: e.steps().unwrap_or(0) as u64,
             waypoints: Vec::new(),
             failure: Some(e.to_string()),
+            failure_kind: Some(e.failure_kind()),
             gear_switches: None,
         },
     }

@@ -29,10 +29,19 @@ pub struct Pose {
 }
 
 impl Pose {
-    /// A pose with its heading normalised. Does not check finiteness; see [`Pose::try_new`].
+    /// A pose with its heading normalised. Does not reject non-finite values (see
+    /// [`Pose::try_new`]), but keeps them as given: an infinite heading stays infinite rather
+    /// than turning into NaN, so that a later error reports the value that was passed.
+    ///
+    /// ```
+    /// use rs_curves::Pose;
+    /// assert_eq!(Pose::new(0.0, 0.0, f64::INFINITY).theta, f64::INFINITY);
+    /// assert!(Pose::try_new(0.0, 0.0, f64::INFINITY).is_err());
+    /// ```
     #[must_use]
     pub fn new(x: f64, y: f64, theta: f64) -> Pose {
-        Pose { x, y, theta: normalize_angle(theta) }
+        let theta = if theta.is_finite() { normalize_angle(theta) } else { theta };
+        Pose { x, y, theta }
     }
 
     /// A pose with its heading normalised, or an error naming the first non-finite field.

@@ -9,7 +9,7 @@ use tree_sampler::{Budget, GenConfig, Rrt, RrtConfig, RrtStar, RrtStarConfig, ge
 use world::{CollisionChecker, GeneratorConfig, Problem};
 
 fn boxes5() -> Problem {
-    Problem::from_json_str(include_str!("../data/boxes5.json")).expect("boxes5 parses")
+    Problem::from_json_str(world::BOXES5_JSON).expect("boxes5 parses")
 }
 
 fn planners(c: &mut Criterion) {

@@ -273,6 +273,34 @@ impl PlanOutcome {
     pub fn iterations_per_s(&self) -> f64 {
         if self.elapsed_s > 0.0 { self.iterations as f64 / self.elapsed_s } else { 0.0 }
     }
+
+    /// The one JSON result record of this run (`world::PlanResult`), with waypoints every
+    /// `waypoint_step` metres and the run's own `elapsed_s` as its planning time. A run that
+    /// found nothing is a failure "no solution within the budget". The one conversion of the
+    /// project: `cargo xtask plan` and eval both use it.
+    #[must_use]
+    pub fn to_plan_result(
+        &self,
+        problem: &str,
+        planner: &str,
+        waypoint_step: f64,
+    ) -> world::PlanResult {
+        let sol = self.solution.as_ref();
+        world::PlanResult {
+            problem: problem.to_owned(),
+            planner: planner.to_owned(),
+            success: sol.is_some(),
+            length: sol.map(|s| s.length),
+            planning_time_s: self.elapsed_s,
+            iterations: self.iterations,
+            waypoints: sol.map_or_else(Vec::new, |s| {
+                s.waypoints(waypoint_step).iter().map(|p| [p.x, p.y, p.theta]).collect()
+            }),
+            failure: sol.is_none().then(|| "no solution within the budget".to_owned()),
+            failure_kind: sol.is_none().then_some(world::FailureKind::NoSolution),
+            gear_switches: sol.and_then(|s| u32::try_from(s.gear_switches()).ok()),
+        }
+    }
 }
 
 /// Tracks the vertices that reach the goal with one collision-free RS curve.

@@ -25,7 +25,7 @@ fn twenty(robot: Footprint) -> Workspace {
 }
 
 fn boxes5() -> Problem {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/boxes5.json");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/boxes5.json");
     Problem::load(path).unwrap_or_else(|e| panic!("{e}"))
 }
 

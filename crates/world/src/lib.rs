@@ -17,5 +17,13 @@ pub use error::WorldError;
 pub use footprint::Footprint;
 pub use generator::{GeneratorConfig, ObstacleMix};
 pub use obstacle::Obstacle;
-pub use result::PlanResult;
+pub use result::{FailureKind, PlanResult};
 pub use workspace::{Problem, Workspace};
+
+/// The reference problem `boxes5` (five boxes in a 10 m square, ρ = 1) as JSON in the shared
+/// problem schema (`data/boxes5.json`, the project's one copy): eval's five-obstacle
+/// workspace, and the fixture of the tests and benches.
+pub const BOXES5_JSON: &str = include_str!("../data/boxes5.json");
+
+/// The reference problem `open10` (an empty 10 m square, ρ = 1) as JSON (`data/open10.json`).
+pub const OPEN10_JSON: &str = include_str!("../data/open10.json");

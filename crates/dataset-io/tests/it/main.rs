@@ -508,16 +508,32 @@ fn batches_cover_every_pair_once_and_are_reproducible() {
 /// A caller invariant like tree-sampler's: the cost is at least the straight-line distance.
 struct AtLeastEuclidean;
 
+/// The invariant [`AtLeastEuclidean`] checks, broken.
+#[derive(Debug)]
+struct BelowEuclidean {
+    cost: f64,
+    distance: f64,
+}
+
+impl std::fmt::Display for BelowEuclidean {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cost {} < Euclidean distance {}", self.cost, self.distance)
+    }
+}
+
+impl std::error::Error for BelowEuclidean {}
+
 impl TripletCheck for AtLeastEuclidean {
     type Prepared = f64;
+    type Error = BelowEuclidean;
 
-    fn prepare(&self, entry: &WorkspaceEntry) -> Result<f64, String> {
+    fn prepare(&self, entry: &WorkspaceEntry) -> Result<f64, BelowEuclidean> {
         Ok(entry.rho)
     }
 
-    fn check(&self, _rho: &f64, p: &[f64; 6], cost: f64, _kind: u8) -> Result<(), String> {
-        let d = ((p[3] - p[0]).powi(2) + (p[4] - p[1]).powi(2)).sqrt();
-        if cost < d - 1e-9 { Err(format!("cost {cost} < Euclidean distance {d}")) } else { Ok(()) }
+    fn check(&self, _rho: &f64, p: &[f64; 6], cost: f64, _kind: u8) -> Result<(), BelowEuclidean> {
+        let distance = ((p[3] - p[0]).powi(2) + (p[4] - p[1]).powi(2)).sqrt();
+        if cost < distance - 1e-9 { Err(BelowEuclidean { cost, distance }) } else { Ok(()) }
     }
 }
 
@@ -544,12 +560,13 @@ fn verify_reports_counts_and_the_first_broken_invariant() {
     let err = verify(&dir, &AtLeastEuclidean).unwrap_err();
     let s1 = synth(&h, 1);
     match &err {
-        DatasetError::InvalidData { path, location, reason } => {
+        DatasetError::CheckFailed { path, location, source } => {
             assert_eq!(*path, shard_file(&dir, 1));
             assert_eq!(*location, format!("workspace {}, row 3", s1.workspace_index[3]));
-            assert!(reason.contains("Euclidean"), "{reason}");
+            let broken = source.downcast_ref::<BelowEuclidean>().expect("the check's own error");
+            assert_eq!(broken.cost, 0.0);
         }
-        other => panic!("expected InvalidData, got {other}"),
+        other => panic!("expected CheckFailed, got {other}"),
     }
 }
 

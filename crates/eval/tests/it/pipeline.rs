@@ -116,6 +116,7 @@ fn a_small_evaluation_runs_exports_and_reports() {
     let lineup = Lineup {
         models: vec![untrained_model(&tmp.0.join("model"))],
         planner: planner::PlannerConfig::default(),
+        variants: Vec::new(),
     };
     let (out, full) = evaluate("test", 1.0, suites, &lineup, &cfg, &|_, _| {}).unwrap();
 
@@ -242,6 +243,7 @@ fn runs_are_the_same_on_one_and_two_threads_apart_from_times() {
     let lineup = Lineup {
         models: vec![untrained_model(&tmp.0.join("model"))],
         planner: planner::PlannerConfig::default(),
+        variants: Vec::new(),
     };
     let run = |threads: usize| {
         let cfg = EvalConfig { threads, ..cfg.clone() };

@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use planner::{
-    CostToGo, EuclideanCost, Finish, Floored, NetworkCost, PlanError, Planner, PlannerConfig,
+    CostToGo, EuclideanCost, Finish, Floored, PlanError, Planner, PlannerConfig,
     RsCost, Trajectory, plan_result,
 };
 use rand::{Rng, SeedableRng};
@@ -50,13 +50,14 @@ mod counting {
 }
 
 /// The best-first search fallback: five-obstacle problems, exhaustion, determinism.
+mod robustness;
 mod search;
 
 #[global_allocator]
 static GLOBAL: counting::Counting = counting::Counting;
 
-const OPEN10: &str = include_str!("../../benches/data/open10.json");
-const BOXES5: &str = include_str!("../../benches/data/boxes5.json");
+const OPEN10: &str = world::OPEN10_JSON;
+const BOXES5: &str = world::BOXES5_JSON;
 
 fn problem(json: &str) -> Problem {
     serde_json::from_str(json).unwrap()
@@ -311,6 +312,10 @@ fn failures_are_typed() {
     // A cost-to-go for another car.
     let e = check(planner.plan(&checker, &mut RsCost::new(2.0).unwrap(), &s, &g), "rho_mismatch");
     assert!(matches!(e, PlanError::RhoMismatch { cost_rho: 2.0, planner_rho: 1.0, .. }));
+    // A collision checker for another car: refused before anything is planned.
+    let checker3 = CollisionChecker::new(&p.workspace, 3.0).unwrap();
+    let e = check(planner.plan(&checker3, &mut rs, &s, &g), "checker_rho_mismatch");
+    assert!(matches!(e, PlanError::CheckerRhoMismatch { checker_rho: 3.0, planner_rho: 1.0 }));
     // Every cost NaN: nothing is feasible.
     check(planner.plan(&checker, &mut Broken, &s, &g), "no_feasible_control");
     // A local minimum far from the goal: the car circles it until the stall guard fires.
@@ -372,7 +377,9 @@ fn shuttling_in_a_corridor_is_an_oscillation() {
 }
 
 #[test]
+#[cfg(feature = "network")]
 fn network_cost_plans_and_refuses_another_rho() {
+    use planner::NetworkCost;
     // A small untrained network: enough to exercise the network path end to end.
     let cfg = hof_net::ModelConfig {
         width: 16,

@@ -10,7 +10,7 @@ use tree_sampler::{
 use world::{CollisionChecker, GeneratorConfig, Problem, Workspace};
 
 fn boxes5() -> Problem {
-    Problem::from_json_str(include_str!("../../data/boxes5.json")).unwrap()
+    Problem::from_json_str(world::BOXES5_JSON).unwrap()
 }
 
 /// A small generation config that keeps each test to a fraction of a second.

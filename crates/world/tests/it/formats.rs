@@ -6,7 +6,7 @@ use world::{Bounds, Footprint, Obstacle, PlanResult, Problem, Workspace, WorldEr
 
 /// Copies of `shared/reference/problems/*.json`, so that the tests run from a fresh clone.
 pub fn reference_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data")
 }
 
 pub fn reference(name: &str) -> Problem {
@@ -416,6 +416,7 @@ fn plan_result_skips_absent_fields_and_round_trips() {
         iterations: 860,
         waypoints: vec![[1.0, 1.0, 0.0], [9.0, 9.0, 1.5]],
         failure: None,
+        failure_kind: None,
         gear_switches: Some(2),
     };
     let json = ok.to_json();
@@ -426,10 +427,12 @@ fn plan_result_skips_absent_fields_and_round_trips() {
         length: None,
         waypoints: vec![],
         failure: Some("time budget spent".into()),
+        failure_kind: Some(world::FailureKind::NoSolution),
         gear_switches: None,
         ..ok.clone()
     };
     let json = failed.to_json_pretty();
+    assert!(json.contains("\"failure_kind\": \"no_solution\""), "{json}");
     assert!(
         !json.contains("length") && !json.contains("gear_switches") && json.contains("time budget"),
         "{json}"

@@ -1,14 +1,23 @@
 //! Run profiles (`datasets/<name>.ron`): one RON file describes a whole run, with every
 //! seed. Each stage has its own section; a missing section takes its defaults, an unknown
-//! field is an error. `quick` is embedded in the binary and is the default.
+//! field is an error. `quick` is embedded in the crate and is the default.
 
-use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-/// The text of `datasets/quick.ron`, built into the binary.
-pub const QUICK: &str = include_str!("../../datasets/quick.ron");
+use crate::error::{Result, RunError};
+
+/// The text of `datasets/quick.ron`, built into the crate.
+pub const QUICK: &str = include_str!("../../../datasets/quick.ron");
+
+/// The repository root (two folders above this crate's manifest): profiles by name are
+/// `datasets/<name>.ron` under it, and outputs go to `datasets/<name>/`.
+#[must_use]
+pub fn project_root() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    dir.ancestors().nth(2).map_or(dir.clone(), Path::to_path_buf)
+}
 
 /// A whole run: workspaces, dataset, sampler (and, as the project grows, model, training,
 /// planner and evaluation sections, each `#[serde(default)]`).
@@ -40,6 +49,10 @@ pub struct Profile {
     /// The evaluation: suite sizes, baseline budgets, figures (the eval crate).
     #[serde(default)]
     pub eval: eval::EvalConfig,
+    /// The c2g planner's settings (the planner crate) for `eval` and `plan`; the default is
+    /// the paper's greedy planner.
+    #[serde(default)]
+    pub planner: planner::PlannerConfig,
 }
 
 /// Sizes of the dataset.
@@ -104,83 +117,121 @@ fn splitmix(x: u64) -> u64 {
 impl Profile {
     /// Loads a profile by name (`datasets/<name>.ron` in the repository, or the embedded
     /// `quick`) or by path (anything containing a `/` or ending in `.ron`), and validates it.
+    ///
+    /// # Errors
+    /// [`RunError::NoProfile`], [`RunError::Io`], or the parse and validation errors of
+    /// [`Profile::parse`].
     pub fn load(name_or_path: &str) -> Result<Profile> {
         Ok(Self::load_source(name_or_path)?.profile)
     }
 
     /// As [`Profile::load`], keeping the text.
+    ///
+    /// # Errors
+    /// As [`Profile::load`].
     pub fn load_source(name_or_path: &str) -> Result<ProfileSource> {
         let is_path = name_or_path.contains('/') || name_or_path.ends_with(".ron");
         let path = if is_path {
             PathBuf::from(name_or_path)
         } else {
-            crate::project_root().join("datasets").join(format!("{name_or_path}.ron"))
+            project_root().join("datasets").join(format!("{name_or_path}.ron"))
         };
         let (text, origin) = if path.exists() {
-            let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("reading profile {}", path.display()))?;
+            let text = std::fs::read_to_string(&path).map_err(|e| RunError::io(&path, e))?;
             (text, path.display().to_string())
         } else if !is_path && name_or_path == "quick" {
             (QUICK.to_owned(), "embedded quick".to_owned())
-        } else if is_path {
-            bail!("profile file {} does not exist", path.display());
         } else {
-            bail!(
-                "no profile `{name_or_path}`: {} does not exist (profiles: {})",
-                path.display(),
-                available().join(", ")
-            );
+            return Err(RunError::NoProfile {
+                name: name_or_path.to_owned(),
+                path,
+                available: available().join(", "),
+            });
         };
         let profile = Self::parse(&text, &origin)?;
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
         if path.exists() && stem.as_deref() != Some(profile.name.as_str()) {
-            bail!(
-                "profile {origin}: name `{}` differs from the file name; outputs go to datasets/<name>/, \
-                 so rename one of them",
-                profile.name
-            );
+            return Err(RunError::NameMismatch { origin, name: profile.name });
         }
         Ok(ProfileSource { profile, text, origin })
     }
 
     /// Parses and validates profile text; `origin` names it in errors.
+    ///
+    /// # Errors
+    /// [`RunError::ProfileSyntax`] for text that is not a profile, and
+    /// [`RunError::InvalidProfile`] around [`Profile::validate`]'s error.
     pub fn parse(text: &str, origin: &str) -> Result<Profile> {
-        let profile: Profile =
-            ron::from_str(text).map_err(|e| anyhow::anyhow!("profile {origin}: {e}"))?;
-        profile.validate().with_context(|| format!("profile {origin}"))?;
+        let profile: Profile = ron::from_str(text)
+            .map_err(|source| RunError::ProfileSyntax { origin: origin.to_owned(), source })?;
+        profile.validate().map_err(|e| RunError::InvalidProfile {
+            origin: origin.to_owned(),
+            source: Box::new(e),
+        })?;
         Ok(profile)
     }
 
     /// Checks every section; the error names the field and its value.
+    ///
+    /// # Errors
+    /// [`RunError::InvalidField`] for a top-level or `dataset` field, [`RunError::Section`]
+    /// with the owning crate's error for any other section.
     pub fn validate(&self) -> Result<()> {
+        let field = |field, value: String, reason| RunError::InvalidField { field, value, reason };
         let name_ok = !self.name.is_empty()
             && self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
         if !name_ok {
-            bail!(
-                "name = {:?}: use letters, digits, `-` and `_` only (it names a folder)",
-                self.name
-            );
+            return Err(field(
+                "name",
+                format!("{:?}", self.name),
+                "use letters, digits, `-` and `_` only (it names a folder)",
+            ));
         }
         if !(self.rho.is_finite() && self.rho > 0.0) {
-            bail!("rho = {}: the turning radius must be finite and > 0", self.rho);
+            return Err(field(
+                "rho",
+                self.rho.to_string(),
+                "the turning radius must be finite and > 0",
+            ));
         }
-        self.workspaces.validate().context("section `workspaces`")?;
-        self.sampler.validate().context("section `sampler`")?;
-        self.model.validate().context("section `model`")?;
-        self.train.validate().context("section `train`")?;
-        self.eval.validate().context("section `eval`")?;
+        let section = |section, e: Box<dyn std::error::Error + Send + Sync>| RunError::Section {
+            section,
+            source: e,
+        };
+        self.workspaces.validate().map_err(|e| section("workspaces", e.into()))?;
+        self.sampler.validate().map_err(|e| section("sampler", e.into()))?;
+        self.model.validate().map_err(|e| section("model", e.into()))?;
+        self.train.validate().map_err(|e| section("train", e.into()))?;
+        self.eval.validate().map_err(|e| section("eval", e.into()))?;
+        self.planner.validate().map_err(|e| section("planner", e.into()))?;
         let d = &self.dataset;
         if d.num_workspaces == 0 {
-            bail!("dataset.num_workspaces = 0: a dataset needs at least one training workspace");
+            return Err(field(
+                "dataset.num_workspaces",
+                "0".into(),
+                "a dataset needs at least one training workspace",
+            ));
         }
         if d.points_per_cloud == 0 {
-            bail!("dataset.points_per_cloud = 0: the encoder needs at least one point");
+            return Err(field(
+                "dataset.points_per_cloud",
+                "0".into(),
+                "the encoder needs at least one point",
+            ));
         }
         if d.shard_size == 0 {
-            bail!("dataset.shard_size = 0: a shard holds at least one workspace");
+            return Err(field(
+                "dataset.shard_size",
+                "0".into(),
+                "a shard holds at least one workspace",
+            ));
         }
         if d.num_workspaces.checked_add(d.validation_workspaces).is_none() {
-            bail!("dataset.num_workspaces + dataset.validation_workspaces overflows u32");
+            return Err(field(
+                "dataset.num_workspaces + dataset.validation_workspaces",
+                format!("{} + {}", d.num_workspaces, d.validation_workspaces),
+                "overflows u32",
+            ));
         }
         Ok(())
     }
@@ -207,13 +258,13 @@ impl Profile {
     /// The output folder of this profile: `datasets/<name>/` in the repository.
     #[must_use]
     pub fn output_dir(&self) -> PathBuf {
-        crate::project_root().join("datasets").join(&self.name)
+        project_root().join("datasets").join(&self.name)
     }
 }
 
 /// Names of the profiles in `datasets/`.
 fn available() -> Vec<String> {
-    let dir = crate::project_root().join("datasets");
+    let dir = project_root().join("datasets");
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .map(|it| {
             it.filter_map(|e| e.ok())
@@ -247,11 +298,11 @@ mod tests {
     /// Edits the `tiny` profile text and checks that the error mentions `needle`.
     fn check_rejected(from: &str, to: &str, needle: &str) {
         let text =
-            std::fs::read_to_string(crate::project_root().join("datasets/tiny.ron")).unwrap();
+            std::fs::read_to_string(project_root().join("datasets/tiny.ron")).unwrap();
         assert!(text.contains(from), "tiny.ron has no {from:?}");
         let edited = text.replacen(from, to, 1);
         let err = Profile::parse(&edited, "edited tiny").unwrap_err();
-        let msg = format!("{err:#}");
+        let msg = crate::error_chain(&err);
         assert!(msg.contains(needle), "{from:?} -> {to:?}: {msg}");
     }
 
