@@ -85,10 +85,10 @@ impl Console {
         if let Ok(t) = self.train.lock() {
             t.0.finish_and_clear();
         }
-        if let Ok(mut r) = self.report.lock() {
-            if let Some(b) = r.take() {
-                b.finish_and_clear();
-            }
+        if let Ok(mut r) = self.report.lock()
+            && let Some(b) = r.take()
+        {
+            b.finish_and_clear();
         }
     }
 }

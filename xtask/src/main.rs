@@ -5,12 +5,12 @@
 
 // `gen` is a reserved word in edition 2024; the file keeps the subcommand's name.
 mod c2g;
+mod console;
 mod fuzz;
 #[path = "gen.rs"]
 mod generate;
 mod merge;
 mod plan;
-mod console;
 mod rs;
 mod train;
 mod verify;

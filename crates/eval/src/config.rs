@@ -11,7 +11,7 @@ use crate::{EvalError, SuiteKind, TrainedOn};
 ///
 /// ```ron
 /// variants: [
-///     (label: "c2g-adaptive+wide", cost: Network(Adaptive), planner: (curvature_levels: 13)),
+///     (label: "c2g-adaptive+wide", cost: Network(adaptive), planner: (curvature_levels: 13)),
 ///     (label: "c2g-oracle+c2f", cost: Oracle, planner: (search_expansions: 2000,
 ///         search_first: true, fallback: Some((search_expansions: 5000, search_first: true)))),
 /// ]
@@ -166,7 +166,11 @@ impl EvalConfig {
             let builtin = ["RS", "RRT", "RRT*"].contains(&v.label.as_str())
                 || v.label.starts_with("c2g-oracle");
             if v.label.trim().is_empty() || builtin {
-                return bad("variants.label", format!("{:?}", v.label), "must be non-empty and not a built-in label");
+                return bad(
+                    "variants.label",
+                    format!("{:?}", v.label),
+                    "must be non-empty and not a built-in label",
+                );
             }
             if self.variants.iter().take(i).any(|w| w.label == v.label) {
                 return bad("variants.label", format!("{:?}", v.label), "must be unique");

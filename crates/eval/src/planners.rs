@@ -515,7 +515,7 @@ mod tests {
         let text = r#"(variants: [
             (label: "c2g-rs-wide", cost: Oracle, planner: (curvature_levels: 13),
              suites: [free_space]),
-            (label: "c2g-adaptive+wide", cost: Network(Adaptive)),
+            (label: "c2g-adaptive+wide", cost: Network(adaptive)),
         ])"#;
         let cfg: EvalConfig = ron::from_str(text).unwrap();
         cfg.validate().unwrap();

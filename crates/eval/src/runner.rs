@@ -138,10 +138,9 @@ pub fn run_suites(
         jobs.par_iter()
             .with_max_len(1)
             .map(|job| {
-                let sp =
-                    job.suite.problems.get(job.problem).ok_or_else(|| EvalError::Inconsistent {
-                        what: format!("problem {} missing", job.problem),
-                    })?;
+                let sp = job.suite.problems.get(job.problem).ok_or_else(|| {
+                    EvalError::Inconsistent { what: format!("problem {} missing", job.problem) }
+                })?;
                 let label = lineup.label(&job.kind);
                 let checker = checkers.get(&sp.problem.workspace.name).ok_or_else(|| {
                     EvalError::Inconsistent {

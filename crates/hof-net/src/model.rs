@@ -49,6 +49,10 @@ pub struct ModelCard {
     pub rho: Option<f64>,
     /// The dataset trained on (folder and profile), if any.
     pub dataset: Option<String>,
+    /// Which sampler made that dataset (adaptive or uniform), when known; absent in cards
+    /// written before it existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dataset_kind: Option<dataset_io::DatasetKind>,
     /// Optimiser steps taken.
     pub trained_steps: u64,
     /// Validation loss (MSE of scaled costs) of these weights, if measured.
@@ -72,6 +76,7 @@ impl ModelCard {
             bounds: None,
             rho: None,
             dataset: None,
+            dataset_kind: None,
             trained_steps: 0,
             validation_loss: None,
             generated_params: cfg.generated_params(),
@@ -90,6 +95,8 @@ pub struct Provenance {
     pub rho: Option<f64>,
     /// The dataset (folder and profile).
     pub dataset: Option<String>,
+    /// Which sampler made it.
+    pub dataset_kind: Option<dataset_io::DatasetKind>,
 }
 
 /// A network: PointNet encoder plus linear HOF head, with its sidecar.
@@ -129,6 +136,7 @@ impl Model {
         card.bounds = prov.bounds.map(|b| [b.xmin, b.xmax, b.ymin, b.ymax]);
         card.rho = prov.rho;
         card.dataset.clone_from(&prov.dataset);
+        card.dataset_kind = prov.dataset_kind;
         card.trained_steps = steps;
         card.validation_loss = val;
         Model::from_params(card, params)

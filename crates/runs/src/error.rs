@@ -14,7 +14,7 @@ pub enum RunError {
         origin: String,
         /// The parser's error, with its position.
         #[source]
-        source: ron::error::SpannedError,
+        source: Box<ron::error::SpannedError>,
     },
     /// A profile parsed but one of its values is impossible.
     #[error("profile {origin}")]
@@ -91,7 +91,7 @@ pub enum RunError {
         what: String,
         /// The serialiser's error.
         #[source]
-        source: ron::Error,
+        source: Box<ron::Error>,
     },
     /// A `ratio_histogram.csv` line is not `lo,hi,count`.
     #[error("{path}:{line}: {reason}")]
@@ -137,22 +137,48 @@ pub enum RunError {
     Pool(#[from] rayon::ThreadPoolBuildError),
     /// rs-curves.
     #[error(transparent)]
-    Rs(#[from] rs_curves::RsError),
+    Rs(Box<rs_curves::RsError>),
     /// world.
     #[error(transparent)]
-    World(#[from] world::WorldError),
+    World(Box<world::WorldError>),
     /// tree-sampler.
     #[error(transparent)]
-    Tree(#[from] tree_sampler::TreeError),
+    Tree(Box<tree_sampler::TreeError>),
     /// dataset-io.
     #[error(transparent)]
-    Dataset(#[from] dataset_io::DatasetError),
+    Dataset(Box<dataset_io::DatasetError>),
     /// hof-net.
     #[error(transparent)]
-    Net(#[from] hof_net::NetError),
+    Net(Box<hof_net::NetError>),
     /// eval.
     #[error(transparent)]
-    Eval(#[from] eval::EvalError),
+    Eval(Box<eval::EvalError>),
+}
+
+/// Upstream errors are boxed, so that a `Result` of this crate stays small.
+macro_rules! boxed_from {
+    ($($variant:ident($ty:ty)),* $(,)?) => {
+        $(impl From<$ty> for RunError {
+            fn from(e: $ty) -> RunError {
+                RunError::$variant(Box::new(e))
+            }
+        })*
+    };
+}
+
+boxed_from!(
+    Rs(rs_curves::RsError),
+    World(world::WorldError),
+    Tree(tree_sampler::TreeError),
+    Dataset(dataset_io::DatasetError),
+    Net(hof_net::NetError),
+    Eval(eval::EvalError),
+);
+
+impl From<ron::Error> for RunError {
+    fn from(source: ron::Error) -> RunError {
+        RunError::Serialise { what: "a RON record".into(), source: Box::new(source) }
+    }
 }
 
 /// The crate's result type.

@@ -43,9 +43,10 @@ pub fn suite_context(p: &Profile) -> SuiteContext {
 }
 
 /// Loads every model folder under `models_dir` (one with a `model.ron`), adaptive ones
-/// first, each with the loaded model itself (for its card). A folder's name says what it
-/// was trained on: `uniform…` is the uniform dataset, anything else the adaptive one; the
-/// lower-bound head is read from the model itself.
+/// first, each with the loaded model itself (for its card). What it was trained on is the
+/// card's `dataset_kind`; only a card written before that field existed falls back on the
+/// folder's name (`uniform…` uniform, anything else adaptive). The lower-bound head is read
+/// from the model itself.
 ///
 /// # Errors
 /// [`RunError::Io`] for a folder that cannot be listed, and a model that does not load.
@@ -64,8 +65,12 @@ pub fn load_models(models_dir: &Path) -> Result<Vec<(NamedModel, Arc<HofModel>)>
         let label = dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let model =
             Arc::new(HofModel::load(&dir).ctx(|| format!("loading model {}", dir.display()))?);
-        let trained_on =
-            if label.starts_with("uniform") { TrainedOn::Uniform } else { TrainedOn::Adaptive };
+        let trained_on = match model.card().dataset_kind {
+            Some(dataset_io::DatasetKind::Adaptive) => TrainedOn::Adaptive,
+            Some(dataset_io::DatasetKind::Uniform) => TrainedOn::Uniform,
+            None if label.starts_with("uniform") => TrainedOn::Uniform,
+            None => TrainedOn::Adaptive,
+        };
         let named = NamedModel {
             lower_bound_head: model.lower_bound_head(),
             label,
@@ -162,8 +167,7 @@ pub fn write_report(src: &ProfileSource, root: &Path, stages: &[StageTiming]) ->
     let out = eval::read_eval(&layout.eval()).ctx(|| {
         format!("reading the evaluation of {} (run `cargo xtask eval` first)", root.display())
     })?;
-    let loaded =
-        if out.models.is_empty() { Vec::new() } else { load_models(&layout.models())? };
+    let loaded = if out.models.is_empty() { Vec::new() } else { load_models(&layout.models())? };
     let models: Vec<NamedModel> = loaded.iter().map(|(m, _)| m.clone()).collect();
     let mut notes = Vec::new();
     let mut training = Vec::new();

@@ -4,8 +4,8 @@
 //! not depend on the thread count.
 
 use dataset_io::{
-    DatasetKind, DatasetWriter, Manifest, ManifestHeader, ShardData, Slice, Split,
-    WorkspaceEntry, sha256_hex,
+    DatasetKind, DatasetWriter, Manifest, ManifestHeader, ShardData, Slice, Split, WorkspaceEntry,
+    sha256_hex,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -46,7 +46,7 @@ pub fn data_fingerprint(p: &Profile) -> Result<String> {
     let key = (p.seed, p.rho, &p.workspaces, &p.dataset, &p.sampler);
     let text = ron::to_string(&key).map_err(|source| RunError::Serialise {
         what: "the profile's data sections".into(),
-        source,
+        source: Box::new(source),
     })?;
     Ok(sha256_hex(text.as_bytes()))
 }
@@ -429,6 +429,7 @@ mod tests {
     use crate::rows::TreeInvariants;
     use dataset_io::TripletCheck;
     use std::collections::BTreeMap;
+    use std::path::Path;
 
     /// A fresh folder, removed at the end of the test.
     struct Tmp(PathBuf);
@@ -541,8 +542,7 @@ mod tests {
         let last = bytes.len() - 1;
         bytes[last] ^= 0x40;
         std::fs::write(&shard, bytes).unwrap();
-        let err =
-            dataset_io::verify(dir.0.join("uniform"), &TreeInvariants).unwrap_err();
+        let err = dataset_io::verify(dir.0.join("uniform"), &TreeInvariants).unwrap_err();
         assert!(err.to_string().contains("shard-00001.safetensors"), "{err}");
         // gen notices the damage and regenerates exactly that shard.
         let s = run_tiny(&dir.0, 1, Slice::WHOLE);
@@ -558,9 +558,8 @@ mod tests {
         let t = o.adaptive[0];
         let good = triplet_row(&t);
         TreeInvariants.check(&prepared, &good, t.cost, t.kind.code()).unwrap();
-        let err = TreeInvariants
-            .check(&prepared, &good, t.cost * 0.5 - 0.01, t.kind.code())
-            .unwrap_err();
+        let err =
+            TreeInvariants.check(&prepared, &good, t.cost * 0.5 - 0.01, t.kind.code()).unwrap_err();
         assert!(matches!(err, RunError::Tree(_)), "{err}");
         assert!(err.to_string().contains("below"), "{err}");
         let err = TreeInvariants.check(&prepared, &good, t.cost, 9).unwrap_err();

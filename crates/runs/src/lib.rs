@@ -11,7 +11,9 @@ mod stamps;
 mod train;
 
 pub use error::{Result, RunError};
-pub use evaluate::{EvalRun, evaluate_profile, load_models, one_screen, suite_context, write_report};
+pub use evaluate::{
+    EvalRun, evaluate_profile, load_models, one_screen, suite_context, write_report,
+};
 pub use generate::{GenOptions, Summary as GenSummary, data_fingerprint, generate};
 pub use layout::{EVALUATION_FILE, HISTOGRAM_FILE, Layout};
 pub use pipeline::{
@@ -24,12 +26,12 @@ pub use rows::{
     TreeInvariants, histogram_table, read_histogram, row_triplet, triplet_row, write_histogram,
 };
 pub use stamps::{
-    EVAL_VERSION, REPORT_VERSION, Stamp, Stamps, eval_key, gen_key, key_of, models_key,
-    report_key, train_key,
+    EVAL_VERSION, REPORT_VERSION, Stamp, Stamps, eval_key, gen_key, key_of, models_key, report_key,
+    train_key,
 };
 pub use train::{
-    HeldOutErrors, TrainPlan, TrainRun, evaluation_table, read_held_out, train_plan,
-    train_profile, training_row, write_held_out,
+    HeldOutErrors, TrainPlan, TrainRun, evaluation_table, read_held_out, train_plan, train_profile,
+    training_row, write_held_out,
 };
 
 /// An error and its sources, joined by `: ` (the form `anyhow` prints with `{:#}`).

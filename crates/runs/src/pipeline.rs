@@ -95,13 +95,12 @@ fn run_stage(
     obs: &dyn Observer,
     (n, of): (usize, usize),
 ) -> Result<StageTiming> {
-    if !force {
-        if let Some(seconds) = stamps.up_to_date(&stage.name, &stage.key) {
-            if (stage.outputs_exist)() {
-                obs.stage_skipped(n, of, &stage.name);
-                return Ok(StageTiming { stage: stage.name, seconds, skipped: true });
-            }
-        }
+    if !force
+        && let Some(seconds) = stamps.up_to_date(&stage.name, &stage.key)
+        && (stage.outputs_exist)()
+    {
+        obs.stage_skipped(n, of, &stage.name);
+        return Ok(StageTiming { stage: stage.name, seconds, skipped: true });
     }
     obs.stage_started(n, of, &stage.name);
     stamps.clear(&stage.name);
@@ -127,9 +126,8 @@ pub fn pipeline(
     let layout = Layout::new(root);
     let stamps = Stamps::new(&layout);
     let t_all = Instant::now();
-    let threads = opts
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
+    let threads =
+        opts.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
     let gk = gen_key(p)?;
     let models = models_of(p);
     let of = 3 + models.len();
@@ -147,8 +145,11 @@ pub fn pipeline(
                 })
             }),
             run: Box::new(|| {
-                let gopts =
-                    GenOptions { slice: dataset_io::Slice::WHOLE, threads, out: root.to_path_buf() };
+                let gopts = GenOptions {
+                    slice: dataset_io::Slice::WHOLE,
+                    threads,
+                    out: root.to_path_buf(),
+                };
                 let summary = generate(src, &gopts, &|d, t| obs.gen_progress(d, t))?;
                 obs.summary(&summary.to_string());
                 Ok(())
@@ -299,8 +300,7 @@ mod tests {
     /// phase-2 budget and, when the committed file has none, a small eval section with
     /// iteration budgets (so that the baselines are deterministic).
     fn tiny(dir: &Path) -> ProfileSource {
-        let mut text =
-            std::fs::read_to_string(project_root().join("datasets/tiny.ron")).unwrap();
+        let mut text = std::fs::read_to_string(project_root().join("datasets/tiny.ron")).unwrap();
         if !text.contains("phase2_min_iterations") {
             text = text.replacen(
                 "phase2_iterations: 400,",

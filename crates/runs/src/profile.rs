@@ -162,8 +162,10 @@ impl Profile {
     /// [`RunError::ProfileSyntax`] for text that is not a profile, and
     /// [`RunError::InvalidProfile`] around [`Profile::validate`]'s error.
     pub fn parse(text: &str, origin: &str) -> Result<Profile> {
-        let profile: Profile = ron::from_str(text)
-            .map_err(|source| RunError::ProfileSyntax { origin: origin.to_owned(), source })?;
+        let profile: Profile = ron::from_str(text).map_err(|e| RunError::ProfileSyntax {
+            origin: origin.to_owned(),
+            source: Box::new(e),
+        })?;
         profile.validate().map_err(|e| RunError::InvalidProfile {
             origin: origin.to_owned(),
             source: Box::new(e),
@@ -297,8 +299,7 @@ mod tests {
 
     /// Edits the `tiny` profile text and checks that the error mentions `needle`.
     fn check_rejected(from: &str, to: &str, needle: &str) {
-        let text =
-            std::fs::read_to_string(project_root().join("datasets/tiny.ron")).unwrap();
+        let text = std::fs::read_to_string(project_root().join("datasets/tiny.ron")).unwrap();
         assert!(text.contains(from), "tiny.ron has no {from:?}");
         let edited = text.replacen(from, to, 1);
         let err = Profile::parse(&edited, "edited tiny").unwrap_err();

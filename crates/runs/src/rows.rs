@@ -71,7 +71,9 @@ pub fn write_histogram(dir: &Path, bins: &[f64]) -> Result<Histogram> {
         let s = ds.read_shard(k)?;
         let mut triplets = Vec::with_capacity(s.len());
         for ((pair, &cost), &kind) in s.pairs.iter().zip(&s.costs).zip(&s.kind) {
-            triplets.push(row_triplet(pair, cost, kind).map_err(|e| e.context(dir.display().to_string()))?);
+            triplets.push(
+                row_triplet(pair, cost, kind).map_err(|e| e.context(dir.display().to_string()))?,
+            );
         }
         let h = tree_sampler::ratio_histogram(&triplets, bins);
         total.below += h.below;

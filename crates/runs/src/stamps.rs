@@ -80,8 +80,12 @@ impl Stamps {
     pub fn write(&self, stamp: &Stamp) -> Result<()> {
         let path = self.path(&stamp.stage);
         std::fs::create_dir_all(&self.dir).map_err(|e| RunError::io(&self.dir, e))?;
-        let text = ron::ser::to_string_pretty(stamp, ron::ser::PrettyConfig::default())
-            .map_err(|source| RunError::Serialise { what: path.display().to_string(), source })?;
+        let text = ron::ser::to_string_pretty(stamp, ron::ser::PrettyConfig::default()).map_err(
+            |source| RunError::Serialise {
+                what: path.display().to_string(),
+                source: Box::new(source),
+            },
+        )?;
         let tmp = path.with_extension("ron.tmp");
         std::fs::write(&tmp, text).map_err(|e| RunError::io(&tmp, e))?;
         std::fs::rename(&tmp, &path).map_err(|e| RunError::io(&path, e))?;
@@ -119,8 +123,10 @@ impl Stamps {
 /// # Errors
 /// [`RunError::Serialise`] if `value` does not serialise.
 pub fn key_of(value: &impl Serialize, before: &[&str]) -> Result<String> {
-    let mut text = ron::to_string(value)
-        .map_err(|source| RunError::Serialise { what: "a stage key".into(), source })?;
+    let mut text = ron::to_string(value).map_err(|source| RunError::Serialise {
+        what: "a stage key".into(),
+        source: Box::new(source),
+    })?;
     for b in before {
         text.push('|');
         text.push_str(b);
@@ -175,8 +181,7 @@ pub fn report_key(eval_key: &str) -> Result<String> {
 pub fn models_key(models_dir: &Path) -> Result<String> {
     let mut parts: Vec<(String, String)> = Vec::new();
     if models_dir.is_dir() {
-        let entries =
-            std::fs::read_dir(models_dir).map_err(|e| RunError::io(models_dir, e))?;
+        let entries = std::fs::read_dir(models_dir).map_err(|e| RunError::io(models_dir, e))?;
         for e in entries {
             let path = e.map_err(|e| RunError::io(models_dir, e))?.path();
             let sidecar = path.join(hof_net::SIDECAR_FILE);

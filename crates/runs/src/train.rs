@@ -134,22 +134,26 @@ pub fn train_profile(
     let val_ds =
         layout.validation(run.dataset).as_deref().map(|d| open_dataset(d, &p.name)).transpose()?;
     let dir = &plan.model_dir;
+    // The dataset is named relative to the project root where it lies inside it, so that
+    // a model card does not carry the absolute path of one clone.
+    let root = crate::profile::project_root();
+    let named = plan.data_dir.strip_prefix(&root).unwrap_or(&plan.data_dir);
     let prov = Provenance {
         bounds: Some(p.workspaces.bounds),
         rho: Some(p.rho),
         dataset: Some(format!(
             "{} (profile {}, sha256 {})",
-            plan.data_dir.display(),
+            named.display(),
             p.name,
             train_ds.manifest().header.profile_sha256
         )),
+        dataset_kind: Some(run.dataset),
     };
     let seed = derive_seed(p.seed, TRAIN_STREAM, 0);
     let topts = TrainOptions { seed, resume: run.resume, provenance: prov, stop_after: None };
     let val_src: Option<&dyn SampleSource> = val_ds.as_ref().map(|d| d as &dyn SampleSource);
-    let report =
-        hof_net::train(&plan.model, &plan.train, &train_ds, val_src, dir, &topts, on_step)
-            .ctx(|| format!("training into {}", dir.display()))?;
+    let report = hof_net::train(&plan.model, &plan.train, &train_ds, val_src, dir, &topts, on_step)
+        .ctx(|| format!("training into {}", dir.display()))?;
     let model = Model::load(dir)?;
     let mut text = training_summary(&report, &plan.model.head, plan.train.loss);
     text.push_str(&evaluation_table(p, &run.root, &model, dir)?);
@@ -260,8 +264,9 @@ pub fn evaluation_table(p: &Profile, root: &Path, model: &Model, dir: &Path) -> 
 /// [`RunError::Serialise`] or [`RunError::Io`].
 pub fn write_held_out(model_dir: &Path, errors: &HeldOutErrors) -> Result<()> {
     let out = model_dir.join(EVALUATION_FILE);
-    let text = ron::ser::to_string_pretty(errors, ron::ser::PrettyConfig::default())
-        .map_err(|source| RunError::Serialise { what: out.display().to_string(), source })?;
+    let text = ron::ser::to_string_pretty(errors, ron::ser::PrettyConfig::default()).map_err(
+        |source| RunError::Serialise { what: out.display().to_string(), source: Box::new(source) },
+    )?;
     std::fs::write(&out, text).map_err(|e| RunError::io(&out, e))
 }
 

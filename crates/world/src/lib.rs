@@ -20,6 +20,12 @@ pub use obstacle::Obstacle;
 pub use result::{FailureKind, PlanResult};
 pub use workspace::{Problem, Workspace};
 
+/// The `rand` that `Workspace::point_cloud` and `CollisionChecker::sample_free` take a
+/// generator of, re-exported so that a caller needs no version of its own.
+pub use rand;
+/// The seeded generator every random routine of the project uses.
+pub use rand_chacha::ChaCha8Rng;
+
 /// The reference problem `boxes5` (five boxes in a 10 m square, ρ = 1) as JSON in the shared
 /// problem schema (`data/boxes5.json`, the project's one copy): eval's five-obstacle
 /// workspace, and the fixture of the tests and benches.

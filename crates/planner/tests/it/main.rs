@@ -3,8 +3,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use planner::{
-    CostToGo, EuclideanCost, Finish, Floored, PlanError, Planner, PlannerConfig,
-    RsCost, Trajectory, plan_result,
+    CostToGo, EuclideanCost, Finish, Floored, PlanError, Planner, PlannerConfig, RsCost,
+    Trajectory, plan_result,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -28,11 +28,12 @@ fn plan(
     planner.plan(&checker, cost, &start, &goal)
 }
 
-/// The fewest of the 48 random problems the greedy planner (150 steps) must solve.
-const MIN_SOLVED_GREEDY: usize = 0;
+/// The fewest of the 48 random problems the greedy planner (150 steps) must solve: it
+/// solves 46 (all 48 are drawn), so a planner that solved nothing, or far fewer, fails.
+const MIN_SOLVED_GREEDY: usize = 40;
 
-/// The fewest the coarse-to-fine chain must solve.
-const MIN_SOLVED_CHAINED: usize = 0;
+/// The fewest the coarse-to-fine chain must solve (it solves 47).
+const MIN_SOLVED_CHAINED: usize = 42;
 
 /// One bad input and the error kind it must give.
 fn check(label: &str, start: Pose, goal: Pose, kind: &str) {
@@ -240,7 +241,6 @@ fn returned_trajectories_are_collision_free() {
     let config = PlannerConfig { max_steps: 150, ..PlannerConfig::default() };
     let (drawn, solved, failed) = run_cases(&config);
     assert!(drawn >= 40, "only {drawn} of 48 problems could be drawn");
-    eprintln!("greedy: {drawn} drawn, {solved} solved, {failed} failed");
     assert!(solved >= MIN_SOLVED_GREEDY, "solved {solved}, failed {failed} of {drawn}");
 }
 
@@ -252,7 +252,6 @@ fn chained_trajectories_are_collision_free() {
         PlannerConfig { search_expansions: 300, search_first: true, ..PlannerConfig::default() };
     let (drawn, solved, failed) = run_cases(&fine.coarse_first(3));
     assert!(drawn >= 40, "only {drawn} of 48 problems could be drawn");
-    eprintln!("chained: {drawn} drawn, {solved} solved, {failed} failed");
     assert!(solved >= MIN_SOLVED_CHAINED, "solved {solved}, failed {failed} of {drawn}");
 }
 
@@ -304,4 +303,3 @@ fn the_same_problem_gives_the_same_trajectory() {
     assert_eq!(first, third, "a fresh planner drove differently");
     assert_eq!(first.to_json().unwrap(), third.to_json().unwrap());
 }
-
