@@ -109,7 +109,7 @@ pub struct HistogramFigure {
 /// One path drawn on a trajectory panel.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DrawnPath {
-    /// The planner's label (also picks the colour, see [`planner_color`]).
+    /// The planner's label (also picks the colour, by a fixed table per label).
     pub label: String,
     /// Poses along the path.
     pub poses: Vec<[f64; 3]>,

@@ -115,7 +115,7 @@ fn run_stage(
 /// Runs every stage for `src` into `opts.root`.
 ///
 /// # Errors
-/// The first failing stage's error, under `pipeline stage `<name>``.
+/// The first failing stage's error, wrapped in a context naming the stage.
 pub fn pipeline(
     src: &ProfileSource,
     opts: &PipelineOptions,
