@@ -33,7 +33,7 @@ fn template() -> &'static Template {
         let root = std::env::temp_dir().join(format!("c2g-fuzz-shard-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&root);
         let problem =
-            world::Problem::from_json_str(include_str!("../seeds/problem_json/boxes5.json"))
+            world::Problem::from_json_str(world::BOXES5_JSON)
                 .expect("the boxes5 seed parses");
         let header = ManifestHeader {
             profile: "fuzz".into(),

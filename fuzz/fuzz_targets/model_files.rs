@@ -42,7 +42,7 @@ fn template() -> &'static Template {
         let sidecar = std::fs::read_to_string(dir.join(SIDECAR_FILE)).expect("sidecar");
         let card = Model::load(&dir).expect("the template loads").card().clone();
         let problem =
-            world::Problem::from_json_str(include_str!("../seeds/problem_json/boxes5.json"))
+            world::Problem::from_json_str(world::BOXES5_JSON)
                 .expect("the boxes5 seed parses");
         Template { weights, sidecar, card, problem, work: root.join("work") }
     })
