@@ -109,7 +109,7 @@ pub struct HistogramFigure {
 /// One path drawn on a trajectory panel.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DrawnPath {
-    /// The planner's label (also picks the colour, see [`planner_color`]).
+    /// The planner's label (also picks the colour, by a fixed table per label).
     pub label: String,
     /// Poses along the path.
     pub poses: Vec<[f64; 3]>,
@@ -173,7 +173,7 @@ pub struct FigureFiles {
 /// paper), RS green, the best-first search (`+search`) teal and its coarse-first variant
 /// (`+coarse`) a darker teal, other c2g variants in related shades.
 #[must_use]
-pub fn planner_color(label: &str) -> RGBColor {
+pub(crate) fn planner_color(label: &str) -> RGBColor {
     let l = label.to_ascii_lowercase();
     if l.starts_with("rrt*") || l.starts_with("rrtstar") {
         RGBColor(255, 127, 14)

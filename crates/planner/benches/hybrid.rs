@@ -13,7 +13,7 @@ use planner::{ClassicalHeuristic, CostToGo, HeuristicConfig, HybridAStar, Hybrid
 use rs_curves::Pose;
 use world::{CollisionChecker, Problem};
 
-const BOXES5: &str = include_str!("data/boxes5.json");
+const BOXES5: &str = world::BOXES5_JSON;
 
 fn main() {
     let mut c = Criterion::default().configure_from_args();

@@ -12,7 +12,9 @@ mod planner;
 mod trajectory;
 
 pub use config::{MAX_FALLBACKS, PlannerConfig};
-pub use cost::{CostToGo, EuclideanCost, Floored, NetworkCost, RsCost};
+#[cfg(feature = "network")]
+pub use cost::NetworkCost;
+pub use cost::{CostToGo, EuclideanCost, Floored, RsCost};
 pub use error::PlanError;
 pub use heuristic::{ClassicalHeuristic, HeuristicConfig, MaxCost};
 pub use hybrid_astar::{HybridAStar, HybridAStarConfig, HybridStats};

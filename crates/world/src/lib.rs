@@ -24,5 +24,19 @@ pub use map::{
     FREE, GridMap, MAX_MAP_CELLS, MapMode, MapYaml, OCCUPIED, OccupancyGrid, UNKNOWN, UnknownCells,
 };
 pub use obstacle::Obstacle;
-pub use result::PlanResult;
+pub use result::{FailureKind, PlanResult};
 pub use workspace::{Problem, Workspace};
+
+/// The `rand` that `Workspace::point_cloud` and `CollisionChecker::sample_free` take a
+/// generator of, re-exported so that a caller needs no version of its own.
+pub use rand;
+/// The seeded generator every random routine of the project uses.
+pub use rand_chacha::ChaCha8Rng;
+
+/// The reference problem `boxes5` (five boxes in a 10 m square, ρ = 1) as JSON in the shared
+/// problem schema (`data/boxes5.json`, the project's one copy): eval's five-obstacle
+/// workspace, and the fixture of the tests and benches.
+pub const BOXES5_JSON: &str = include_str!("../data/boxes5.json");
+
+/// The reference problem `open10` (an empty 10 m square, ρ = 1) as JSON (`data/open10.json`).
+pub const OPEN10_JSON: &str = include_str!("../data/open10.json");
