@@ -73,6 +73,9 @@ pub struct EvalConfig {
     pub rrt_star: RrtStarConfig,
     /// Run the RRT and RRT* baselines in the free-space suite too. Default true.
     pub baselines_in_free_space: bool,
+    /// Hybrid A* (planner crate), the classical baseline, on every suite: the planner's
+    /// `HybridAStarConfig`; `None` leaves it out. Default: its defaults.
+    pub hybrid_astar: Option<planner::HybridAStarConfig>,
     /// Run the c2g planner with the network floored by the RS distance as a variant. Default true.
     pub floored_variant: bool,
     /// Run each plain network also with the planner's analytic RS expansion switched off
@@ -131,6 +134,7 @@ impl Default for EvalConfig {
             rrt: RrtConfig { budget: Budget::seconds(2.0), ..RrtConfig::default() },
             rrt_star: RrtStarConfig { budget: Budget::seconds(1.0), ..RrtStarConfig::default() },
             baselines_in_free_space: true,
+            hybrid_astar: Some(planner::HybridAStarConfig::default()),
             floored_variant: true,
             no_expansion_variant: true,
             search_variant: true,

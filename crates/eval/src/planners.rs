@@ -84,6 +84,10 @@ pub enum PlannerKind {
     Rrt,
     /// RRT* with RS steering (best path at the time budget).
     RrtStar,
+    /// Hybrid A* with the classical heuristic (`EvalConfig::hybrid_astar`); its time
+    /// includes the per-workspace grid and the per-goal Dijkstra, its `iterations` are its
+    /// expansions.
+    HybridAStar,
     /// The c2g planner following the exact RS distance (the free-space oracle).
     C2gOracle {
         /// Whether the best-first search fallback runs where the greedy descent fails
@@ -144,6 +148,7 @@ impl Lineup {
             PlannerKind::ReedsShepp => "RS".into(),
             PlannerKind::Rrt => "RRT".into(),
             PlannerKind::RrtStar => "RRT*".into(),
+            PlannerKind::HybridAStar => "Hybrid A*".into(),
             PlannerKind::C2gOracle { search } => {
                 format!("c2g-oracle{}", if *search { "+search" } else { "" })
             }
@@ -215,6 +220,9 @@ impl Lineup {
             out.push(PlannerKind::C2gOracle { search: true });
         }
         out.push(PlannerKind::ReedsShepp);
+        if cfg.hybrid_astar.is_some() {
+            out.push(PlannerKind::HybridAStar);
+        }
         let baselines =
             !kind.is_hard() && (kind != SuiteKind::FreeSpace || cfg.baselines_in_free_space);
         if baselines {
@@ -314,6 +322,26 @@ pub fn run_one(
             let t0 = Instant::now();
             let out = Rrt::new(cfg.rrt, checker).and_then(|p| p.plan(&start, &goal, seed));
             Ok((tree_record(problem, &label, out, t0.elapsed().as_secs_f64(), rho), 0.0))
+        }
+        PlannerKind::HybridAStar => {
+            let config = cfg.hybrid_astar.clone().unwrap_or_default();
+            let t0 = Instant::now();
+            let mut hybrid = match planner::HybridAStar::new(config, rho) {
+                Ok(h) => h,
+                Err(e) => {
+                    let time_s = t0.elapsed().as_secs_f64();
+                    return Ok((
+                        failure(problem, &label, time_s, e.failure_kind(), e.to_string()),
+                        0.0,
+                    ));
+                }
+            };
+            let outcome = hybrid.plan_problem(problem);
+            let time_s = t0.elapsed().as_secs_f64();
+            let mut record = plan_result(problem, &label, &outcome, time_s);
+            record.planning_time_s = time_s;
+            record.iterations = hybrid.stats().expansions as u64;
+            Ok((record, 0.0))
         }
         PlannerKind::RrtStar => {
             let t0 = Instant::now();

@@ -504,7 +504,12 @@ pub fn write_report(
          greedy descent (with `eval.search_first = false` only where the descent stalls, \
          oscillates, hits the step cap or runs out of controls). `+coarse` (beyond the paper) \
          runs that search on a coarse lattice first (1ρ steps at 5 curvatures, K = 10) and the \
-         fine-lattice `+search` only where it fails.\n"
+         fine-lattice `+search` only where it fails. `Hybrid A*` is the planner crate's \
+         classical Hybrid A* (`eval.hybrid_astar`, its defaults: 5 curvatures × 2 gears of \
+         0.5ρ, closed cells of 0.25ρ × 5°, heuristic max(RS, holonomic distance on a 0.1ρ \
+         grid)); its times include the per-workspace grid and the per-goal Dijkstra, which \
+         the c2g rows' times do not include for the network (see the generation times under \
+         each table).\n"
     );
 
     if !ctx.training.is_empty() {
