@@ -382,6 +382,7 @@ impl DistanceField {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::Obstacle;
