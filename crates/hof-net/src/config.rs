@@ -52,6 +52,23 @@ impl Inputs {
     pub fn is_poses(&self) -> bool {
         *self == Inputs::Poses
     }
+
+    /// The holonomic grid these inputs need for `workspace`: `None` for the paper's.
+    pub(crate) fn grid(
+        &self,
+        workspace: &world::Workspace,
+    ) -> Result<Option<world::HolonomicGrid>, NetError> {
+        match *self {
+            Inputs::Poses => Ok(None),
+            Inputs::Geodesic { resolution } => world::HolonomicGrid::new(workspace, resolution)
+                .map(Some)
+                .map_err(|e| NetError::InvalidConfig {
+                    field: "model.inputs.resolution",
+                    value: format!("{resolution} ({e})"),
+                    reason: "the workspace's holonomic grid cannot be built",
+                }),
+        }
+    }
 }
 
 /// The training loss over a step's pairs.

@@ -184,24 +184,16 @@ impl Prepared {
                 &all
             }
         };
-        let geodesic = match cfg.inputs {
-            Inputs::Poses => None,
-            Inputs::Geodesic { resolution } => {
-                let Some(workspace) = &ws.workspace else {
-                    return Err(NetError::NoData {
-                        what: "workspace obstacles",
-                        reason: format!(
-                            "{name}: geodesic inputs need the workspace, not only its point cloud"
-                        ),
-                    });
-                };
-                Some(world::HolonomicGrid::new(workspace, resolution).map_err(|e| {
-                    NetError::InvalidConfig {
-                        field: "model.inputs.resolution",
-                        value: format!("{resolution} ({e})"),
-                        reason: "the workspace's holonomic grid cannot be built",
-                    }
-                })?)
+        let geodesic = match (&ws.workspace, cfg.inputs) {
+            (_, Inputs::Poses) => None,
+            (Some(workspace), inputs) => inputs.grid(workspace)?,
+            (None, Inputs::Geodesic { .. }) => {
+                return Err(NetError::NoData {
+                    what: "workspace obstacles",
+                    reason: format!(
+                        "{name}: geodesic inputs need the workspace, not only its point cloud"
+                    ),
+                });
             }
         };
         let rs = if head == HeadKind::LowerBound || geodesic.is_some() {

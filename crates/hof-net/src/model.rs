@@ -297,18 +297,7 @@ impl Model {
             reason: "rs-curves refuses this turning radius",
         })?;
         let enc = FeatureEncoding::new(b, self.card.cost_scale);
-        let grid = match cfg.inputs {
-            crate::Inputs::Poses => None,
-            crate::Inputs::Geodesic { resolution } => {
-                Some(world::HolonomicGrid::new(workspace, resolution).map_err(|e| {
-                    NetError::InvalidConfig {
-                        field: "model.inputs.resolution",
-                        value: format!("{resolution} ({e})"),
-                        reason: "the workspace's holonomic grid cannot be built",
-                    }
-                })?)
-            }
-        };
+        let grid = cfg.inputs.grid(workspace)?;
         Ok(C2gFunction::new(&theta, cfg.layout(), enc, cfg.head, rs, grid))
     }
 

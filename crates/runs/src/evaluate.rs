@@ -75,7 +75,8 @@ pub fn load_models(models_dir: &Path) -> Result<Vec<(NamedModel, Arc<HofModel>)>
         // head (its folder ends in `lower-bound`); a profile whose own head is the
         // lower-bound one has no variant, and its models are the main ones.
         let named = NamedModel {
-            lower_bound_head: model.lower_bound_head() && label.ends_with("lower-bound"),
+            lower_bound_head: model.lower_bound_head()
+                && label.ends_with(crate::layout::LOWER_BOUND_SUFFIX),
             label,
             trained_on,
             model: model.clone(),

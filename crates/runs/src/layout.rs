@@ -11,6 +11,9 @@ pub const HISTOGRAM_FILE: &str = "ratio_histogram.csv";
 /// The file name of a model's held-out errors, next to its sidecar.
 pub const EVALUATION_FILE: &str = "evaluation.ron";
 
+/// Appended to a model folder's name for the lower-bound variant (`adaptive-lower-bound`).
+pub const LOWER_BOUND_SUFFIX: &str = "-lower-bound";
+
 /// A profile's output folder and the paths inside it:
 ///
 /// ```text
@@ -97,7 +100,7 @@ impl Layout {
     /// that head).
     #[must_use]
     pub fn model(&self, kind: DatasetKind, head: Option<HeadKind>) -> PathBuf {
-        let suffix = if head == Some(HeadKind::LowerBound) { "-lower-bound" } else { "" };
+        let suffix = if head == Some(HeadKind::LowerBound) { LOWER_BOUND_SUFFIX } else { "" };
         self.models().join(format!("{}{suffix}", kind.as_str()))
     }
 

@@ -15,7 +15,7 @@ pub use evaluate::{
     EvalRun, evaluate_profile, load_models, one_screen, suite_context, write_report,
 };
 pub use generate::{GenOptions, Summary as GenSummary, data_fingerprint, generate};
-pub use layout::{EVALUATION_FILE, HISTOGRAM_FILE, Layout};
+pub use layout::{EVALUATION_FILE, HISTOGRAM_FILE, LOWER_BOUND_SUFFIX, Layout};
 pub use pipeline::{
     Observer, PipelineOptions, PipelineSummary, Silent, models_of, pipeline, stage_timings,
 };
