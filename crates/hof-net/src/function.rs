@@ -119,8 +119,9 @@ impl C2gFunction {
             net,
             goal: Pose::new(0.0, 0.0, 0.0),
             goal_h: vec![0.0; w],
+            // `set_goal` below runs the first Dijkstra.
             geodesic: grid.map(|g| {
-                let f = g.field([0.0, 0.0]);
+                let f = g.empty_field();
                 (g, f)
             }),
             lanes: vec![Scratch::new(w, kc)],

@@ -223,6 +223,13 @@ impl HolonomicGrid {
         f
     }
 
+    /// A field of this grid with no goal yet: `+∞` everywhere, for
+    /// [`HolonomicGrid::field_into`] to fill.
+    #[must_use]
+    pub fn empty_field(&self) -> DistanceField {
+        DistanceField::empty(self)
+    }
+
     /// [`HolonomicGrid::field`] into an existing field of this grid, reusing its memory.
     pub fn field_into(&self, goal: [f64; 2], out: &mut DistanceField) {
         out.reset(self);
