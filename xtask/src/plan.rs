@@ -33,11 +33,16 @@ enum CostArg {
     Rs,
     /// The Euclidean distance, an ablation.
     Euclid,
+    /// The classical Hybrid A* heuristic, max(RS, holonomic distance with obstacles), with no
+    /// network.
+    Classical,
+    /// max(network, classical heuristic).
+    Max,
 }
 
 impl CostArg {
     fn needs_model(self) -> bool {
-        matches!(self, CostArg::Network | CostArg::Floored)
+        matches!(self, CostArg::Network | CostArg::Floored | CostArg::Max)
     }
 
     fn as_str(self) -> &'static str {
@@ -46,6 +51,8 @@ impl CostArg {
             CostArg::Floored => "floored",
             CostArg::Rs => "rs",
             CostArg::Euclid => "euclid",
+            CostArg::Classical => "classical",
+            CostArg::Max => "max",
         }
     }
 }
@@ -101,8 +108,13 @@ pub(crate) struct Args {
     /// c2g planner: its settings (`planner::PlannerConfig`) from a RON file, or JSON when the
     /// name ends in `.json`; fields left out keep their defaults. `--step`, and `--search`
     /// when given, override the file, in every configuration of its fallback chain.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "profile")]
     config: Option<PathBuf>,
+    /// Take the c2g planner's settings from this profile's `planner` section, and Hybrid
+    /// A*'s (and the classical heuristic's grid) from its `eval.hybrid_astar`, instead of
+    /// the defaults: a name (`datasets/<name>.ron`) or a path.
+    #[arg(long, value_name = "PROFILE")]
+    profile: Option<String>,
 }
 
 /// Runs `cargo xtask plan`.
@@ -116,14 +128,23 @@ pub(crate) fn run(args: Args) -> Result<()> {
     if let (Some(n), false) = (args.seeds, args.planner == PlannerArg::C2g) {
         return tree_seed_report(&args, &problem, n);
     }
-    let config = load_config(&args)?;
-    println!("{}", solve(&args, &problem, model.as_ref(), &config)?.to_json());
+    let settings = load_config(&args)?;
+    println!("{}", solve(&args, &problem, model.as_ref(), &settings)?.to_json());
     Ok(())
 }
 
-/// The c2g planner's settings: `--config FILE` or the defaults.
-fn load_config(args: &Args) -> Result<planner::PlannerConfig> {
-    let Some(path) = &args.config else { return Ok(planner::PlannerConfig::default()) };
+/// The settings of the c2g planner and of Hybrid A*: `--config FILE`, `--profile`, or the
+/// defaults.
+fn load_config(args: &Args) -> Result<Settings> {
+    if let Some(name) = &args.profile {
+        let p = runs::Profile::load(name)?;
+        let hybrid = p.eval.hybrid_astar.unwrap_or_default();
+        return Ok(Settings { planner: p.planner, hybrid });
+    }
+    let hybrid = planner::HybridAStarConfig::default();
+    let Some(path) = &args.config else {
+        return Ok(Settings { planner: planner::PlannerConfig::default(), hybrid });
+    };
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading planner config {}", path.display()))?;
     let config: planner::PlannerConfig = if path.extension().is_some_and(|x| x == "json") {
@@ -131,7 +152,13 @@ fn load_config(args: &Args) -> Result<planner::PlannerConfig> {
     } else {
         ron::from_str(&text).with_context(|| format!("planner config {}", path.display()))?
     };
-    Ok(config)
+    Ok(Settings { planner: config, hybrid })
+}
+
+/// The planner settings of one `plan` call.
+struct Settings {
+    planner: planner::PlannerConfig,
+    hybrid: planner::HybridAStarConfig,
 }
 
 /// The network a c2g run with `--cost network|floored` needs, loaded once.
@@ -140,7 +167,10 @@ fn load_model(args: &Args) -> Result<Option<hof_net::Model>> {
         return Ok(None);
     }
     let Some(dir) = &args.model else {
-        bail!("--cost {} needs --model DIR (or use --cost rs|euclid)", args.cost.as_str());
+        bail!(
+            "--cost {} needs --model DIR (or use --cost rs|euclid|classical)",
+            args.cost.as_str()
+        );
     };
     let model =
         hof_net::Model::load(dir).with_context(|| format!("loading model {}", dir.display()))?;
@@ -152,12 +182,12 @@ fn solve(
     args: &Args,
     problem: &Problem,
     model: Option<&hof_net::Model>,
-    config: &planner::PlannerConfig,
+    settings: &Settings,
 ) -> Result<PlanResult> {
     match args.planner {
         PlannerArg::Rrt | PlannerArg::Rrtstar => tree_planner(args, problem),
-        PlannerArg::C2g => c2g_planner(args, problem, model, config),
-        PlannerArg::HybridAstar => hybrid_planner(args, problem),
+        PlannerArg::C2g => c2g_planner(args, problem, model, settings),
+        PlannerArg::HybridAstar => hybrid_planner(args, problem, &settings.hybrid),
     }
 }
 
@@ -177,12 +207,12 @@ fn run_folder(args: &Args) -> Result<()> {
         bail!("no .json or .ron problem files in {}", args.problem.display());
     }
     let model = load_model(args)?;
-    let config = load_config(args)?;
+    let settings = load_config(args)?;
     let (mut times, mut lengths) = (Vec::new(), Vec::new());
     for f in &files {
         let problem =
             Problem::load(f).with_context(|| format!("reading problem {}", f.display()))?;
-        let r = solve(args, &problem, model.as_ref(), &config)?;
+        let r = solve(args, &problem, model.as_ref(), &settings)?;
         println!("{}", r.to_json());
         times.push(r.planning_time_s);
         if let (true, Some(l)) = (r.success, r.length) {
@@ -282,11 +312,13 @@ fn tree_planner(args: &Args, problem: &Problem) -> Result<PlanResult> {
 
 /// Hybrid A* (planner crate) with the classical heuristic: one result. The obstacle grid
 /// and the per-goal Dijkstra count in its planning time.
-fn hybrid_planner(args: &Args, problem: &Problem) -> Result<PlanResult> {
-    let mut config = planner::HybridAStarConfig {
-        sample_step_rho: args.step / problem.rho,
-        ..Default::default()
-    };
+fn hybrid_planner(
+    args: &Args,
+    problem: &Problem,
+    config: &planner::HybridAStarConfig,
+) -> Result<PlanResult> {
+    let mut config =
+        planner::HybridAStarConfig { sample_step_rho: args.step / problem.rho, ..config.clone() };
     if let Some(t) = args.time_limit {
         config.time_limit_s = t;
     }
@@ -316,13 +348,16 @@ fn c2g_planner(
     args: &Args,
     problem: &Problem,
     model: Option<&hof_net::Model>,
-    config: &planner::PlannerConfig,
+    settings: &Settings,
 ) -> Result<PlanResult> {
-    use planner::{CostToGo, EuclideanCost, Floored, NetworkCost, Planner, RsCost};
+    use planner::{
+        ClassicalHeuristic, CostToGo, EuclideanCost, Floored, MaxCost, NetworkCost, Planner, RsCost,
+    };
 
     let rho = problem.rho;
     let checker = CollisionChecker::new(&problem.workspace, rho)?;
-    let mut config = config.clone();
+    let mut config = settings.planner.clone();
+    let classical = || ClassicalHeuristic::new(&problem.workspace, rho, &settings.hybrid.heuristic);
     config.for_each_in_chain(|c| {
         c.sample_step_rho = args.step / rho;
         if args.search > 0 {
@@ -335,9 +370,13 @@ fn c2g_planner(
     let mut cost: Box<dyn CostToGo> = match args.cost {
         CostArg::Rs => Box::new(RsCost::new(rho)?),
         CostArg::Euclid => Box::new(EuclideanCost::new()),
-        CostArg::Network | CostArg::Floored => {
+        CostArg::Classical => Box::new(classical()?),
+        CostArg::Network | CostArg::Floored | CostArg::Max => {
             let Some(model) = model else {
-                bail!("--cost {} needs --model DIR (or use --cost rs|euclid)", args.cost.as_str());
+                bail!(
+                    "--cost {} needs --model DIR (or use --cost rs|euclid|classical)",
+                    args.cost.as_str()
+                );
             };
             let t = std::time::Instant::now();
             let mut net = NetworkCost::new(model, &problem.workspace, rho)?;
@@ -348,10 +387,10 @@ fn c2g_planner(
                 encoder_s = t.elapsed().as_secs_f64(),
                 "generated the workspace's c2g function"
             );
-            if args.cost == CostArg::Floored {
-                Box::new(Floored::new(net, rho)?)
-            } else {
-                Box::new(net)
+            match args.cost {
+                CostArg::Floored => Box::new(Floored::new(net, rho)?),
+                CostArg::Max => Box::new(MaxCost::new(net, classical()?)?),
+                _ => Box::new(net),
             }
         }
     };

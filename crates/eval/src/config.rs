@@ -42,6 +42,13 @@ pub enum EntryCost {
     Network(TrainedOn),
     /// That network's prediction floored by the Reeds-Shepp distance.
     Floored(TrainedOn),
+    /// The classical Hybrid A* heuristic, max(RS, holonomic-with-obstacles distance)
+    /// (`planner::ClassicalHeuristic`, on the grid of `EvalConfig::hybrid_astar`'s
+    /// `heuristic` section): the c2g planner and its search with no network.
+    Classical,
+    /// max(network, classical heuristic): the network's prediction, raised to the classical
+    /// heuristic wherever that is larger.
+    MaxClassical(TrainedOn),
 }
 
 /// How the evaluation of one profile is run. Every field has a documented default sized for
@@ -167,7 +174,7 @@ impl EvalConfig {
         self.rrt.validate().map_err(|e| EvalError::upstream("eval.rrt", e))?;
         self.rrt_star.validate().map_err(|e| EvalError::upstream("eval.rrt_star", e))?;
         for (i, v) in self.variants.iter().enumerate() {
-            let builtin = ["RS", "RRT", "RRT*"].contains(&v.label.as_str())
+            let builtin = ["RS", "RRT", "RRT*", crate::HYBRID_LABEL].contains(&v.label.as_str())
                 || v.label.starts_with("c2g-oracle");
             if v.label.trim().is_empty() || builtin {
                 return bad(

@@ -15,6 +15,7 @@ mod runner;
 mod scenes;
 mod seeds;
 mod suite;
+mod versus;
 
 pub use bench::{BenchConfig, BenchRow, bench_table, run_benches};
 pub use config::{EntryCost, EvalConfig, PlannerEntry};
@@ -24,12 +25,12 @@ pub use figures::{
     TrajectoryFigure, TrajectoryPanel, write_bars, write_heatmaps, write_histogram,
     write_trajectories,
 };
-pub use metrics::{Outcome, PlannerSummary, mean, quantile, summarize};
+pub use metrics::{AMORTISE_QUERIES, Outcome, PlannerSummary, mean, quantile, summarize};
 pub use models::HofModel;
 pub use output::{
     EvalOutput, MachineInfo, ModelInfo, RESULTS_FILE, evaluate, read_eval, slug, write_eval,
 };
-pub use planners::{CostModel, Lineup, NamedModel, PlannerKind, TrainedOn, run_one};
+pub use planners::{CostModel, Lineup, NamedModel, PlannerKind, RunStats, TrainedOn, run_one};
 pub use report::{
     Headline, REPORT_FILE, ReportContext, ReportSummary, SUMMARY_FILE, StageTiming, TrainingRow,
     headlines, seconds, write_report,
@@ -40,3 +41,7 @@ pub use runner::{
 pub use scenes::{FigureEntry, FigureInputs, draw_figures, figures_dir, main_c2g_label};
 pub use seeds::{derive_seed, rng_for};
 pub use suite::{Suite, SuiteContext, SuiteKind, SuiteProblem, build_suites};
+pub use versus::{
+    COARSE_LENGTH_TARGET, COARSE_SPEEDUP_TARGET, HYBRID_LABEL, VersusRow, coarse_target_holds,
+    versus_hybrid,
+};

@@ -14,6 +14,35 @@ pub struct Outcome {
     pub time_s: f64,
     /// Number of gear switches along the path (meaningful only on success).
     pub gear_switches: u32,
+    /// Seconds of per-workspace setup before planning, not in `time_s` (0 when none).
+    pub setup_s: f64,
+    /// Node expansions of a search that found the path, for the planners that search.
+    pub expansions: Option<u64>,
+    /// Seconds of the per-goal precompute inside `time_s`, for the planners that have one.
+    pub precompute_s: Option<f64>,
+}
+
+/// Queries per workspace over which a per-workspace setup (the network's generation) is
+/// amortised in [`PlannerSummary::amortised_median_s`].
+pub const AMORTISE_QUERIES: f64 = 10.0;
+
+impl Outcome {
+    /// A run that did not happen or failed at once (length and time NaN).
+    pub const MISSING: Outcome = Outcome {
+        success: false,
+        length: f64::NAN,
+        time_s: f64::NAN,
+        gear_switches: 0,
+        setup_s: 0.0,
+        expansions: None,
+        precompute_s: None,
+    };
+
+    /// A solved run of `length` metres in `time_s` seconds and nothing else measured.
+    #[must_use]
+    pub fn solved(length: f64, time_s: f64) -> Outcome {
+        Outcome { success: true, length, time_s, ..Outcome::MISSING }
+    }
 }
 
 /// The metrics of one planner over one suite.
@@ -55,6 +84,24 @@ pub struct PlannerSummary {
     pub time_mean_s: Option<f64>,
     /// Mean number of gear switches over the solved problems (`None` when none).
     pub gear_switches_mean: Option<f64>,
+    /// Mean node expansions per solved problem, for the planners that search.
+    #[serde(default)]
+    pub expansions_mean: Option<f64>,
+    /// Median per-goal precompute time, seconds (inside the planning time), where there is
+    /// one.
+    #[serde(default)]
+    pub precompute_median_s: Option<f64>,
+    /// Median per-workspace setup time (the network's generation, the heuristic's grid),
+    /// seconds, outside the planning time; `None` for planners without one.
+    #[serde(default)]
+    pub setup_median_s: Option<f64>,
+    /// Median over all runs of setup + planning time: the first query in a new workspace.
+    #[serde(default)]
+    pub first_query_median_s: Option<f64>,
+    /// Median over all runs of planning time + setup / [`AMORTISE_QUERIES`]: a query when
+    /// the workspace's setup is shared by that many.
+    #[serde(default)]
+    pub amortised_median_s: Option<f64>,
 }
 
 /// The `q`-quantile (0 ≤ q ≤ 1) of `values` with linear interpolation between order
@@ -105,6 +152,13 @@ pub fn summarize(
     let lengths: Vec<f64> = solved.iter().map(|o| o.length).collect();
     let times: Vec<f64> = runs.iter().map(|o| o.time_s).filter(|t| t.is_finite()).collect();
     let gears: Vec<f64> = solved.iter().map(|o| f64::from(o.gear_switches)).collect();
+    let expansions: Vec<f64> =
+        solved.iter().filter_map(|o| o.expansions).map(|e| e as f64).collect();
+    let precompute: Vec<f64> = runs.iter().filter_map(|o| o.precompute_s).collect();
+    let setups: Vec<f64> = runs.iter().map(|o| o.setup_s).filter(|t| *t > 0.0).collect();
+    let timed = runs.iter().filter(|o| o.time_s.is_finite());
+    let first: Vec<f64> = timed.clone().map(|o| o.time_s + o.setup_s).collect();
+    let amortised: Vec<f64> = timed.map(|o| o.time_s + o.setup_s / AMORTISE_QUERIES).collect();
 
     let (mut ours, mut theirs, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
     if let Some((_, refs)) = reference {
@@ -142,6 +196,11 @@ pub fn summarize(
         time_p90_s: finite(quantile(&times, 0.9)),
         time_mean_s: finite(mean(&times)),
         gear_switches_mean: finite(mean(&gears)),
+        expansions_mean: finite(mean(&expansions)),
+        precompute_median_s: finite(quantile(&precompute, 0.5)),
+        setup_median_s: finite(quantile(&setups, 0.5)),
+        first_query_median_s: finite(quantile(&first, 0.5)),
+        amortised_median_s: finite(quantile(&amortised, 0.5)),
     }
 }
 
@@ -151,11 +210,11 @@ mod tests {
     use super::*;
 
     fn ok(length: f64, time_s: f64) -> Outcome {
-        Outcome { success: true, length, time_s, gear_switches: 1 }
+        Outcome { gear_switches: 1, ..Outcome::solved(length, time_s) }
     }
 
     fn fail(time_s: f64) -> Outcome {
-        Outcome { success: false, length: f64::NAN, time_s, gear_switches: 0 }
+        Outcome { time_s, ..Outcome::MISSING }
     }
 
     #[test]

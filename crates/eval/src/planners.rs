@@ -6,7 +6,9 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use planner::{CostToGo, Floored, Planner, PlannerConfig, RsCost, plan_result};
+use planner::{
+    ClassicalHeuristic, CostToGo, Floored, MaxCost, Planner, PlannerConfig, RsCost, plan_result,
+};
 use rs_curves::{Pose, ReedsShepp};
 use serde::{Deserialize, Serialize};
 use tree_sampler::{PlanOutcome, Rrt, RrtStar};
@@ -209,7 +211,10 @@ impl Lineup {
         for (index, v) in self.variants.iter().enumerate() {
             let model_ok = match v.cost {
                 EntryCost::Oracle => true,
-                EntryCost::Network(on) | EntryCost::Floored(on) => self.model_for(on).is_some(),
+                EntryCost::Classical => true,
+                EntryCost::Network(on) | EntryCost::Floored(on) | EntryCost::MaxClassical(on) => {
+                    self.model_for(on).is_some()
+                }
             };
             if model_ok && (v.suites.is_empty() || v.suites.contains(&kind)) {
                 out.push(PlannerKind::Entry { index });
@@ -259,11 +264,26 @@ fn pose3(p: &Pose) -> [f64; 3] {
     [p.x, p.y, p.theta]
 }
 
-/// Runs one planner on one problem on the calling thread and returns its record and the
-/// seconds spent generating a network's cost-to-go for the workspace (0 for the others,
-/// reported apart: the paper times the trajectory, and the function is generated once per
-/// workspace). The record's time is this thread's wall-clock time around the planning
-/// call. `seed` drives RRT and RRT*.
+/// What a run measured beside its result record.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RunStats {
+    /// Seconds spent once per workspace before planning, not part of the record's planning
+    /// time: generating the network's cost-to-go, or building the classical heuristic's
+    /// grid (0 for the other planners, whose time includes all their work).
+    pub setup_s: f64,
+    /// Node expansions, for the planners that search (Hybrid A*, and c2g with
+    /// `search_expansions > 0`) and found a path.
+    pub expansions: Option<u64>,
+    /// Seconds of the per-goal precompute (the classical heuristic's 2-D Dijkstra), which
+    /// the planning time includes; for the planners that have one.
+    pub precompute_s: Option<f64>,
+}
+
+/// Runs one planner on one problem on the calling thread and returns its record and what
+/// else it measured ([`RunStats`]: the per-workspace setup, reported apart since the paper
+/// times the trajectory and the function is generated once per workspace; expansions; the
+/// per-goal precompute). The record's time is this thread's wall-clock time around the
+/// planning call. `seed` drives RRT and RRT*.
 ///
 /// Errors are reserved for broken setups (an invalid ρ, a model that cannot be
 /// instantiated); a planner that fails to find a path gives a record with `success: false`
@@ -275,10 +295,11 @@ pub fn run_one(
     problem: &Problem,
     checker: &CollisionChecker,
     seed: u64,
-) -> Result<(PlanResult, f64), EvalError> {
+) -> Result<(PlanResult, RunStats), EvalError> {
     let label = lineup.label(kind);
     let rho = problem.rho;
     let (start, goal) = (problem.start, problem.goal);
+    let plain = RunStats::default();
     match kind {
         PlannerKind::ReedsShepp => {
             let t0 = Instant::now();
@@ -296,7 +317,7 @@ pub fn run_one(
                         FailureKind::PathCollides,
                         "the optimal RS curve collides".into(),
                     ),
-                    0.0,
+                    plain,
                 ));
             }
             let waypoints = path
@@ -316,12 +337,12 @@ pub fn run_one(
                 failure_kind: None,
                 gear_switches: Some(path.gear_switches() as u32),
             };
-            Ok((record, 0.0))
+            Ok((record, plain))
         }
         PlannerKind::Rrt => {
             let t0 = Instant::now();
             let out = Rrt::new(cfg.rrt, checker).and_then(|p| p.plan(&start, &goal, seed));
-            Ok((tree_record(problem, &label, out, t0.elapsed().as_secs_f64(), rho), 0.0))
+            Ok((tree_record(problem, &label, out, t0.elapsed().as_secs_f64(), rho), plain))
         }
         PlannerKind::HybridAStar => {
             let config = cfg.hybrid_astar.clone().unwrap_or_default();
@@ -332,7 +353,7 @@ pub fn run_one(
                     let time_s = t0.elapsed().as_secs_f64();
                     return Ok((
                         failure(problem, &label, time_s, e.failure_kind(), e.to_string()),
-                        0.0,
+                        plain,
                     ));
                 }
             };
@@ -340,13 +361,19 @@ pub fn run_one(
             let time_s = t0.elapsed().as_secs_f64();
             let mut record = plan_result(problem, &label, &outcome, time_s);
             record.planning_time_s = time_s;
-            record.iterations = hybrid.stats().expansions as u64;
-            Ok((record, 0.0))
+            let stats = hybrid.stats();
+            record.iterations = stats.expansions as u64;
+            let run = RunStats {
+                setup_s: 0.0,
+                expansions: outcome.is_ok().then_some(stats.expansions as u64),
+                precompute_s: Some(stats.precompute_s),
+            };
+            Ok((record, run))
         }
         PlannerKind::RrtStar => {
             let t0 = Instant::now();
             let out = RrtStar::new(cfg.rrt_star, checker).and_then(|p| p.plan(&start, &goal, seed));
-            Ok((tree_record(problem, &label, out, t0.elapsed().as_secs_f64(), rho), 0.0))
+            Ok((tree_record(problem, &label, out, t0.elapsed().as_secs_f64(), rho), plain))
         }
         PlannerKind::C2gOracle { search } => {
             let mut config = lineup.planner.clone();
@@ -355,7 +382,7 @@ pub fn run_one(
                 config.search_first = cfg.search_first;
             }
             let mut cost = RsCost::new(rho).map_err(|e| EvalError::upstream("planner", e))?;
-            Ok((c2g_record(problem, &label, &config, checker, &mut cost), 0.0))
+            Ok(c2g_record(problem, &label, &config, checker, &mut cost, 0.0))
         }
         PlannerKind::C2g { model, floored, no_expansion, search, coarse } => {
             let mut config = lineup.planner.clone();
@@ -373,71 +400,116 @@ pub fn run_one(
             let m = lineup.models.get(*model).ok_or_else(|| EvalError::Inconsistent {
                 what: format!("planner {label} names model {model}, which the lineup lacks"),
             })?;
-            let t0 = Instant::now();
-            let inner = m.model.instantiate(&problem.workspace, rho)?;
-            let setup_s = t0.elapsed().as_secs_f64();
-            let record = if *floored {
-                let mut cost =
-                    Floored::new(inner, rho).map_err(|e| EvalError::upstream("planner", e))?;
-                c2g_record(problem, &label, &config, checker, &mut cost)
+            let cost = if *floored {
+                EntryCost::Floored(m.trained_on)
             } else {
-                let mut cost = inner;
-                c2g_record(problem, &label, &config, checker, &mut cost)
+                EntryCost::Network(m.trained_on)
             };
-            Ok((record, setup_s))
+            run_with_cost(cost, Some(m), cfg, problem, &label, &config, checker)
         }
         PlannerKind::Entry { index } => {
             let v = lineup.variants.get(*index).ok_or_else(|| EvalError::Inconsistent {
                 what: format!("planner variant {index} is not in the lineup"),
             })?;
-            let on = match v.cost {
-                EntryCost::Oracle => {
-                    let mut cost =
-                        RsCost::new(rho).map_err(|e| EvalError::upstream("planner", e))?;
-                    return Ok((c2g_record(problem, &label, &v.planner, checker, &mut cost), 0.0));
+            let model = match v.cost {
+                EntryCost::Oracle | EntryCost::Classical => None,
+                EntryCost::Network(on) | EntryCost::Floored(on) | EntryCost::MaxClassical(on) => {
+                    Some(lineup.model_for(on).ok_or_else(|| EvalError::Inconsistent {
+                        what: format!("planner {label} needs a {} model", on.as_str()),
+                    })?)
                 }
-                EntryCost::Network(on) | EntryCost::Floored(on) => on,
             };
-            let m = lineup.model_for(on).ok_or_else(|| EvalError::Inconsistent {
-                what: format!("planner {label} needs a {} model", on.as_str()),
-            })?;
-            let t0 = Instant::now();
-            let inner = m.model.instantiate(&problem.workspace, rho)?;
-            let setup_s = t0.elapsed().as_secs_f64();
-            let record = if matches!(v.cost, EntryCost::Floored(_)) {
-                let mut cost =
-                    Floored::new(inner, rho).map_err(|e| EvalError::upstream("planner", e))?;
-                c2g_record(problem, &label, &v.planner, checker, &mut cost)
-            } else {
-                let mut cost = inner;
-                c2g_record(problem, &label, &v.planner, checker, &mut cost)
-            };
-            Ok((record, setup_s))
+            run_with_cost(v.cost, model, cfg, problem, &label, &v.planner, checker)
         }
     }
 }
 
-/// Plans with the c2g planner over `cost` and times it.
+/// Runs the c2g planner with `config` over the cost `cost` (`model` is the network it
+/// names, if any), timing the per-workspace setup (network generation, heuristic grid)
+/// apart from the planning.
+fn run_with_cost(
+    cost: EntryCost,
+    model: Option<&NamedModel>,
+    cfg: &EvalConfig,
+    problem: &Problem,
+    label: &str,
+    config: &PlannerConfig,
+    checker: &CollisionChecker,
+) -> Result<(PlanResult, RunStats), EvalError> {
+    let rho = problem.rho;
+    let heuristic = cfg.hybrid_astar.as_ref().map(|h| h.heuristic.clone()).unwrap_or_default();
+    let t0 = Instant::now();
+    let network = |m: Option<&NamedModel>| -> Result<Box<dyn CostToGo + Send>, EvalError> {
+        let m = m.ok_or_else(|| EvalError::Inconsistent {
+            what: format!("planner {label} follows a network but the lineup has none"),
+        })?;
+        m.model.instantiate(&problem.workspace, rho)
+    };
+    let classical = || {
+        ClassicalHeuristic::new(&problem.workspace, rho, &heuristic)
+            .map_err(|e| EvalError::upstream("planner", e))
+    };
+    let upstream = |e| EvalError::upstream("planner", e);
+    match cost {
+        EntryCost::Oracle => {
+            let mut cost = RsCost::new(rho).map_err(upstream)?;
+            Ok(c2g_record(problem, label, config, checker, &mut cost, 0.0))
+        }
+        EntryCost::Network(_) => {
+            let mut cost = network(model)?;
+            let setup_s = t0.elapsed().as_secs_f64();
+            Ok(c2g_record(problem, label, config, checker, &mut cost, setup_s))
+        }
+        EntryCost::Floored(_) => {
+            let mut cost = Floored::new(network(model)?, rho).map_err(upstream)?;
+            let setup_s = t0.elapsed().as_secs_f64();
+            Ok(c2g_record(problem, label, config, checker, &mut cost, setup_s))
+        }
+        EntryCost::Classical => {
+            let mut cost = classical()?;
+            let setup_s = t0.elapsed().as_secs_f64();
+            let (record, mut run) = c2g_record(problem, label, config, checker, &mut cost, setup_s);
+            run.precompute_s = Some(cost.precompute_s());
+            Ok((record, run))
+        }
+        EntryCost::MaxClassical(_) => {
+            let mut cost = MaxCost::new(network(model)?, classical()?).map_err(upstream)?;
+            let setup_s = t0.elapsed().as_secs_f64();
+            let (record, mut run) = c2g_record(problem, label, config, checker, &mut cost, setup_s);
+            run.precompute_s = Some(cost.parts().1.precompute_s());
+            Ok((record, run))
+        }
+    }
+}
+
+/// Plans with the c2g planner over `cost` and times it; `setup_s` is the per-workspace
+/// setup already spent on `cost`.
 fn c2g_record<C: CostToGo + ?Sized>(
     problem: &Problem,
     label: &str,
     config: &PlannerConfig,
     checker: &CollisionChecker,
     cost: &mut C,
-) -> PlanResult {
+    setup_s: f64,
+) -> (PlanResult, RunStats) {
     let t0 = Instant::now();
     let mut planner = match Planner::new(config.clone(), problem.rho) {
         Ok(p) => p,
         Err(e) => {
             let time_s = t0.elapsed().as_secs_f64();
-            return failure(problem, label, time_s, e.failure_kind(), e.to_string());
+            let record = failure(problem, label, time_s, e.failure_kind(), e.to_string());
+            return (record, RunStats { setup_s, ..RunStats::default() });
         }
     };
     let outcome = planner.plan(checker, cost, &problem.start, &problem.goal);
     let time_s = t0.elapsed().as_secs_f64();
     let mut record = plan_result(problem, label, &outcome, time_s);
     record.planning_time_s = time_s;
-    record
+    let expansions = match &outcome {
+        Ok(t) if config.search_expansions > 0 => Some(t.search_expansions as u64),
+        _ => None,
+    };
+    (record, RunStats { setup_s, expansions, precompute_s: None })
 }
 
 /// The record of an RRT or RRT* run.

@@ -7,12 +7,16 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::EvalError;
+use crate::metrics::AMORTISE_QUERIES;
 use crate::metrics::PlannerSummary;
 use crate::output::EvalOutput;
 use crate::runner::SuiteSummary;
 use crate::scenes::{FigureEntry, main_c2g_label, uniform_c2g_label};
 use crate::suite::SuiteKind;
+use crate::versus::{
+    COARSE_LENGTH_TARGET, COARSE_SPEEDUP_TARGET, coarse_target_holds, versus_hybrid,
+};
+use crate::{EntryCost, EvalError};
 
 /// The report's file name.
 pub const REPORT_FILE: &str = "report.md";
@@ -165,15 +169,15 @@ fn paper_cell(x: Option<f64>, f: fn(Option<f64>) -> String) -> String {
 fn suite_table(s: &SuiteSummary, md: &mut String) {
     let _ = writeln!(
         md,
-        "| planner | success | paper | length / {r} | paper | median ratio | length / RRT | length / RS bound | time median | time p90 | paper time | gear switches |",
+        "| planner | success | paper | length / {r} | paper | median ratio | length / RRT | length / RS bound | time median | time p90 | paper time | gear switches | expansions / solved | per-goal precompute | per-workspace setup | first query |",
         r = s.reference
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for p in &s.planners {
         let (ps, pl, pt) = paper_numbers(s.kind, &p.planner);
         let _ = writeln!(
             md,
-            "| {} | {} ({}/{}) | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} ({}/{}) | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             p.planner,
             pct(p.success_rate),
             p.successes,
@@ -188,12 +192,19 @@ fn suite_table(s: &SuiteSummary, md: &mut String) {
             seconds(p.time_p90_s),
             paper_cell(pt, seconds),
             p.gear_switches_mean.map_or_else(|| "–".into(), |g| format!("{g:.2}")),
+            p.expansions_mean.map_or_else(|| "–".into(), |e| format!("{e:.0}")),
+            seconds(p.precompute_median_s),
+            seconds(p.setup_median_s),
+            if p.setup_median_s.is_some() { seconds(p.first_query_median_s) } else { "–".into() },
         );
     }
     let _ = writeln!(
         md,
         "\n{} problems; {} solved by no planner. Length ratios are over the problems that both the \
-         planner and the reference solved (mean length / mean reference length); times are over all runs.",
+         planner and the reference solved (mean length / mean reference length); times are over all runs. \
+         Expansions are the search's popped nodes per solved problem; the per-goal precompute (the \
+         classical heuristic's Dijkstra) is inside the time, the per-workspace setup (the network's \
+         generation, the heuristic's grid) is not, and the first query adds the two (medians).",
         s.problems, s.unsolved_by_all
     );
     if !s.failures.is_empty() {
@@ -212,7 +223,7 @@ fn suite_table(s: &SuiteSummary, md: &mut String) {
             s.setup_mean_s.iter().map(|(l, t)| format!("{l} {}", seconds(Some(*t)))).collect();
         let _ = writeln!(
             md,
-            "Generating the network's cost-to-go for a workspace (once per workspace, not in the times above): {}.",
+            "Per-workspace setup, mean (the network's generation, or the classical heuristic's grid; once per workspace, not in the times above): {}.",
             parts.join(", ")
         );
     }
@@ -312,6 +323,30 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
             );
         }
     }
+    for r in versus_hybrid(out) {
+        let obstacle = matches!(r.suite, SuiteKind::FiveObstacles | SuiteKind::Cluttered);
+        if !(obstacle && r.planner.ends_with("+coarse")) {
+            continue;
+        }
+        let name = r.suite.as_str().replace('_', " ");
+        add(
+            format!("{name}: {} length / Hybrid A* (both solved)", r.planner),
+            r.length_ratio,
+            None,
+            "≤ 1.01",
+            r.length_ratio.map(|l| l <= COARSE_LENGTH_TARGET),
+        );
+        add(
+            format!(
+                "{name}: Hybrid A* median time / {} median time, generation amortised over {AMORTISE_QUERIES:.0} queries",
+                r.planner
+            ),
+            r.speedup_amortised,
+            None,
+            "≥ 2",
+            r.speedup_amortised.map(|s| s >= COARSE_SPEEDUP_TARGET),
+        );
+    }
     if let Some(uni) = uniform_c2g_label(out) {
         for kind in [SuiteKind::HardReversed, SuiteKind::HardParallel] {
             let name = kind.as_str().replace('_', " ");
@@ -409,6 +444,61 @@ fn detour_section(md: &mut String, training: &[TrainingRow]) {
     );
 }
 
+/// The table of c2g against Hybrid A*: success, length over Hybrid A*'s where both solved,
+/// times with and without the network's generation, expansions on the same problems.
+fn versus_section(out: &EvalOutput, md: &mut String) {
+    let rows = versus_hybrid(out);
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "## c2g against Hybrid A*\n");
+    let _ = writeln!(
+        md,
+        "The classical planner for a car-like robot, measured in the same run. Lengths are over \
+         the problems that both solved (mean / Hybrid A*'s mean). Hybrid A*'s time includes its \
+         per-workspace grid and per-goal Dijkstra; for c2g, *first query* adds the network's \
+         generation for the workspace to the planning time, and *amortised* adds a {n:.0}th of \
+         it (one workspace, {n:.0} queries). Speed-up is Hybrid A*'s median time over c2g's \
+         median; expansions are per problem both solved (c2g's with a search, and Hybrid A*'s on \
+         the same problems). Target for `+coarse`: length ≤ {COARSE_LENGTH_TARGET} × Hybrid A*'s \
+         and at least {COARSE_SPEEDUP_TARGET}× faster amortised.\n",
+        n = AMORTISE_QUERIES
+    );
+    let _ = writeln!(
+        md,
+        "| suite | planner | success | Hybrid A* success | length / Hybrid A* | time median | generation | first query | amortised | Hybrid A* time | speed-up amortised | speed-up first query | expansions (c2g / Hybrid A*) | target |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let x = |v: Option<f64>| v.map_or_else(|| "–".into(), |v| format!("{v:.2}×"));
+    for r in &rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {}/{} | {}/{} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.suite.as_str(),
+            r.planner,
+            r.successes,
+            r.runs,
+            r.hybrid_successes,
+            r.runs,
+            ratio(r.length_ratio),
+            seconds(r.time_median_s),
+            seconds(r.setup_median_s),
+            seconds(r.first_query_median_s),
+            seconds(r.amortised_median_s),
+            seconds(r.hybrid_time_median_s),
+            x(r.speedup_amortised),
+            x(r.speedup_first_query),
+            r.expansions.map_or_else(|| "–".into(), |(a, b)| format!("{a:.0} / {b:.0}")),
+            match coarse_target_holds(r) {
+                Some(true) => "holds",
+                Some(false) => "**missed**",
+                None => "",
+            },
+        );
+    }
+    let _ = writeln!(md);
+}
+
 /// Writes `report.md` and `summary.json` into `dir` and returns their paths.
 pub fn write_report(
     out: &EvalOutput,
@@ -461,6 +551,8 @@ pub fn write_report(
         let _ = writeln!(md);
     }
 
+    versus_section(out, &mut md);
+
     let _ = writeln!(md, "## Planner variants across suites\n");
     let mut labels: Vec<&str> = Vec::new();
     for s in &out.summaries {
@@ -511,6 +603,36 @@ pub fn write_report(
          the c2g rows' times do not include for the network (see the generation times under \
          each table).\n"
     );
+    for v in &out.config.variants {
+        let cost = match v.cost {
+            EntryCost::Oracle => "the exact RS distance".to_string(),
+            EntryCost::Network(on) => format!("the {} network", on.as_str()),
+            EntryCost::Floored(on) => format!("the {} network floored by RS", on.as_str()),
+            EntryCost::Classical => {
+                "the classical Hybrid A* heuristic max(RS, holonomic distance), no network".into()
+            }
+            EntryCost::MaxClassical(on) => {
+                format!("max(the {} network, the classical heuristic)", on.as_str())
+            }
+        };
+        let search = if v.planner.search_expansions > 0 {
+            format!(
+                ", search {} at most {} expansions",
+                if v.planner.search_first { "first," } else { "as fallback," },
+                v.planner.search_expansions
+            )
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            md,
+            "- `{}` (the profile's `eval.variants`): follows {cost}{search}.",
+            v.label
+        );
+    }
+    if !out.config.variants.is_empty() {
+        let _ = writeln!(md);
+    }
 
     if !ctx.training.is_empty() {
         let _ = writeln!(md, "## Training\n");

@@ -28,9 +28,18 @@ pub struct RunRecord {
     pub kind: PlannerKind,
     /// The seed the run got (used by RRT and RRT*).
     pub seed: u64,
-    /// Seconds spent generating the network's cost-to-go for the workspace (c2g with a
-    /// model only), not part of `result.planning_time_s`.
+    /// Seconds spent once per workspace before planning (generating the network's
+    /// cost-to-go, building the classical heuristic's grid), not part of
+    /// `result.planning_time_s`.
     pub setup_s: f64,
+    /// Node expansions of a search that found a path (Hybrid A*, c2g with a search);
+    /// absent for the other planners and in records written before it existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expansions: Option<u64>,
+    /// Seconds of the per-goal precompute (the classical heuristic's Dijkstra), part of
+    /// `result.planning_time_s`; absent where there is none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub precompute_s: Option<f64>,
     /// The result record, in the shared JSON schema.
     pub result: PlanResult,
 }
@@ -44,6 +53,9 @@ impl RunRecord {
             length: self.result.length.unwrap_or(f64::NAN),
             time_s: self.result.planning_time_s,
             gear_switches: self.result.gear_switches.unwrap_or(0),
+            setup_s: self.setup_s,
+            expansions: self.expansions,
+            precompute_s: self.precompute_s,
         }
     }
 }
@@ -149,8 +161,7 @@ pub fn run_suites(
                 })?;
                 let tag = format!("run/{}/{}", job.suite.kind.as_str(), label);
                 let seed = derive_seed(cfg.seed, &tag, job.problem as u64);
-                let (result, setup_s) =
-                    run_one(&job.kind, lineup, cfg, &sp.problem, checker, seed)?;
+                let (result, stats) = run_one(&job.kind, lineup, cfg, &sp.problem, checker, seed)?;
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 progress(n, total);
                 Ok((
@@ -161,7 +172,9 @@ pub fn run_suites(
                         planner: label,
                         kind: job.kind.clone(),
                         seed,
-                        setup_s,
+                        setup_s: stats.setup_s,
+                        expansions: stats.expansions,
+                        precompute_s: stats.precompute_s,
                         result,
                     },
                 ))
@@ -194,15 +207,7 @@ pub fn summarize_suites(suites: &[Suite], records: &[RunRecord]) -> Vec<SuiteSum
                 }
             }
             let outcomes_of = |label: &str| -> Vec<Outcome> {
-                let mut v = vec![
-                    Outcome {
-                        success: false,
-                        length: f64::NAN,
-                        time_s: f64::NAN,
-                        gear_switches: 0
-                    };
-                    n
-                ];
+                let mut v = vec![Outcome::MISSING; n];
                 for r in records.iter().filter(|r| r.suite == s.kind && r.planner == label) {
                     if let Some(slot) = v.get_mut(r.problem) {
                         *slot = r.outcome();
@@ -211,10 +216,7 @@ pub fn summarize_suites(suites: &[Suite], records: &[RunRecord]) -> Vec<SuiteSum
                 v
             };
             let reference: Vec<Outcome> = if s.kind.obstacle_free() {
-                lower
-                    .iter()
-                    .map(|l| Outcome { success: true, length: *l, time_s: 0.0, gear_switches: 0 })
-                    .collect()
+                lower.iter().map(|l| Outcome::solved(*l, 0.0)).collect()
             } else {
                 outcomes_of("RRT*")
             };
@@ -244,11 +246,7 @@ pub fn summarize_suites(suites: &[Suite], records: &[RunRecord]) -> Vec<SuiteSum
             for l in &labels {
                 let v: Vec<f64> = records
                     .iter()
-                    .filter(|r| {
-                        r.suite == s.kind
-                            && &r.planner == l
-                            && matches!(r.kind, PlannerKind::C2g { .. })
-                    })
+                    .filter(|r| r.suite == s.kind && &r.planner == l && r.setup_s > 0.0)
                     .map(|r| r.setup_s)
                     .collect();
                 if !v.is_empty() {

@@ -113,12 +113,65 @@ fn a_small_evaluation_runs_exports_and_reports() {
     let cfg = small_config();
     let ctx = context();
     let suites = build_suites(&cfg, &ctx).unwrap();
+    let search = planner::PlannerConfig {
+        search_expansions: 2000,
+        search_first: true,
+        ..planner::PlannerConfig::default()
+    };
+    let entry = |label: &str, cost| PlannerEntry {
+        label: label.into(),
+        cost,
+        planner: search.clone(),
+        suites: vec![SuiteKind::FiveObstacles, SuiteKind::Cluttered],
+    };
+    let cfg = EvalConfig {
+        variants: vec![
+            entry("c2g-classical+search", EntryCost::Classical),
+            entry("c2g-max+search", EntryCost::MaxClassical(TrainedOn::Adaptive)),
+        ],
+        ..cfg
+    };
     let lineup = Lineup {
         models: vec![untrained_model(&tmp.0.join("model"))],
         planner: planner::PlannerConfig::default(),
-        variants: Vec::new(),
+        variants: cfg.variants.clone(),
     };
     let (out, full) = evaluate("test", 1.0, suites, &lineup, &cfg, &|_, _| {}).unwrap();
+
+    // Hybrid A* records its expansions and its per-goal precompute; the classical heuristic
+    // as a c2g cost records its grid as setup and its Dijkstra as precompute.
+    for r in full.iter().filter(|r| r.planner == HYBRID_LABEL) {
+        assert!(r.precompute_s.is_some_and(|t| t > 0.0), "{r:?}");
+        assert_eq!(r.expansions.is_some(), r.result.success, "{r:?}");
+        assert_eq!(r.setup_s, 0.0);
+    }
+    for label in ["c2g-classical+search", "c2g-max+search"] {
+        let runs: Vec<&RunRecord> = full.iter().filter(|r| r.planner == label).collect();
+        assert_eq!(runs.len(), 4, "{label}: one per five-obstacle and cluttered problem");
+        for r in &runs {
+            assert!(r.setup_s > 0.0 && r.precompute_s.is_some(), "{r:?}");
+            assert_eq!(r.expansions.is_some(), r.result.success, "{r:?}");
+        }
+    }
+    let solved = full.iter().filter(|r| r.planner == "c2g-classical+search" && r.result.success);
+    assert!(solved.count() >= 2, "the classical heuristic guides the search home");
+    // Every c2g row is set against Hybrid A* on every suite, on the problems both solved.
+    let versus = versus_hybrid(&out);
+    for s in &out.summaries {
+        let rows: Vec<&VersusRow> = versus.iter().filter(|v| v.suite == s.kind).collect();
+        assert!(rows.iter().any(|v| v.planner == "c2g-adaptive+coarse"), "{:?}", s.kind);
+        for v in rows {
+            assert!(v.both <= v.successes.min(v.hybrid_successes), "{v:?}");
+            assert_eq!(v.length_ratio.is_some(), v.both > 0, "{v:?}");
+            assert!(v.first_query_median_s >= v.time_median_s, "{v:?}");
+        }
+    }
+    let five: Vec<&str> = versus
+        .iter()
+        .filter(|v| v.suite == SuiteKind::FiveObstacles)
+        .map(|v| v.planner.as_str())
+        .collect();
+    assert!(five.contains(&"c2g-classical+search") && five.contains(&"c2g-max+search"), "{five:?}");
 
     // The oracle planner is exact in free space; RS is optimal there by definition.
     let free = out.summaries.iter().find(|s| s.kind == SuiteKind::FreeSpace).unwrap();
@@ -206,6 +259,9 @@ fn a_small_evaluation_runs_exports_and_reports() {
         "fig6_c2g_free.png",
         "c2g-adaptive",
         "RRT*",
+        "## c2g against Hybrid A*",
+        "c2g-classical+search",
+        "expansions / solved",
     ] {
         assert!(md.contains(needle), "report lacks {needle}");
     }

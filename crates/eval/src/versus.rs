@@ -1,0 +1,162 @@
+//! c2g against Hybrid A*, the classical planner a car-like robot would use instead: per
+//! suite, each c2g row's success, its length over Hybrid A*'s on the problems that both
+//! solved, its time with and without the network's per-workspace generation, and its node
+//! expansions next to Hybrid A*'s on the same problems.
+
+use serde::{Deserialize, Serialize};
+
+use crate::metrics::{AMORTISE_QUERIES, mean, quantile};
+use crate::output::EvalOutput;
+use crate::runner::RunRecord;
+use crate::scenes::main_c2g_label;
+use crate::suite::SuiteKind;
+
+/// The label of the Hybrid A* rows.
+pub const HYBRID_LABEL: &str = "Hybrid A*";
+
+/// The target of `c2g+coarse` against Hybrid A* (issue 15): at most this length ratio...
+pub const COARSE_LENGTH_TARGET: f64 = 1.01;
+/// ...and at least this speed-up, with the generation amortised over
+/// [`AMORTISE_QUERIES`] queries per workspace.
+pub const COARSE_SPEEDUP_TARGET: f64 = 2.0;
+
+/// One c2g planner against Hybrid A* on one suite.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VersusRow {
+    /// The suite.
+    pub suite: SuiteKind,
+    /// The c2g planner's label.
+    pub planner: String,
+    /// Problems in the suite.
+    pub runs: usize,
+    /// Problems the c2g planner solved.
+    pub successes: usize,
+    /// Problems Hybrid A* solved.
+    pub hybrid_successes: usize,
+    /// Problems both solved.
+    pub both: usize,
+    /// Mean length over the problems both solved, divided by Hybrid A*'s mean there.
+    pub length_ratio: Option<f64>,
+    /// The c2g planner's median planning time over all its runs, s (generation excluded).
+    pub time_median_s: Option<f64>,
+    /// Median per-workspace generation (setup) time, s.
+    pub setup_median_s: Option<f64>,
+    /// Median of generation + planning: the first query in a new workspace, s.
+    pub first_query_median_s: Option<f64>,
+    /// Median of planning + generation / [`AMORTISE_QUERIES`], s.
+    pub amortised_median_s: Option<f64>,
+    /// Hybrid A*'s median time over all its runs, per-goal precompute included, s.
+    pub hybrid_time_median_s: Option<f64>,
+    /// Hybrid A*'s median time over this planner's amortised median: above 1, c2g is faster.
+    pub speedup_amortised: Option<f64>,
+    /// Hybrid A*'s median over this planner's first-query median.
+    pub speedup_first_query: Option<f64>,
+    /// Mean expansions per problem both solved, this planner's (when it searches) and
+    /// Hybrid A*'s on the same problems.
+    pub expansions: Option<(f64, f64)>,
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+fn ratio(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) if b > 0.0 => finite(a / b),
+        _ => None,
+    }
+}
+
+/// The c2g rows compared with Hybrid A*: the main adaptive network greedy, with its search
+/// and with the coarse-to-fine search, the profile's own variants, and the RS oracle with
+/// the search (the heuristic that knows no obstacles).
+fn compared_labels(out: &EvalOutput, records: &[&RunRecord]) -> Vec<String> {
+    let main = main_c2g_label(out);
+    let mut labels = vec![main.clone(), format!("{main}+search"), format!("{main}+coarse")];
+    for r in records {
+        if matches!(r.kind, crate::PlannerKind::Entry { .. }) && !labels.contains(&r.planner) {
+            labels.push(r.planner.clone());
+        }
+    }
+    labels.push("c2g-oracle+search".into());
+    labels.retain(|l| records.iter().any(|r| &r.planner == l));
+    labels
+}
+
+/// Every c2g row against Hybrid A* on every suite where Hybrid A* ran, in suite order.
+#[must_use]
+pub fn versus_hybrid(out: &EvalOutput) -> Vec<VersusRow> {
+    let mut rows = Vec::new();
+    for s in &out.summaries {
+        let records: Vec<&RunRecord> = out.records.iter().filter(|r| r.suite == s.kind).collect();
+        let hybrid: Vec<Option<&RunRecord>> = (0..s.problems)
+            .map(|i| records.iter().copied().find(|r| r.problem == i && r.planner == HYBRID_LABEL))
+            .collect();
+        if hybrid.iter().all(Option::is_none) {
+            continue;
+        }
+        let hybrid_times: Vec<f64> =
+            hybrid.iter().flatten().map(|r| r.result.planning_time_s).collect();
+        let hybrid_time = finite(quantile(&hybrid_times, 0.5));
+        let hybrid_successes = hybrid.iter().flatten().filter(|r| r.result.success).count();
+        for label in compared_labels(out, &records) {
+            let mine: Vec<&RunRecord> =
+                records.iter().copied().filter(|r| r.planner == label).collect();
+            let (mut ours, mut theirs, mut ex_ours, mut ex_theirs) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            for r in &mine {
+                let Some(Some(h)) = hybrid.get(r.problem) else { continue };
+                if !(r.result.success && h.result.success) {
+                    continue;
+                }
+                if let (Some(a), Some(b)) = (r.result.length, h.result.length) {
+                    ours.push(a);
+                    theirs.push(b);
+                }
+                if let (Some(a), Some(b)) = (r.expansions, h.expansions) {
+                    ex_ours.push(a as f64);
+                    ex_theirs.push(b as f64);
+                }
+            }
+            let times: Vec<f64> = mine.iter().map(|r| r.result.planning_time_s).collect();
+            let setups: Vec<f64> = mine.iter().map(|r| r.setup_s).filter(|t| *t > 0.0).collect();
+            let first: Vec<f64> =
+                mine.iter().map(|r| r.result.planning_time_s + r.setup_s).collect();
+            let amortised: Vec<f64> = mine
+                .iter()
+                .map(|r| r.result.planning_time_s + r.setup_s / AMORTISE_QUERIES)
+                .collect();
+            let first_query = finite(quantile(&first, 0.5));
+            let amortised_median = finite(quantile(&amortised, 0.5));
+            rows.push(VersusRow {
+                suite: s.kind,
+                planner: label,
+                runs: s.problems,
+                successes: mine.iter().filter(|r| r.result.success).count(),
+                hybrid_successes,
+                both: ours.len(),
+                length_ratio: ratio(finite(mean(&ours)), finite(mean(&theirs))),
+                time_median_s: finite(quantile(&times, 0.5)),
+                setup_median_s: finite(quantile(&setups, 0.5)),
+                first_query_median_s: first_query,
+                amortised_median_s: amortised_median,
+                hybrid_time_median_s: hybrid_time,
+                speedup_amortised: ratio(hybrid_time, amortised_median),
+                speedup_first_query: ratio(hybrid_time, first_query),
+                expansions: (!ex_ours.is_empty()).then(|| (mean(&ex_ours), mean(&ex_theirs))),
+            });
+        }
+    }
+    rows
+}
+
+/// Whether a `+coarse` row meets the target against Hybrid A*: `None` for other rows or
+/// without the figures.
+#[must_use]
+pub fn coarse_target_holds(row: &VersusRow) -> Option<bool> {
+    if !row.planner.ends_with("+coarse") {
+        return None;
+    }
+    let (l, s) = (row.length_ratio?, row.speedup_amortised?);
+    Some(l <= COARSE_LENGTH_TARGET && s >= COARSE_SPEEDUP_TARGET)
+}
