@@ -327,6 +327,13 @@ pub struct TrainConfig {
     /// end, and below about −10 softplus' gradient vanishes and the head stops learning;
     /// the penalty holds `o` near −7 for such pairs (softplus ≈ 0.1 % of RS). Default 1e-8.
     pub lower_bound_penalty: f64,
+    /// With `Some(c)`, the lower-bound penalty is a hinge, `λ · min(0, o + c)²`: it leaves
+    /// `o` free above −c (softplus(−c) of RS is the error it allows where cost = RS, 0.09 %
+    /// at c = 7) and holds it there firmly, so that λ can be large enough to stop the
+    /// collapse towards −∞ without pulling the obstacle-free pairs up. `None`, the default,
+    /// is the quadratic `λ · o²`. Finite and > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lower_bound_margin: Option<f64>,
     /// Validate every this many steps (and at the end). Default 200.
     pub val_every: u64,
     /// Pairs per validation workspace (a fixed seeded subset). Default 4096.
@@ -364,6 +371,7 @@ impl Default for TrainConfig {
             weight_decay: 0.0,
             grad_clip: None,
             lower_bound_penalty: 1e-8,
+            lower_bound_margin: None,
             val_every: 200,
             val_pairs_per_workspace: 4096,
             val_fraction: 0.1,
@@ -426,6 +434,15 @@ impl TrainConfig {
                 "train.lower_bound_penalty",
                 self.lower_bound_penalty.to_string(),
                 "must be finite and ≥ 0",
+            );
+        }
+        if let Some(c) = self.lower_bound_margin
+            && !(c.is_finite() && c > 0.0)
+        {
+            return bad(
+                "train.lower_bound_margin",
+                c.to_string(),
+                "must be finite and > 0 (or None)",
             );
         }
         if !(self.weight_decay.is_finite() && self.weight_decay >= 0.0) {

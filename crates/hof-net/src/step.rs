@@ -119,7 +119,8 @@ impl Trainable {
         let nb = batch.items.len();
         let (_, z) = self.encode(&batch.clouds, nb, batch.points)?;
         let theta = head_forward(&self.params, &z, nb);
-        let (loss, dtheta) = mlp_loss_grads(self.cfg.head, self.lay, &theta, &batch.items, 0.0);
+        let (loss, dtheta) =
+            mlp_loss_grads(self.cfg.head, self.lay, &theta, &batch.items, Penalty::default());
         Ok((loss, z, dtheta))
     }
 
@@ -129,7 +130,8 @@ impl Trainable {
         let nb = batch.items.len();
         let (acts, z) = self.encode(&batch.clouds, nb, batch.points)?;
         let theta = head_forward(&self.params, &z, nb);
-        let (loss, dtheta) = mlp_loss_grads(self.cfg.head, self.lay, &theta, &batch.items, 0.0);
+        let (loss, dtheta) =
+            mlp_loss_grads(self.cfg.head, self.lay, &theta, &batch.items, Penalty::default());
         let (latent, p) = (self.params.latent, self.params.generated);
         let mut g = self.params.clone();
         g.head_b.fill(0.0);
@@ -173,7 +175,10 @@ impl Trainable {
         prof.mark("encode");
         let theta = head_forward(&self.params, &z, nb);
         prof.mark("head_fwd");
-        let penalty = tc.lower_bound_penalty as f32;
+        let penalty = Penalty {
+            weight: tc.lower_bound_penalty as f32,
+            margin: tc.lower_bound_margin.map(|c| c as f32),
+        };
         let (loss, dtheta) = mlp_loss_grads(self.cfg.head, self.lay, &theta, &batch.items, penalty);
         prof.mark("mlp");
         let grad_norm = l2(&dtheta);
@@ -336,8 +341,26 @@ fn tasks(items: &[WorkItem]) -> Vec<(usize, usize, usize)> {
     t
 }
 
+/// The lower-bound head's penalty on its raw output `o`: `weight · o²`, or with a margin c
+/// the hinge `weight · min(0, o + c)²` (`TrainConfig::lower_bound_margin`).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Penalty {
+    pub(crate) weight: f32,
+    pub(crate) margin: Option<f32>,
+}
+
+impl Penalty {
+    /// d(penalty)/do, halved (the caller doubles the whole gradient).
+    fn half_grad(self, o: f32) -> f32 {
+        match self.margin {
+            None => self.weight * o,
+            Some(c) => self.weight * (o + c).min(0.0),
+        }
+    }
+}
+
 /// Mean squared error over all pairs of all items and its gradient with respect to every
-/// workspace's generated weights (`nb × P`). `penalty` adds `penalty · o²` per pair on the
+/// workspace's generated weights (`nb × P`). `penalty` adds its term per pair on the
 /// lower-bound head's raw output `o` to the gradient (not to the returned loss): without
 /// it, pairs whose cost equals the Reeds-Shepp bound drive `o` towards −∞, where
 /// softplus' gradient vanishes (and underflows into slow subnormal arithmetic).
@@ -346,9 +369,9 @@ pub(crate) fn mlp_loss_grads(
     lay: Layout,
     theta: &[f32],
     items: &[WorkItem],
-    penalty: f32,
+    penalty: Penalty,
 ) -> (f64, Vec<f32>) {
-    let penalty = if head == HeadKind::LowerBound { penalty } else { 0.0 };
+    let penalty = if head == HeadKind::LowerBound { penalty } else { Penalty::default() };
     let p = lay.params();
     let total: usize = items.iter().map(WorkItem::len).sum();
     let inv = 1.0 / total.max(1) as f32;
@@ -371,7 +394,8 @@ pub(crate) fn mlp_loss_grads(
                     let w = pair_weight(y, it.floor);
                     let e = mlp::predict(head, o, rs) - y;
                     loss += f64::from(w) * f64::from(e) * f64::from(e);
-                    *d = 2.0 * inv * (w * e * mlp::predict_grad(head, o, rs) + penalty * o);
+                    *d =
+                        2.0 * inv * (w * e * mlp::predict_grad(head, o, rs) + penalty.half_grad(o));
                 }
                 let mut g = vec![0.0f32; p];
                 mlp::backward(lay, th, x, rows, &dout, s, &mut g);
@@ -431,4 +455,22 @@ pub(crate) fn predict_items(
         out[b].extend(part);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Penalty;
+
+    #[test]
+    fn the_hinge_penalty_only_pulls_up_below_its_margin() {
+        let quadratic = Penalty { weight: 0.5, margin: None };
+        assert_eq!(quadratic.half_grad(-4.0), -2.0);
+        assert_eq!(quadratic.half_grad(3.0), 1.5);
+        let hinge = Penalty { weight: 0.5, margin: Some(5.0) };
+        // Free above −5, in either direction; below it, a gradient that raises o.
+        assert_eq!(hinge.half_grad(-4.0), 0.0);
+        assert_eq!(hinge.half_grad(3.0), 0.0);
+        assert_eq!(hinge.half_grad(-7.0), -1.0);
+        assert_eq!(Penalty::default().half_grad(-100.0), 0.0);
+    }
 }

@@ -397,6 +397,14 @@ fn invalid_configurations_name_the_field() {
         (TrainConfig { beta2: 1.0, ..TrainConfig::default() }, "train.beta2"),
         (TrainConfig { grad_clip: Some(0.0), ..TrainConfig::default() }, "train.grad_clip"),
         (
+            TrainConfig { lower_bound_margin: Some(-1.0), ..TrainConfig::default() },
+            "train.lower_bound_margin",
+        ),
+        (
+            TrainConfig { lower_bound_margin: Some(f64::NAN), ..TrainConfig::default() },
+            "train.lower_bound_margin",
+        ),
+        (
             TrainConfig { workspaces_per_step: 0, ..TrainConfig::default() },
             "train.workspaces_per_step",
         ),
