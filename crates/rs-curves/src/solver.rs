@@ -43,16 +43,19 @@ const FEAS: f64 = 1e-14;
 /// The most segments a Reeds-Shepp word has.
 pub(crate) const MAX_SEGMENTS: usize = 5;
 
+/// `if c { a } else { b }` without a branch: for the conditions of the search that are as
+/// likely as not (a branch on them is mispredicted about half the time).
+#[inline(always)]
+fn select(c: bool, a: f64, b: f64) -> f64 {
+    std::hint::select_unpredictable(c, a, b)
+}
+
 /// Wraps an angle into `(-π, π]`; exact for the small multiples of π that occur here.
+/// Branch-free for `|a| < 3π` (all that the formulas produce from wrapped inputs).
 #[inline(always)]
 pub(crate) fn wrap(a: f64) -> f64 {
-    if a > PI {
-        if a - TAU > PI { crate::normalize_angle(a) } else { a - TAU }
-    } else if a <= -PI {
-        if a + TAU <= -PI { crate::normalize_angle(a) } else { a + TAU }
-    } else {
-        a
-    }
+    let w = select(a > PI, a - TAU, select(a <= -PI, a + TAU, a));
+    if w > PI || w <= -PI { crate::normalize_angle(a) } else { w }
 }
 
 /// Wraps an angle into `[0, 2π)`, mapping values within [`CLEAN`] below `2π` to zero: a turn of
@@ -94,22 +97,21 @@ const ATAN_P: [f64; 11] = [
 pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     let ax = x.abs();
     let ay = y.abs();
-    let (num, den, base) = if ay <= TAN_PI_8 * ax {
-        (ay, ax, 0.0)
-    } else if ay * TAN_PI_8 >= ax {
-        (-ax, ay, FRAC_PI_2)
-    } else {
-        (ay - ax, ay + ax, FRAC_PI_4)
-    };
+    // The octant, chosen without branches (the search's angles fall in any octant).
+    let low = ay <= TAN_PI_8 * ax;
+    let high = ay * TAN_PI_8 >= ax;
+    let num = select(low, ay, select(high, -ax, ay - ax));
+    let den = select(low, ax, select(high, ay, ay + ax));
+    let base = select(low, 0.0, select(high, FRAC_PI_2, FRAC_PI_4));
     // Only (0, 0) gives a zero denominator; its angle is 0 (or π for x = -0 below).
-    let r = if den == 0.0 { 0.0 } else { num / den };
+    let r = select(den == 0.0, 0.0, num / den);
     let w = r * r;
     let mut p = ATAN_P[0];
     for c in &ATAN_P[1..] {
         p = p * w + c;
     }
     let a = base + (r + r * w * p);
-    let a = if x.is_sign_negative() { PI - a } else { a };
+    let a = select(x.is_sign_negative(), PI - a, a);
     a.copysign(y)
 }
 
@@ -151,7 +153,11 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() > 4.0 {
         return x.sin_cos();
     }
-    let k = (x * (2.0 / PI)).round();
+    // Round to the nearest integer by adding and removing 1.5 · 2^52 (ties go to even, which
+    // is as good here: either way |r| ≤ π/4); `f64::round` is a library call on baseline
+    // x86-64.
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    let k = (x * (2.0 / PI) + ROUND) - ROUND;
     let r = (x - k * PIO2_HI) - k * PIO2_LO;
     let w = r * r;
     let mut ps = SIN_P[0];
@@ -163,13 +169,22 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
         pc = pc * w + c;
     }
     let (s, c) = (r * ps, pc);
-    // k is in -3..=3 here, so the quadrant is exact.
-    match (k as i64).rem_euclid(4) {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    // k is in -3..=3 here, so the quadrant q = k mod 4 is exact. Quadrant q maps (s, c) to
+    // (s, c), (c, -s), (-s, -c), (-c, s): swap for odd q, then flip signs by bit masks, with
+    // no branch (a jump on q is mispredicted most of the time).
+    let q = (k as i64 & 3) as u64;
+    let swap = (q & 1).wrapping_neg();
+    let (sb, cb) = (s.to_bits(), c.to_bits());
+    let sin = (sb & !swap) | (cb & swap);
+    let cos = (cb & !swap) | (sb & swap);
+    (f64::from_bits(sin ^ ((q >> 1) << 63)), f64::from_bits(cos ^ ((((q + 1) >> 1) & 1) << 63)))
+}
+
+/// `asin(z)` for `z ∈ [0, 1]` as `atan2(z, √((1 - z)(1 + z)))`, within a few ulp of the
+/// system's: the search's own `atan2` and one square root cost less than the library call.
+#[inline(always)]
+fn asin(z: f64) -> f64 {
+    atan2(z, ((1.0 - z) * (1.0 + z)).sqrt())
 }
 
 /// One candidate: the word's letters and its signed normalised segment lengths.
@@ -327,7 +342,7 @@ impl Goal {
     pub(crate) fn new(x: f64, y: f64, phi: f64) -> Goal {
         let phi = wrap(phi);
         let (s, c) = sin_cos(phi);
-        let omc = if c > 0.0 { s * s / (1.0 + c) } else { 1.0 - c };
+        let omc = select(c > 0.0, s * s / (1.0 + c), 1.0 - c);
         Goal { x, y, phi, s, c, omc, turn: wrap(phi - FRAC_PI_2) }
     }
 
@@ -349,11 +364,17 @@ impl Goal {
         (self.x - self.s, self.y - self.omc)
     }
 
-    /// The vector `(xi, eta)` between the start's left circle and the goal's right circle,
-    /// and `d = xi² + eta² - 4` computed as `xi² + (eta + 2)(eta - 2)` without cancellation:
-    /// `d` is near zero exactly when the circles touch, the case of short straight moves.
+    /// The vector `(xi, eta)` between the start's left circle and the goal's right circle.
     #[inline(always)]
-    fn opposite(&self) -> (f64, f64, f64) {
+    fn opposite(&self) -> (f64, f64) {
+        (self.x + self.s, self.y + self.omc - 2.0)
+    }
+
+    /// [`Goal::opposite`] and `d = xi² + eta² - 4` computed as `xi² + (eta + 2)(eta - 2)`
+    /// without cancellation: `d` is near zero exactly when the circles touch, the case of
+    /// short straight moves.
+    #[inline(always)]
+    fn opposite_d(&self) -> (f64, f64, f64) {
         let xi = self.x + self.s;
         let eta_p2 = self.y + self.omc;
         (xi, eta_p2 - 2.0, xi * xi + eta_p2 * (eta_p2 - 4.0))
@@ -363,6 +384,61 @@ impl Goal {
     #[inline(always)]
     fn backwards(self) -> Goal {
         Goal { x: self.x * self.c + self.y * self.s, y: self.x * self.s - self.y * self.c, ..self }
+    }
+}
+
+/// The distances between the circles of an image of the goal and the derived square roots
+/// that the base formulas share, computed once for each pair of images that has them.
+///
+/// Time-flip maps every circle-to-circle vector of a goal to its mirror image, so a goal and
+/// its time-flip have the same distances (to the bit: the vectors differ only in the sign of
+/// one coordinate); the reflection swaps left and right. So two of these serve the four
+/// images of a goal, and the formulas that share a circle pair share its square roots.
+#[derive(Debug, Clone, Copy)]
+struct Circles {
+    /// `|same|²`: squared distance between the start's left circle and the goal's left one.
+    same_norm2: f64,
+    /// `|same|`.
+    same_norm: f64,
+    /// `√(|same|² - 4)` (zero where negative): the tangent length of `C|C(π/2) S C`.
+    same_tangent: f64,
+    /// `|opposite|² - 4`, without cancellation (see [`Goal::opposite_d`]).
+    opp_d: f64,
+    /// `√max(d, 0)`: the straight of `L S R` (and the tangent of `C|C S C|C`).
+    opp_sqrt_d: f64,
+    /// `√(4 + d)` (NaN where `d < -4`): the centre distance for `C|C(π/2) S C`.
+    opp_rho: f64,
+    /// `|opposite|` from its coordinates (exact also where the circles nearly coincide).
+    opp_norm: f64,
+    /// `-2 asin(|same| / 4)`, the middle arc of `C|C|C`, once computed (else NaN).
+    lrl: f64,
+}
+
+impl Circles {
+    #[inline(always)]
+    fn new(g: &Goal) -> Circles {
+        let (xi, eta) = g.same();
+        let same_norm2 = xi * xi + eta * eta;
+        let (oxi, oeta, opp_d) = g.opposite_d();
+        Circles {
+            same_norm2,
+            same_norm: same_norm2.sqrt(),
+            same_tangent: (same_norm2 - 4.0).max(0.0).sqrt(),
+            opp_d,
+            opp_sqrt_d: opp_d.max(0.0).sqrt(),
+            opp_rho: (4.0 + opp_d).sqrt(),
+            opp_norm: (oxi * oxi + oeta * oeta).sqrt(),
+            lrl: f64::NAN,
+        }
+    }
+
+    /// The middle arc of `C|C|C` (for `|same| ≤ 4`), computed on first use.
+    #[inline(always)]
+    fn lrl_u(&mut self) -> f64 {
+        if self.lrl.is_nan() {
+            self.lrl = -2.0 * asin((0.25 * self.same_norm).min(1.0));
+        }
+        self.lrl
     }
 }
 
@@ -394,10 +470,11 @@ impl Sol {
 
 /// Formula 8.1, `L+ S+ L+`.
 #[inline(always)]
-fn lsl(g: Goal, bound: f64, params: bool) -> Option<Sol> {
+fn lsl(g: Goal, k: &mut Circles, bound: f64, params: bool) -> Option<Sol> {
     let (xi, eta) = g.same();
-    let u = (xi * xi + eta * eta).sqrt();
-    if u + g.phi.abs() >= bound {
+    let u = k.same_norm;
+    // t, v ∈ [-EPS, π] and t + v ≡ φ, so t + v is φ (φ ≥ -2 EPS) or φ + 2π (φ < -2 EPS).
+    if u + select(g.phi >= -2.0 * EPS, g.phi.abs(), g.phi + TAU) >= bound {
         return None;
     }
     // t is the direction of (xi, eta); sin v = sin(φ - t) = cross / u. Both arcs must lie in
@@ -432,12 +509,13 @@ fn lsl(g: Goal, bound: f64, params: bool) -> Option<Sol> {
 
 /// Formula 8.2, `L+ S+ R+`.
 #[inline(always)]
-fn lsr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
-    let (xi, eta, d) = g.opposite();
+fn lsr(g: Goal, k: &mut Circles, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.opposite();
+    let d = k.opp_d;
     if d < -FEAS * (8.0 + d) {
         return None;
     }
-    let u = d.max(0.0).sqrt();
+    let u = k.opp_sqrt_d;
     if u + g.phi.abs() >= bound {
         return None;
     }
@@ -461,14 +539,14 @@ fn lsr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
 
 /// Formula 8.3/8.4, `L+ R- L`: `u ≤ 0`, `v` of either sign.
 #[inline(always)]
-fn lrl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
+fn lrl(g: Goal, k: &mut Circles, bound: f64, _params: bool) -> Option<Sol> {
     let (xi, eta) = g.same();
-    let u1 = (xi * xi + eta * eta).sqrt();
+    let u1 = k.same_norm;
     // |u| = 2 asin(u1 / 4) ≥ u1 / 2.
     if u1 > 4.0 * (1.0 + FEAS) || 0.5 * u1 >= bound {
         return None;
     }
-    let u = -2.0 * (0.25 * u1).min(1.0).asin();
+    let u = k.lrl_u();
     // The heading changes by t - u + v ≡ φ.
     if wrap(g.phi + u).abs() - u >= bound {
         return None;
@@ -499,20 +577,21 @@ fn tau_omega(u: f64, v: f64, xi: f64, eta: f64, phi: f64) -> (f64, f64) {
 
 /// Formula 8.7, `L+ R+ L- R-` (the middle arcs equal).
 #[inline(always)]
-fn lrlr_up(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
-    let (xi, eta, d) = g.opposite();
+fn lrlr_up(g: Goal, k: &mut Circles, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.opposite();
+    let d = k.opp_d;
     // u = acos((2 + r) / 4) with r = √(ξ² + η²) the distance between the circle centres,
     // written as 2 asin(√((1 - cos u) / 2)) with 1 - cos u = (2 - r) / 4 = -d / (4 (2 + r)) so
     // that it stays exact for the small u of nearly touching circles (r ≈ 2, d ≈ 0). At the
     // other end, nearly coincident circles (r ≈ 0, u ≈ π/3), r must come from ξ and η
     // directly: as √(4 + d) the rounding of d ≈ -4 (1e-15) would become a centre distance of
     // 3e-8, and the word would come out O(√ε) short and miss the goal.
-    let r = (xi * xi + eta * eta).sqrt();
+    let r = k.opp_norm;
     let one_minus_cos = -d / (4.0 * (2.0 + r));
     if one_minus_cos < -FEAS {
         return None;
     }
-    let u = 2.0 * (0.5 * one_minus_cos.max(0.0)).sqrt().min(1.0).asin();
+    let u = 2.0 * asin((0.5 * one_minus_cos.max(0.0)).sqrt().min(1.0));
     // The heading changes by t - 2u - v ≡ φ.
     if 2.0 * u + wrap(g.phi + 2.0 * u).abs() >= bound {
         return None;
@@ -526,14 +605,15 @@ fn lrlr_up(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
 
 /// Formula 8.8, `L+ R- L- R+` (the middle arcs equal), `u ≤ 0`.
 #[inline(always)]
-fn lrlr_um(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
-    let (xi, eta, d) = g.opposite();
+fn lrlr_um(g: Goal, k: &mut Circles, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.opposite();
+    let d = k.opp_d;
     // cos u = (20 - xi² - eta²) / 16 = 1 - d / 16 must lie in [0, 1]; u = -2 asin(√(d / 32))
     // stays exact for small d.
     if !(-16.0 * FEAS..=16.0 * (1.0 + FEAS)).contains(&d) {
         return None;
     }
-    let u = -2.0 * (d.clamp(0.0, 16.0) / 32.0).sqrt().asin();
+    let u = -2.0 * asin((d.clamp(0.0, 16.0) / 32.0).sqrt());
     // The heading changes by t - v ≡ φ.
     if u < -FRAC_PI_2 - EPS || -2.0 * u + g.phi.abs() >= bound {
         return None;
@@ -547,13 +627,13 @@ fn lrlr_um(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
 
 /// Formula 8.9, `L+ R-(π/2) S- L-`.
 #[inline(always)]
-fn lrsl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
+fn lrsl(g: Goal, k: &mut Circles, bound: f64, _params: bool) -> Option<Sol> {
     let (xi, eta) = g.same();
-    let rho2 = xi * xi + eta * eta;
+    let rho2 = k.same_norm2;
     if rho2 < 4.0 * (1.0 - FEAS) {
         return None;
     }
-    let r = (rho2 - 4.0).max(0.0).sqrt();
+    let r = k.same_tangent;
     let u = 2.0 - r;
     // The heading changes by t + π/2 + v ≡ φ.
     if u > EPS || FRAC_PI_2 - u + g.turn.abs() >= bound {
@@ -578,17 +658,19 @@ fn lrsl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
 
 /// Formula 8.10, `L+ R-(π/2) S- R-`.
 #[inline(always)]
-fn lrsr(g: Goal, bound: f64, params: bool) -> Option<Sol> {
-    let (xi, eta, d) = g.opposite();
+fn lrsr(g: Goal, k: &mut Circles, bound: f64, params: bool) -> Option<Sol> {
+    let (xi, eta) = g.opposite();
+    let d = k.opp_d;
     if d < -8.0 * FEAS {
         return None;
     }
-    let rho = (4.0 + d).sqrt();
+    let rho = k.opp_rho;
     // u = 2 - rho without cancellation.
     let u = -d / (2.0 + rho);
-    // The heading changes by t + π/2 - v ≡ φ.
+    // The heading changes by t + π/2 - v ≡ φ: with t ∈ [-EPS, π] and v ∈ [-π, EPS], t - v is
+    // `turn` (turn ≥ -2 EPS) or turn + 2π (turn < -2 EPS).
     let turn = g.turn;
-    if u > EPS || FRAC_PI_2 - u + turn.abs() >= bound {
+    if u > EPS || FRAC_PI_2 - u + select(turn >= -2.0 * EPS, turn.abs(), turn + TAU) >= bound {
         return None;
     }
     // t is the direction of (-eta, xi), so t ∈ [0, π] ⟺ xi ≥ 0; and sin v = cos(t - φ).
@@ -622,12 +704,13 @@ fn lrsr(g: Goal, bound: f64, params: bool) -> Option<Sol> {
 
 /// Formula 8.11, `L+ R-(π/2) S- L-(π/2) R+`.
 #[inline(always)]
-fn lrslr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
-    let (xi, eta, d) = g.opposite();
+fn lrslr(g: Goal, k: &mut Circles, bound: f64, _params: bool) -> Option<Sol> {
+    let (xi, eta) = g.opposite();
+    let d = k.opp_d;
     if d < -8.0 * FEAS {
         return None;
     }
-    let u = 4.0 - d.max(0.0).sqrt();
+    let u = 4.0 - k.opp_sqrt_d;
     // The heading changes by t - v ≡ φ.
     if u > EPS || PI - u + g.phi.abs() >= bound {
         return None;
@@ -683,16 +766,17 @@ fn params_of<S: Sink>(_: &S) -> bool {
 /// offers each solution, mapped back to signed lengths of the word. A macro rather than a
 /// function taking the formula, so that every formula is inlined into the search.
 macro_rules! four {
-    ($sink:expr, $images:expr, [$w0:expr, $w1:expr], $formula:ident,
+    ($sink:expr, $images:expr, $circles:expr, [$w0:expr, $w1:expr], $formula:ident,
      |$t:ident, $u:ident, $v:ident| $map:expr) => {{
         let sink = &mut *$sink;
         let [g, flip, reflect, flip_reflect]: [Goal; 4] = $images;
+        let [k, kr]: &mut [Circles; 2] = $circles;
         let map = |$t: f64, $u: f64, $v: f64| -> [f64; MAX_SEGMENTS] { $map };
         let p = params_of(sink);
-        take(sink, $formula(g, sink.bound(), p), $w0, false, &map);
-        take(sink, $formula(flip, sink.bound(), p), $w0, true, &map);
-        take(sink, $formula(reflect, sink.bound(), p), $w1, false, &map);
-        take(sink, $formula(flip_reflect, sink.bound(), p), $w1, true, &map);
+        take(sink, $formula(g, k, sink.bound(), p), $w0, false, &map);
+        take(sink, $formula(flip, k, sink.bound(), p), $w0, true, &map);
+        take(sink, $formula(reflect, kr, sink.bound(), p), $w1, false, &map);
+        take(sink, $formula(flip_reflect, kr, sink.bound(), p), $w1, true, &map);
     }};
 }
 
@@ -701,23 +785,31 @@ macro_rules! four {
 pub(crate) fn reeds_shepp<S: Sink>(goal: Goal, sink: &mut S) {
     let g = goal.images();
     let b = goal.backwards().images();
+    // The images come in time-flip pairs with equal circle distances (see `Circles`).
+    let kg = &mut [Circles::new(&g[0]), Circles::new(&g[2])];
+    let kb = &mut [Circles::new(&b[0]), Circles::new(&b[2])];
     // C S C first: for most pairs it holds the answer, and its bound prunes the rest.
-    four!(sink, g, ["LSL", "RSR"], lsl, |t, u, v| [t, u, v, 0.0, 0.0]);
-    four!(sink, g, ["LSR", "RSL"], lsr, |t, u, v| [t, u, v, 0.0, 0.0]);
+    four!(sink, g, kg, ["LSL", "RSR"], lsl, |t, u, v| [t, u, v, 0.0, 0.0]);
+    four!(sink, g, kg, ["LSR", "RSL"], lsr, |t, u, v| [t, u, v, 0.0, 0.0]);
     // C|C(π/2) S C and (read backwards) C S C(π/2)|C.
     let h = FRAC_PI_2;
-    four!(sink, g, ["LRSR", "RLSL"], lrsr, |t, u, v| [t, -h, u, v, 0.0]);
-    four!(sink, b, ["RSRL", "LSLR"], lrsr, |t, u, v| [v, u, -h, t, 0.0]);
-    four!(sink, g, ["LRSL", "RLSR"], lrsl, |t, u, v| [t, -h, u, v, 0.0]);
-    four!(sink, b, ["LSRL", "RSLR"], lrsl, |t, u, v| [v, u, -h, t, 0.0]);
+    four!(sink, g, kg, ["LRSR", "RLSL"], lrsr, |t, u, v| [t, -h, u, v, 0.0]);
+    four!(sink, b, kb, ["RSRL", "LSLR"], lrsr, |t, u, v| [v, u, -h, t, 0.0]);
+    four!(sink, g, kg, ["LRSL", "RLSR"], lrsl, |t, u, v| [t, -h, u, v, 0.0]);
+    four!(sink, b, kb, ["LSRL", "RSLR"], lrsl, |t, u, v| [v, u, -h, t, 0.0]);
     // C|C(π/2) S C(π/2)|C.
-    four!(sink, g, ["LRSLR", "RLSRL"], lrslr, |t, u, v| [t, -h, u, -h, v]);
-    // C|C|C, C|C C and (read backwards) C C|C.
-    four!(sink, g, ["LRL", "RLR"], lrl, |t, u, v| [t, u, v, 0.0, 0.0]);
-    four!(sink, b, ["LRL", "RLR"], lrl, |t, u, v| [v, u, t, 0.0, 0.0]);
+    four!(sink, g, kg, ["LRSLR", "RLSRL"], lrslr, |t, u, v| [t, -h, u, -h, v]);
+    // C|C|C, C|C C and (read backwards) C C|C: the circles of a `same` pair must be at most 4
+    // apart. Reading backwards maps the `same` distances of the goal's images onto those of
+    // the backwards images (mathematically; the two differ by rounding only), so when both
+    // distances of the goal clearly exceed 4, all eight evaluations are infeasible.
+    if kg[0].same_norm.min(kg[1].same_norm) <= 4.0 + 1e-9 {
+        four!(sink, g, kg, ["LRL", "RLR"], lrl, |t, u, v| [t, u, v, 0.0, 0.0]);
+        four!(sink, b, kb, ["LRL", "RLR"], lrl, |t, u, v| [v, u, t, 0.0, 0.0]);
+    }
     // C Cu|Cu C and C|Cu Cu|C.
-    four!(sink, g, ["LRLR", "RLRL"], lrlr_up, |t, u, v| [t, u, -u, v, 0.0]);
-    four!(sink, g, ["LRLR", "RLRL"], lrlr_um, |t, u, v| [t, u, u, v, 0.0]);
+    four!(sink, g, kg, ["LRLR", "RLRL"], lrlr_up, |t, u, v| [t, u, -u, v, 0.0]);
+    four!(sink, g, kg, ["LRLR", "RLRL"], lrlr_um, |t, u, v| [t, u, u, v, 0.0]);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -749,7 +841,7 @@ fn dubins_lsl(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
 /// Forward `L S R`.
 #[inline(always)]
 fn dubins_lsr(g: Goal, bound: f64, _params: bool) -> Option<Sol> {
-    let (xi, eta, d) = g.opposite();
+    let (xi, eta, d) = g.opposite_d();
     if d < -FEAS * (8.0 + d) {
         return None;
     }
