@@ -432,6 +432,18 @@ impl Circles {
         }
     }
 
+    /// These `same` quantities with the `opposite` ones of `other`.
+    #[inline(always)]
+    fn with_opposite(&self, other: &Circles) -> Circles {
+        Circles {
+            opp_d: other.opp_d,
+            opp_sqrt_d: other.opp_sqrt_d,
+            opp_rho: other.opp_rho,
+            opp_norm: other.opp_norm,
+            ..*self
+        }
+    }
+
     /// The middle arc of `C|C|C` (for `|same| ≤ 4`), computed on first use.
     #[inline(always)]
     fn lrl_u(&mut self) -> f64 {
@@ -787,7 +799,11 @@ pub(crate) fn reeds_shepp<S: Sink>(goal: Goal, sink: &mut S) {
     let b = goal.backwards().images();
     // The images come in time-flip pairs with equal circle distances (see `Circles`).
     let kg = &mut [Circles::new(&g[0]), Circles::new(&g[2])];
-    let kb = &mut [Circles::new(&b[0]), Circles::new(&b[2])];
+    // Reading backwards maps the circles of the goal onto those of the backwards goal: its
+    // `same` distances are the goal's, its `opposite` ones the goal's swapped (equal
+    // mathematically, and to rounding in the formulas' own coordinates; the tolerances of the
+    // sign tests are far wider). So the backwards images need no square roots of their own.
+    let kb = &mut [kg[0].with_opposite(&kg[1]), kg[1].with_opposite(&kg[0])];
     // C S C first: for most pairs it holds the answer, and its bound prunes the rest.
     four!(sink, g, kg, ["LSL", "RSR"], lsl, |t, u, v| [t, u, v, 0.0, 0.0]);
     four!(sink, g, kg, ["LSR", "RSL"], lsr, |t, u, v| [t, u, v, 0.0, 0.0]);
