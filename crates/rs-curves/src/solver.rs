@@ -43,18 +43,21 @@ const FEAS: f64 = 1e-14;
 /// The most segments a Reeds-Shepp word has.
 pub(crate) const MAX_SEGMENTS: usize = 5;
 
-/// `if c { a } else { b }` without a branch: for the conditions of the search that are as
-/// likely as not (a branch on them is mispredicted about half the time).
+/// `1.0` if `c`, else `0.0`: for choosing between values by exact arithmetic (a product with
+/// 0 or 1 and a sum with 0 are exact) instead of a branch. Baseline x86-64 has no conditional
+/// move for floating-point registers, so a float `if` compiles to a jump, mispredicted about
+/// half the time on the search's as-likely-as-not conditions.
 #[inline(always)]
-fn select(c: bool, a: f64, b: f64) -> f64 {
-    std::hint::select_unpredictable(c, a, b)
+fn flag(c: bool) -> f64 {
+    f64::from(u8::from(c))
 }
 
 /// Wraps an angle into `(-π, π]`; exact for the small multiples of π that occur here.
 /// Branch-free for `|a| < 3π` (all that the formulas produce from wrapped inputs).
 #[inline(always)]
 pub(crate) fn wrap(a: f64) -> f64 {
-    let w = select(a > PI, a - TAU, select(a <= -PI, a + TAU, a));
+    // a - 2π k with k ∈ {-1, 0, 1}: exact (a - 0 is a, -0 included).
+    let w = a - TAU * (flag(a > PI) - flag(a <= -PI));
     if w > PI || w <= -PI { crate::normalize_angle(a) } else { w }
 }
 
@@ -100,18 +103,23 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     // The octant, chosen without branches (the search's angles fall in any octant).
     let low = ay <= TAN_PI_8 * ax;
     let high = ay * TAN_PI_8 >= ax;
-    let num = select(low, ay, select(high, -ax, ay - ax));
-    let den = select(low, ax, select(high, ay, ay + ax));
-    let base = select(low, 0.0, select(high, FRAC_PI_2, FRAC_PI_4));
+    // (Both hold only for x = y = 0, which counts as low.) Exact: each term is a value or 0.
+    let (l, h) = (flag(low), flag(high & !low));
+    let num = ay * (1.0 - h) - ax * (1.0 - l);
+    let den = ax * (1.0 - h) + ay * (1.0 - l);
+    let base = FRAC_PI_2 * h + FRAC_PI_4 * (1.0 - h - l);
     // Only (0, 0) gives a zero denominator; its angle is 0 (or π for x = -0 below).
-    let r = select(den == 0.0, 0.0, num / den);
+    let r = num / (den + flag(den == 0.0));
     let w = r * r;
     let mut p = ATAN_P[0];
     for c in &ATAN_P[1..] {
         p = p * w + c;
     }
     let a = base + (r + r * w * p);
-    let a = select(x.is_sign_negative(), PI - a, a);
+    // The sign of x (-0 included) as one float comparison, which compiles to a mask rather
+    // than a branch.
+    let n = flag(x.is_sign_negative());
+    let a = PI * n + (1.0 - 2.0 * n) * a;
     a.copysign(y)
 }
 
@@ -342,7 +350,7 @@ impl Goal {
     pub(crate) fn new(x: f64, y: f64, phi: f64) -> Goal {
         let phi = wrap(phi);
         let (s, c) = sin_cos(phi);
-        let omc = select(c > 0.0, s * s / (1.0 + c), 1.0 - c);
+        let omc = if c > 0.0 { s * s / (1.0 + c) } else { 1.0 - c };
         Goal { x, y, phi, s, c, omc, turn: wrap(phi - FRAC_PI_2) }
     }
 
@@ -486,7 +494,9 @@ fn lsl(g: Goal, k: &mut Circles, bound: f64, params: bool) -> Option<Sol> {
     let (xi, eta) = g.same();
     let u = k.same_norm;
     // t, v ∈ [-EPS, π] and t + v ≡ φ, so t + v is φ (φ ≥ -2 EPS) or φ + 2π (φ < -2 EPS).
-    if u + select(g.phi >= -2.0 * EPS, g.phi.abs(), g.phi + TAU) >= bound {
+    // (A bound, so rounding in the sum does not matter; 1e-12 covers it.)
+    let arcs = g.phi.abs() + flag(g.phi < -2.0 * EPS) * (TAU - 2.0 * g.phi.abs()) - 1e-12;
+    if u + arcs >= bound {
         return None;
     }
     // t is the direction of (xi, eta); sin v = sin(φ - t) = cross / u. Both arcs must lie in
@@ -682,7 +692,8 @@ fn lrsr(g: Goal, k: &mut Circles, bound: f64, params: bool) -> Option<Sol> {
     // The heading changes by t + π/2 - v ≡ φ: with t ∈ [-EPS, π] and v ∈ [-π, EPS], t - v is
     // `turn` (turn ≥ -2 EPS) or turn + 2π (turn < -2 EPS).
     let turn = g.turn;
-    if u > EPS || FRAC_PI_2 - u + select(turn >= -2.0 * EPS, turn.abs(), turn + TAU) >= bound {
+    let arcs = turn.abs() + flag(turn < -2.0 * EPS) * (TAU - 2.0 * turn.abs()) - 1e-12;
+    if u > EPS || FRAC_PI_2 - u + arcs >= bound {
         return None;
     }
     // t is the direction of (-eta, xi), so t ∈ [0, π] ⟺ xi ≥ 0; and sin v = cos(t - φ).
