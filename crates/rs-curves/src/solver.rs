@@ -418,6 +418,8 @@ struct Circles {
     opp_rho: f64,
     /// `|opposite|` from its coordinates (exact also where the circles nearly coincide).
     opp_norm: f64,
+    /// `-d / (4 (2 + |opposite|))`: `1 - cos u` of `C Cu|Cu C` (see [`lrlr_up`]).
+    opp_omc: f64,
     /// `-2 asin(|same| / 4)`, the middle arc of `C|C|C`, once computed (else NaN).
     lrl: f64,
 }
@@ -428,6 +430,7 @@ impl Circles {
         let (xi, eta) = g.same();
         let same_norm2 = xi * xi + eta * eta;
         let (oxi, oeta, opp_d) = g.opposite_d();
+        let opp_norm = (oxi * oxi + oeta * oeta).sqrt();
         Circles {
             same_norm2,
             same_norm: same_norm2.sqrt(),
@@ -435,7 +438,8 @@ impl Circles {
             opp_d,
             opp_sqrt_d: opp_d.max(0.0).sqrt(),
             opp_rho: (4.0 + opp_d).sqrt(),
-            opp_norm: (oxi * oxi + oeta * oeta).sqrt(),
+            opp_norm,
+            opp_omc: -opp_d / (4.0 * (2.0 + opp_norm)),
             lrl: f64::NAN,
         }
     }
@@ -448,6 +452,7 @@ impl Circles {
             opp_sqrt_d: other.opp_sqrt_d,
             opp_rho: other.opp_rho,
             opp_norm: other.opp_norm,
+            opp_omc: other.opp_omc,
             ..*self
         }
     }
@@ -601,16 +606,16 @@ fn tau_omega(u: f64, v: f64, xi: f64, eta: f64, phi: f64) -> (f64, f64) {
 #[inline(always)]
 fn lrlr_up(g: Goal, k: &mut Circles, bound: f64, _params: bool) -> Option<Sol> {
     let (xi, eta) = g.opposite();
-    let d = k.opp_d;
     // u = acos((2 + r) / 4) with r = √(ξ² + η²) the distance between the circle centres,
     // written as 2 asin(√((1 - cos u) / 2)) with 1 - cos u = (2 - r) / 4 = -d / (4 (2 + r)) so
     // that it stays exact for the small u of nearly touching circles (r ≈ 2, d ≈ 0). At the
     // other end, nearly coincident circles (r ≈ 0, u ≈ π/3), r must come from ξ and η
     // directly: as √(4 + d) the rounding of d ≈ -4 (1e-15) would become a centre distance of
     // 3e-8, and the word would come out O(√ε) short and miss the goal.
-    let r = k.opp_norm;
-    let one_minus_cos = -d / (4.0 * (2.0 + r));
-    if one_minus_cos < -FEAS {
+    // (`Circles::opp_omc`, from `d` and `r = Circles::opp_norm`.)
+    let one_minus_cos = k.opp_omc;
+    // u = 2 asin(√((1 - cos u) / 2)) ≥ √(2 (1 - cos u)), and the word is at least 2u long.
+    if one_minus_cos < -FEAS || 8.0 * one_minus_cos >= bound * bound {
         return None;
     }
     let u = 2.0 * asin((0.5 * one_minus_cos.max(0.0)).sqrt().min(1.0));
@@ -633,6 +638,11 @@ fn lrlr_um(g: Goal, k: &mut Circles, bound: f64, _params: bool) -> Option<Sol> {
     // cos u = (20 - xi² - eta²) / 16 = 1 - d / 16 must lie in [0, 1]; u = -2 asin(√(d / 32))
     // stays exact for small d.
     if !(-16.0 * FEAS..=16.0 * (1.0 + FEAS)).contains(&d) {
+        return None;
+    }
+    // |u| = 2 asin(√(d / 32)) ≥ √(d / 8), and the word is at least 2|u| + |φ| long.
+    let m = bound - g.phi.abs();
+    if m <= 0.0 || 0.5 * d >= m * m {
         return None;
     }
     let u = -2.0 * asin((d.clamp(0.0, 16.0) / 32.0).sqrt());
@@ -738,7 +748,12 @@ fn lrslr(g: Goal, k: &mut Circles, bound: f64, _params: bool) -> Option<Sol> {
     if u > EPS || PI - u + g.phi.abs() >= bound {
         return None;
     }
-    let t = wrap(atan2((4.0 - u) * xi - 2.0 * eta, -2.0 * xi + (u - 4.0) * eta));
+    let (ty, tx) = ((4.0 - u) * xi - 2.0 * eta, -2.0 * xi + (u - 4.0) * eta);
+    // sin t < -EPS (t < -EPS, or near -π) is clear from the sign of ty, without atan2.
+    if ty < -EPS * (tx.abs() + ty.abs()) {
+        return None;
+    }
+    let t = wrap(atan2(ty, tx));
     if t < -EPS {
         return None;
     }
