@@ -43,22 +43,16 @@ const FEAS: f64 = 1e-14;
 /// The most segments a Reeds-Shepp word has.
 pub(crate) const MAX_SEGMENTS: usize = 5;
 
-/// `1.0` if `c`, else `0.0`: for choosing between values by exact arithmetic (a product with
-/// 0 or 1 and a sum with 0 are exact) instead of a branch. Baseline x86-64 has no conditional
-/// move for floating-point registers, so a float `if` compiles to a jump, mispredicted about
-/// half the time on the search's as-likely-as-not conditions.
-#[inline(always)]
-fn flag(c: bool) -> f64 {
-    f64::from(u8::from(c))
-}
-
 /// Wraps an angle into `(-π, π]`; exact for the small multiples of π that occur here.
-/// Branch-free for `|a| < 3π` (all that the formulas produce from wrapped inputs).
 #[inline(always)]
 pub(crate) fn wrap(a: f64) -> f64 {
-    // a - 2π k with k ∈ {-1, 0, 1}: exact (a - 0 is a, -0 included).
-    let w = a - TAU * (flag(a > PI) - flag(a <= -PI));
-    if w > PI || w <= -PI { crate::normalize_angle(a) } else { w }
+    if a > PI {
+        if a - TAU > PI { crate::normalize_angle(a) } else { a - TAU }
+    } else if a <= -PI {
+        if a + TAU <= -PI { crate::normalize_angle(a) } else { a + TAU }
+    } else {
+        a
+    }
 }
 
 /// Wraps an angle into `[0, 2π)`, mapping values within [`CLEAN`] below `2π` to zero: a turn of
@@ -100,16 +94,15 @@ const ATAN_P: [f64; 11] = [
 pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     let ax = x.abs();
     let ay = y.abs();
-    // The octant, chosen without branches (the search's angles fall in any octant).
-    let low = ay <= TAN_PI_8 * ax;
-    let high = ay * TAN_PI_8 >= ax;
-    // (Both hold only for x = y = 0, which counts as low.) Exact: each term is a value or 0.
-    let (l, h) = (flag(low), flag(high & !low));
-    let num = ay * (1.0 - h) - ax * (1.0 - l);
-    let den = ax * (1.0 - h) + ay * (1.0 - l);
-    let base = FRAC_PI_2 * h + FRAC_PI_4 * (1.0 - h - l);
+    let (num, den, base) = if ay <= TAN_PI_8 * ax {
+        (ay, ax, 0.0)
+    } else if ay * TAN_PI_8 >= ax {
+        (-ax, ay, FRAC_PI_2)
+    } else {
+        (ay - ax, ay + ax, FRAC_PI_4)
+    };
     // Only (0, 0) gives a zero denominator; its angle is 0 (or π for x = -0 below).
-    let r = num / (den + flag(den == 0.0));
+    let r = if den == 0.0 { 0.0 } else { num / den };
     let w = r * r;
     let mut p = ATAN_P[0];
     for c in &ATAN_P[1..] {
@@ -118,8 +111,7 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     let a = base + (r + r * w * p);
     // The sign of x (-0 included) as one float comparison, which compiles to a mask rather
     // than a branch.
-    let n = flag(x.is_sign_negative());
-    let a = PI * n + (1.0 - 2.0 * n) * a;
+    let a = if x.is_sign_negative() { PI - a } else { a };
     a.copysign(y)
 }
 
@@ -500,7 +492,7 @@ fn lsl(g: Goal, k: &mut Circles, bound: f64, params: bool) -> Option<Sol> {
     let u = k.same_norm;
     // t, v ∈ [-EPS, π] and t + v ≡ φ, so t + v is φ (φ ≥ -2 EPS) or φ + 2π (φ < -2 EPS).
     // (A bound, so rounding in the sum does not matter; 1e-12 covers it.)
-    let arcs = g.phi.abs() + flag(g.phi < -2.0 * EPS) * (TAU - 2.0 * g.phi.abs()) - 1e-12;
+    let arcs = if g.phi < -2.0 * EPS { g.phi + TAU } else { g.phi.abs() };
     if u + arcs >= bound {
         return None;
     }
@@ -702,7 +694,7 @@ fn lrsr(g: Goal, k: &mut Circles, bound: f64, params: bool) -> Option<Sol> {
     // The heading changes by t + π/2 - v ≡ φ: with t ∈ [-EPS, π] and v ∈ [-π, EPS], t - v is
     // `turn` (turn ≥ -2 EPS) or turn + 2π (turn < -2 EPS).
     let turn = g.turn;
-    let arcs = turn.abs() + flag(turn < -2.0 * EPS) * (TAU - 2.0 * turn.abs()) - 1e-12;
+    let arcs = if turn < -2.0 * EPS { turn + TAU } else { turn.abs() };
     if u > EPS || FRAC_PI_2 - u + arcs >= bound {
         return None;
     }
