@@ -16,6 +16,10 @@
 //! returns an infinite bound and so sees every feasible word. A sink that wants only the
 //! length says so, and the formulas then skip the arc angles they do not need for it (the
 //! `L S L` and `L R(π/2) S R` families get their length without any `atan2`).
+//!
+//! The formulas depend on the goal only through the vectors between the start's and the
+//! goal's turning circles, whose lengths the symmetries permute: [`Circles`] holds those
+//! lengths and their square roots, computed once for a pair and shared by every evaluation.
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
 
