@@ -412,10 +412,6 @@ struct Circles {
     opp_sqrt_d: f64,
     /// `√(4 + d)` (NaN where `d < -4`): the centre distance for `C|C(π/2) S C`.
     opp_rho: f64,
-    /// `|opposite|` from its coordinates (exact also where the circles nearly coincide).
-    opp_norm: f64,
-    /// `-d / (4 (2 + |opposite|))`: `1 - cos u` of `C Cu|Cu C` (see [`lrlr_up`]).
-    opp_omc: f64,
     /// `-2 asin(|same| / 4)`, the middle arc of `C|C|C`, once computed (else NaN).
     lrl: f64,
 }
@@ -425,8 +421,7 @@ impl Circles {
     fn new(g: &Goal) -> Circles {
         let (xi, eta) = g.same();
         let same_norm2 = xi * xi + eta * eta;
-        let (oxi, oeta, opp_d) = g.opposite_d();
-        let opp_norm = (oxi * oxi + oeta * oeta).sqrt();
+        let (_, _, opp_d) = g.opposite_d();
         Circles {
             same_norm2,
             same_norm: same_norm2.sqrt(),
@@ -434,8 +429,6 @@ impl Circles {
             opp_d,
             opp_sqrt_d: opp_d.max(0.0).sqrt(),
             opp_rho: (4.0 + opp_d).sqrt(),
-            opp_norm,
-            opp_omc: -opp_d / (4.0 * (2.0 + opp_norm)),
             lrl: f64::NAN,
         }
     }
@@ -447,8 +440,6 @@ impl Circles {
             opp_d: other.opp_d,
             opp_sqrt_d: other.opp_sqrt_d,
             opp_rho: other.opp_rho,
-            opp_norm: other.opp_norm,
-            opp_omc: other.opp_omc,
             ..*self
         }
     }
@@ -608,8 +599,14 @@ fn lrlr_up(g: Goal, k: &mut Circles, bound: f64, _params: bool) -> Option<Sol> {
     // other end, nearly coincident circles (r ≈ 0, u ≈ π/3), r must come from ξ and η
     // directly: as √(4 + d) the rounding of d ≈ -4 (1e-15) would become a centre distance of
     // 3e-8, and the word would come out O(√ε) short and miss the goal.
-    // (`Circles::opp_omc`, from `d` and `r = Circles::opp_norm`.)
-    let one_minus_cos = k.opp_omc;
+    let d = k.opp_d;
+    // Circles more than 2 apart cannot be joined this way: for d > 1e-9 (far above rounding)
+    // 1 - cos u below is < -(r - 2) / 4 < -FEAS. Only nearer ones take the square root.
+    if d > 1e-9 {
+        return None;
+    }
+    let r = (xi * xi + eta * eta).sqrt();
+    let one_minus_cos = -d / (4.0 * (2.0 + r));
     // u = 2 asin(√((1 - cos u) / 2)) ≥ √(2 (1 - cos u)), and the word is at least 2u long.
     if one_minus_cos < -FEAS || 8.0 * one_minus_cos >= bound * bound {
         return None;
