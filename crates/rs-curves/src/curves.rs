@@ -21,14 +21,9 @@ fn check_rho(rho: f64) -> Result<f64, RsError> {
 /// The goal `b` in the frame of the start `a`, in units of `rho`.
 #[inline]
 fn normalise(a: &Pose, b: &Pose, rho: f64) -> Result<Goal, RsError> {
-    // v - v is 0 exactly when v is finite: one test for the six fields on the hot path, the
-    // field-by-field check (with its error) only when it fails.
-    let zero = (a.x - a.x)
-        + (a.y - a.y)
-        + (a.theta - a.theta)
-        + (b.x - b.x)
-        + (b.y - b.y)
-        + (b.theta - b.theta);
+    // v · 0 is ±0 exactly when v is finite (NaN otherwise): one test for the six fields on
+    // the hot path, the field-by-field check (with its error) only when it fails.
+    let zero = [a.x, a.y, a.theta, b.x, b.y, b.theta].iter().fold(0.0, |z, v| z + v * 0.0);
     if zero != 0.0 {
         a.check_finite()?;
         b.check_finite()?;
