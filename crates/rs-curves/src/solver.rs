@@ -113,8 +113,6 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
         p = p * w + c;
     }
     let a = base + (r + r * w * p);
-    // The sign of x (-0 included) as one float comparison, which compiles to a mask rather
-    // than a branch.
     let a = if x.is_sign_negative() { PI - a } else { a };
     a.copysign(y)
 }
@@ -486,7 +484,7 @@ fn lsl(g: Goal, k: &mut Circles, bound: f64, params: bool) -> Option<Sol> {
     let (xi, eta) = g.same();
     let u = k.same_norm;
     // t, v ∈ [-EPS, π] and t + v ≡ φ, so t + v is φ (φ ≥ -2 EPS) or φ + 2π (φ < -2 EPS).
-    // (A bound, so rounding in the sum does not matter; 1e-12 covers it.)
+    // In the clear case below the length is exactly this sum.
     let arcs = if g.phi < -2.0 * EPS { g.phi + TAU } else { g.phi.abs() };
     if u + arcs >= bound {
         return None;
@@ -835,9 +833,9 @@ pub(crate) fn reeds_shepp<S: Sink>(goal: Goal, sink: &mut S) {
     // C|C(π/2) S C(π/2)|C.
     four!(sink, g, kg, ["LRSLR", "RLSRL"], lrslr, |t, u, v| [t, -h, u, -h, v]);
     // C|C|C, C|C C and (read backwards) C C|C: the circles of a `same` pair must be at most 4
-    // apart. Reading backwards maps the `same` distances of the goal's images onto those of
-    // the backwards images (mathematically; the two differ by rounding only), so when both
-    // distances of the goal clearly exceed 4, all eight evaluations are infeasible.
+    // apart, and all eight evaluations read their `same` distance from `kg` (directly or
+    // through `kb`), so when both exceed 4 (with a margin over the formula's own test) none
+    // of them is feasible.
     if kg[0].same_norm.min(kg[1].same_norm) <= 4.0 + 1e-9 {
         four!(sink, g, kg, ["LRL", "RLR"], lrl, |t, u, v| [t, u, v, 0.0, 0.0]);
         four!(sink, b, kb, ["LRL", "RLR"], lrl, |t, u, v| [v, u, t, 0.0, 0.0]);
