@@ -23,7 +23,7 @@ pub enum RsError {
     },
     /// The poses are so far apart, in units of ρ, that the curve cannot be computed in f64.
     #[error(
-        "poses are {distance} turning radii apart, more than the supported {max}: use a larger rho or closer poses"
+        "poses are {distance:e} turning radii apart, more than the supported {max:e}: use a larger rho or closer poses"
     )]
     OutOfRange {
         /// Distance between the positions in units of ρ (may be infinite).
@@ -58,4 +58,20 @@ pub enum RsError {
         /// Heading change, radians.
         phi: f64,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RsError;
+
+    #[test]
+    fn huge_distances_print_in_scientific_notation() {
+        let e = RsError::OutOfRange { distance: 1e300, max: 1e7 };
+        assert_eq!(
+            e.to_string(),
+            "poses are 1e300 turning radii apart, more than the supported 1e7: use a larger rho or closer poses"
+        );
+        let inf = RsError::OutOfRange { distance: f64::INFINITY, max: 1e7 };
+        assert!(inf.to_string().starts_with("poses are inf turning radii"), "{inf}");
+    }
 }

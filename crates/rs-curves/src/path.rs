@@ -211,14 +211,19 @@ impl RsPath {
 }
 
 impl fmt::Display for RsPath {
-    /// Segments as `L+0.52 S-1.2 R+0.3`: kind, gear, metric length at full precision.
+    /// Segments as `L+0.52 S-1.2 R+0.3`: kind, gear, metric length, at full precision, or
+    /// with the given precision (`{:.2}`).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         for (i, seg) in self.segments().iter().enumerate() {
             if i > 0 {
                 f.write_str(" ")?;
             }
             let sign = if seg.length < 0.0 { '-' } else { '+' };
-            write!(f, "{}{}{}", seg.kind.letter(), sign, seg.length.abs())?;
+            let (letter, length) = (seg.kind.letter(), seg.length.abs());
+            match f.precision() {
+                Some(p) => write!(f, "{letter}{sign}{length:.p$}")?,
+                None => write!(f, "{letter}{sign}{length}")?,
+            }
         }
         Ok(())
     }
@@ -241,6 +246,8 @@ mod tests {
     #[test]
     fn display_is_kind_gear_length() {
         assert_eq!(path().to_string(), "L+0.52 S-1.2 R+0.3");
+        assert_eq!(format!("{:.1}", path()), "L+0.5 S-1.2 R+0.3");
+        assert_eq!(format!("{:.3}", path()), "L+0.520 S-1.200 R+0.300");
         assert_eq!(path().word(), "LSR");
         assert_eq!(path().gear_switches(), 2);
         assert!((path().length() - 2.02).abs() < 1e-15);
