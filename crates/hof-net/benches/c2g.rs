@@ -1,14 +1,23 @@
 //! Benchmarks of `C2gFunction::costs` (the planner's inner loop) for K = 16, 64, 256
 //! configurations at W = 64 and 256, next to the raw sgemm rate of the same shapes, so
-//! that the function's speed can be read against the machine's f32 matmul speed.
+//! that the function's speed can be read against the machine's f32 matmul speed; and of
+//! `Model::function` (a new workspace's generated MLP) with the `quick` (W = 128) and
+//! `standard` (W = 256) architectures, next to this machine's streaming read bandwidth.
+//!
+//! After criterion's report the bench prints a table of generation time over its floor,
+//! head bytes ÷ bandwidth, where the bandwidth is the best of one and two threads summing
+//! a 512 MiB f32 buffer (far beyond the caches), timed in alternating batches with the
+//! generation.
 #![allow(unsafe_code, clippy::unwrap_used, clippy::expect_used)]
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use hof_net::{Model, ModelConfig};
+use criterion::{Criterion, Throughput};
+use hof_net::{HeadKind, Inputs, Model, ModelConfig};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use rs_curves::Pose;
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
 /// Multiply-adds of one `costs` call: the two W × W layers dominate.
 fn flops(k: usize, w: usize) -> u64 {
@@ -88,9 +97,153 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group! {
-    name = benches;
-    config = Criterion::default().sample_size(30).warm_up_time(std::time::Duration::from_millis(300)).measurement_time(std::time::Duration::from_secs(2));
-    targets = bench
+/// The `quick` (W = 128) and `standard` (W = 256) profiles' architectures, as in
+/// `datasets/{quick,standard}.ron`.
+fn profile_arch(w: usize) -> ModelConfig {
+    let (point_layers, global_layers) = if w == 128 {
+        (vec![64, 64, 128], vec![128, 128])
+    } else {
+        (vec![128, 128, 256], vec![256, 256, 256])
+    };
+    ModelConfig {
+        width: w,
+        point_layers,
+        global_layers,
+        points_per_cloud: 512,
+        head: HeadKind::LowerBound,
+        inputs: Inputs::Geodesic { resolution: 0.25 },
+        ..ModelConfig::default()
+    }
 }
-criterion_main!(benches);
+
+/// Sum of `buf` in 16 lanes (the compiler vectorises it): a streaming read.
+fn sum(buf: &[f32]) -> f32 {
+    let mut acc = [0.0f32; 16];
+    for c in buf.chunks_exact(16) {
+        for (a, v) in acc.iter_mut().zip(c) {
+            *a += v;
+        }
+    }
+    acc.iter().sum()
+}
+
+/// Calls per batch so that one batch of `f` takes about `ms` milliseconds.
+fn batch_size(f: &mut dyn FnMut(), ms: u64) -> u32 {
+    let t0 = Instant::now();
+    let mut calls = 0u32;
+    while t0.elapsed() < Duration::from_millis(2 * ms) || calls < 2 {
+        f();
+        calls += 1;
+    }
+    let per = t0.elapsed() / calls;
+    ((Duration::from_millis(ms).as_nanos() / per.as_nanos().max(1)) as u32).max(1)
+}
+
+/// Median seconds per call of each function, timed in `rounds` alternating batches of
+/// about 40 ms each, so that all see the same load on a shared machine.
+fn paired(fs: &mut [&mut dyn FnMut()], rounds: usize) -> Vec<f64> {
+    let batches: Vec<u32> = fs.iter_mut().map(|f| batch_size(*f, 40)).collect();
+    let mut times: Vec<Vec<f64>> = vec![Vec::new(); fs.len()];
+    for _ in 0..rounds {
+        for ((f, &n), t) in fs.iter_mut().zip(&batches).zip(&mut times) {
+            let t0 = Instant::now();
+            for _ in 0..n {
+                f();
+            }
+            t.push(t0.elapsed().as_secs_f64() / f64::from(n));
+        }
+    }
+    times
+        .into_iter()
+        .map(|mut t| {
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        })
+        .collect()
+}
+
+fn generation(c: &mut Criterion) -> Vec<String> {
+    let test_mode = std::env::args().any(|a| a == "--test" || a == "--list");
+    let p: world::Problem = serde_json::from_str(world::BOXES5_JSON).unwrap();
+    let ws = &p.workspace;
+    // 512 MiB, far beyond the 32 MiB of L3 this machine has.
+    let buf: Vec<f32> = (0..(128usize << 20)).map(|i| (i % 13) as f32).collect();
+    let bytes = (buf.len() * 4) as f64;
+    let mut g = c.benchmark_group("bandwidth");
+    g.throughput(Throughput::Bytes(bytes as u64));
+    g.sample_size(10);
+    g.bench_function("sum_512MiB/1_thread", |b| b.iter(|| black_box(sum(black_box(&buf)))));
+    g.bench_function("sum_512MiB/2_threads", |b| {
+        b.iter(|| {
+            black_box(buf.par_chunks(buf.len() / 2).map(sum).sum::<f32>());
+        })
+    });
+    g.finish();
+    let mut rows = Vec::new();
+    for w in [128usize, 256] {
+        let cfg = profile_arch(w);
+        let model = Model::init(&cfg, 7).unwrap();
+        let head_bytes = (cfg.latent() * cfg.generated_params() * 4) as f64;
+        let mut g = c.benchmark_group(format!("function/W{w}"));
+        g.sample_size(20);
+        g.bench_function("boxes5", |b| b.iter(|| black_box(model.function(ws, p.rho).unwrap())));
+        g.finish();
+        if test_mode {
+            continue;
+        }
+        let t = paired(
+            &mut [
+                &mut || {
+                    black_box(model.function(ws, p.rho).unwrap());
+                },
+                &mut || {
+                    black_box(sum(&buf));
+                },
+                &mut || {
+                    black_box(buf.par_chunks(buf.len() / 2).map(sum).sum::<f32>());
+                },
+            ],
+            15,
+        );
+        let bw = bytes / t[1].min(t[2]);
+        let floor = head_bytes / bw;
+        rows.push(format!(
+            "| {w} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} |",
+            cfg.generated_params(),
+            head_bytes / 1e6,
+            bytes / t[1] / 1e9,
+            bytes / t[2] / 1e9,
+            floor * 1e3,
+            t[0] * 1e3,
+            t[0] / floor,
+        ));
+    }
+    rows
+}
+
+fn main() {
+    let mut c = Criterion::default()
+        .sample_size(30)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2))
+        .configure_from_args();
+    let only_function = std::env::var_os("C2G_BENCH_FUNCTION_ONLY").is_some();
+    if !only_function {
+        bench(&mut c);
+    }
+    let rows = generation(&mut c);
+    c.final_summary();
+    if !rows.is_empty() {
+        println!(
+            "\nModel::function on boxes5 (median ms; floor = head bytes / the better of the two \
+             bandwidths, timed in alternating batches):\n"
+        );
+        println!(
+            "| W | generated params | head MB | read GB/s, 1 thread | read GB/s, 2 threads | floor ms | function ms | function / floor |"
+        );
+        println!("|---|---|---|---|---|---|---|---|");
+        for r in &rows {
+            println!("{r}");
+        }
+    }
+}
