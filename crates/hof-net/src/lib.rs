@@ -13,6 +13,7 @@ mod error;
 mod features;
 mod function;
 mod gemm;
+mod head;
 mod metrics;
 mod mlp;
 mod model;

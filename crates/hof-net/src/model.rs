@@ -8,18 +8,17 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use candle_core::{Device, Module, Tensor};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rs_curves::ReedsShepp;
 use safetensors::SafeTensors;
 use serde::{Deserialize, Serialize};
 
-use crate::encoder::PointNetEncoder;
 use crate::features::{CostScale, FeatureEncoding, encoding_name};
 use crate::function::C2gFunction;
-use crate::params::{F32View, Params, read_file, to_safetensors, write_atomic};
-use crate::step::head_forward;
+use crate::head::BlockedHead;
+use crate::params::{F32View, HEAD_WEIGHT, Params, read_file, to_safetensors, write_atomic};
+use crate::pointnet::{self, Plan};
 use crate::{ModelConfig, NetError};
 
 /// The model file format this build reads and writes.
@@ -103,8 +102,12 @@ pub struct Provenance {
 /// A network: PointNet encoder plus linear HOF head, with its sidecar.
 pub struct Model {
     card: ModelCard,
+    /// Every parameter but the head's weights, which `head` holds (`params.head_w` is empty).
     params: Params,
-    encoder: PointNetEncoder,
+    /// The head's weights, in the column blocks the inference product streams.
+    head: BlockedHead,
+    /// The encoder's layers, for the hand-written forward pass (`pointnet::encode`).
+    plan: Plan,
 }
 
 impl std::fmt::Debug for Model {
@@ -120,9 +123,11 @@ impl Model {
         Model::from_params(ModelCard::new(cfg), Params::init(cfg, seed))
     }
 
-    pub(crate) fn from_params(card: ModelCard, params: Params) -> Result<Model, NetError> {
-        let encoder = PointNetEncoder::new(&card.architecture, params.encoder_vb(&Device::Cpu)?)?;
-        Ok(Model { card, params, encoder })
+    pub(crate) fn from_params(card: ModelCard, mut params: Params) -> Result<Model, NetError> {
+        let plan = Plan::new(&card.architecture);
+        let head = BlockedHead::from_rows(&params.head_w, params.latent, params.generated);
+        params.head_w = Vec::new();
+        Ok(Model { card, params, head, plan })
     }
 
     /// Builds a model from trained parameters and what it was trained on.
@@ -159,11 +164,15 @@ impl Model {
     /// each atomically.
     pub fn save(&self, dir: &Path) -> Result<(), NetError> {
         let weights = dir.join(WEIGHTS_FILE);
+        let rows = self.head.to_rows();
         let tensors = self
             .params
             .views()
             .into_iter()
-            .map(|(n, shape, data)| (n.to_string(), F32View { shape, data }))
+            .map(|(n, shape, data)| {
+                let data = if n == HEAD_WEIGHT { rows.as_slice() } else { data };
+                (n.to_string(), F32View { shape, data })
+            })
             .collect();
         let meta =
             HashMap::from([("format_version".to_string(), MODEL_FORMAT_VERSION.to_string())]);
@@ -249,13 +258,69 @@ impl Model {
     /// point cloud (`points_per_cloud` points, seeded by `cloud_seed` of the architecture),
     /// runs the encoder and head once, and keeps the generated MLP as plain f32.
     ///
+    /// The encoder is the hand-written forward pass training uses (the same bits as
+    /// training's), split over the current rayon pool, and so is the head's product; with
+    /// geodesic inputs the workspace's holonomic grid is built on another thread meanwhile.
+    ///
     /// Fails when the model was trained for another ρ or another workspace size.
     pub fn function(
         &self,
         workspace: &world::Workspace,
         rho: f64,
     ) -> Result<C2gFunction, NetError> {
+        let mut all = self.functions(&[workspace], rho)?;
+        all.pop().ok_or(NetError::InvalidConfig {
+            field: "workspaces",
+            value: "[]".into(),
+            reason: "no workspace was given",
+        })
+    }
+
+    /// [`Model::function`] for several workspaces at once, in their order: the head's
+    /// weights are read once for all of them, so that `n` workspaces take far less than `n`
+    /// calls where the head is larger than the caches (W = 256). Each function is the same,
+    /// bit for bit, as [`Model::function`] makes for its workspace alone.
+    pub fn functions(
+        &self,
+        workspaces: &[&world::Workspace],
+        rho: f64,
+    ) -> Result<Vec<C2gFunction>, NetError> {
+        use rayon::prelude::*;
         let cfg = &self.card.architecture;
+        let rs = self.check(workspaces, rho)?;
+        let n = cfg.points_per_cloud;
+        let make_theta = || -> Result<Vec<f32>, NetError> {
+            let z: Vec<Vec<f32>> = workspaces
+                .par_iter()
+                .map(|ws| {
+                    let mut rng = ChaCha8Rng::seed_from_u64(cfg.cloud_seed);
+                    let cloud = ws.point_cloud(n, &mut rng);
+                    let flat = crate::data::cloud_input(&cloud, n, &ws.name)?;
+                    Ok(pointnet::encode(&self.plan, &self.params.encoder, &flat, n))
+                })
+                .collect::<Result<_, NetError>>()?;
+            Ok(self.head.forward(&self.params.head_b, &z.concat(), workspaces.len()))
+        };
+        let make_grids = || -> Result<Vec<_>, NetError> {
+            workspaces.par_iter().map(|ws| cfg.inputs.grid(ws)).collect()
+        };
+        let (theta, grids) = rayon::join(make_theta, make_grids);
+        let (theta, grids) = (theta?, grids?);
+        let lay = cfg.layout();
+        let p = lay.params();
+        Ok(workspaces
+            .iter()
+            .zip(grids)
+            .zip(theta.chunks_exact(p.max(1)))
+            .map(|((ws, grid), th)| {
+                let enc = FeatureEncoding::new(&ws.bounds, self.card.cost_scale);
+                C2gFunction::new(th, lay, enc, cfg.head, rs, grid)
+            })
+            .collect())
+    }
+
+    /// Checks `rho` and the workspaces' sizes against the sidecar; the Reeds-Shepp metric.
+    fn check(&self, workspaces: &[&world::Workspace], rho: f64) -> Result<ReedsShepp, NetError> {
         if !(rho.is_finite() && rho > 0.0) {
             return Err(NetError::InvalidConfig {
                 field: "rho",
@@ -273,32 +338,28 @@ impl Model {
                 hint: "train a model for this turning radius",
             });
         }
-        let b = &workspace.bounds;
         if let Some([x0, x1, y0, y1]) = self.card.bounds {
-            for (what, model, asked) in
-                [("workspace width", x1 - x0, b.width()), ("workspace height", y1 - y0, b.height())]
-            {
-                if (model - asked).abs() > 1e-6 * model.abs().max(1.0) {
-                    return Err(NetError::Incompatible {
-                        what,
-                        model,
-                        asked,
-                        hint: "features are normalised by the bounds: use a model trained on workspaces of this size",
-                    });
+            for b in workspaces.iter().map(|ws| &ws.bounds) {
+                for (what, model, asked) in [
+                    ("workspace width", x1 - x0, b.width()),
+                    ("workspace height", y1 - y0, b.height()),
+                ] {
+                    if (model - asked).abs() > 1e-6 * model.abs().max(1.0) {
+                        return Err(NetError::Incompatible {
+                            what,
+                            model,
+                            asked,
+                            hint: "features are normalised by the bounds: use a model trained on workspaces of this size",
+                        });
+                    }
                 }
             }
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(cfg.cloud_seed);
-        let cloud = workspace.point_cloud(cfg.points_per_cloud, &mut rng);
-        let theta = self.theta_for_cloud(&cloud, &workspace.name)?;
-        let rs = ReedsShepp::new(rho).map_err(|e| NetError::InvalidConfig {
+        ReedsShepp::new(rho).map_err(|e| NetError::InvalidConfig {
             field: "rho",
             value: format!("{rho} ({e})"),
             reason: "rs-curves refuses this turning radius",
-        })?;
-        let enc = FeatureEncoding::new(b, self.card.cost_scale);
-        let grid = cfg.inputs.grid(workspace)?;
-        Ok(C2gFunction::new(&theta, cfg.layout(), enc, cfg.head, rs, grid))
+        })
     }
 
     /// The generated weights for a point cloud (points in [0, 1]²), resampled to
@@ -310,9 +371,8 @@ impl Model {
     ) -> Result<Vec<f32>, NetError> {
         let n = self.card.architecture.points_per_cloud;
         let flat = crate::data::cloud_input(cloud, n, name)?;
-        let t = Tensor::from_slice(&flat, (1, n, 2), &Device::Cpu)?;
-        let z = self.encoder.forward(&t)?.flatten_all()?.to_vec1::<f32>()?;
-        Ok(head_forward(&self.params, &z, 1))
+        let z = pointnet::encode(&self.plan, &self.params.encoder, &flat, n);
+        Ok(self.head.forward(&self.params.head_b, &z, 1))
     }
 
     /// The model folder's weights and sidecar paths.
@@ -342,4 +402,111 @@ fn parse_card(text: &str, path: &Path) -> Result<ModelCard, NetError> {
     }
     ron::from_str(text)
         .map_err(|e| NetError::BadFile { path: path.to_path_buf(), reason: e.to_string() })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use candle_core::{Device, Module, Tensor};
+    use rs_curves::Pose;
+
+    use super::*;
+    use crate::step::head_forward;
+    use crate::{HeadKind, Inputs, PointNetEncoder};
+
+    fn walled() -> world::Workspace {
+        let p: world::Problem = serde_json::from_str(world::BOXES5_JSON).unwrap();
+        p.workspace
+    }
+
+    fn small_cfg() -> ModelConfig {
+        ModelConfig {
+            width: 32,
+            point_layers: vec![16, 32, 64],
+            global_layers: vec![48, 64],
+            points_per_cloud: 300,
+            head: HeadKind::LowerBound,
+            inputs: Inputs::Geodesic { resolution: 0.5 },
+            ..ModelConfig::default()
+        }
+    }
+
+    /// The generated weights through the candle encoder, the inference path before the
+    /// hand-written one replaced it.
+    fn candle_theta(model: &Model, cloud: &[[f32; 2]]) -> (Vec<f32>, Vec<f32>) {
+        let cfg = model.config();
+        let n = cfg.points_per_cloud;
+        let encoder =
+            PointNetEncoder::new(cfg, model.params.encoder_vb(&Device::Cpu).unwrap()).unwrap();
+        let flat = crate::data::cloud_input(cloud, n, "test").unwrap();
+        let t = Tensor::from_slice(&flat, (1, n, 2), &Device::Cpu).unwrap();
+        let z = encoder.forward(&t).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        let mut params = model.params.clone();
+        params.head_w = model.head.to_rows();
+        (head_forward(&params, &z, 1), z)
+    }
+
+    #[test]
+    fn generated_weights_match_the_candle_encoder_path_within_rounding() {
+        let cfg = small_cfg();
+        let model = Model::init(&cfg, 3).unwrap();
+        let ws = walled();
+        let mut rng = ChaCha8Rng::seed_from_u64(cfg.cloud_seed);
+        let cloud = ws.point_cloud(cfg.points_per_cloud, &mut rng);
+        let got = model.theta_for_cloud(&cloud, "test").unwrap();
+        let (want, z) = candle_theta(&model, &cloud);
+        let (latent, p) = (model.params.latent, model.params.generated);
+        let head_w = model.head.to_rows();
+        assert_eq!((got.len(), want.len()), (p, p));
+        // Each weight is a sum of `latent` products; two encoders that round differently
+        // give latent codes a few ulps apart, so the weights may differ by a few ulps of the
+        // sum of the products' magnitudes, and by no more.
+        let mut worst = 0.0f64;
+        for j in 0..p {
+            let scale = f64::from(model.params.head_b[j].abs())
+                + (0..latent).map(|i| f64::from((z[i] * head_w[i * p + j]).abs())).sum::<f64>();
+            let d = f64::from((got[j] - want[j]).abs()) / scale.max(f64::from(f32::MIN_POSITIVE));
+            worst = worst.max(d);
+        }
+        assert!(worst < 1e-5, "worst relative difference {worst}");
+        // It is not the same code by accident: a single wrong weight would show.
+        let mut broken = got.clone();
+        broken[p / 2] += 1e-3;
+        assert!(broken.iter().zip(&want).any(|(a, b)| (a - b).abs() > 1e-4));
+    }
+
+    #[test]
+    fn a_batch_of_workspaces_gives_each_workspaces_function_bit_for_bit() {
+        let cfg = small_cfg();
+        let model = Model::init(&cfg, 4).unwrap();
+        let open = world::Workspace::open(
+            "open",
+            world::Bounds { xmin: 0.0, xmax: 10.0, ymin: 0.0, ymax: 10.0 },
+        );
+        let walled = walled();
+        let spaces = [&walled, &open, &walled];
+        let batch = model.functions(&spaces, 1.0).unwrap();
+        assert_eq!(batch.len(), 3);
+        let configs: Vec<Pose> = (0..40)
+            .map(|i| Pose::new(0.5 + 0.2 * f64::from(i), 9.0 - 0.2 * f64::from(i), f64::from(i)))
+            .collect();
+        let goal = Pose::new(8.5, 1.5, 0.3);
+        let mut seen = Vec::new();
+        for (mut f, ws) in batch.into_iter().zip(spaces) {
+            let mut one = model.function(ws, 1.0).unwrap();
+            let (mut a, mut b) = (vec![0.0; 40], vec![0.0; 40]);
+            f.set_goal(&goal);
+            one.set_goal(&goal);
+            f.costs(&configs, &mut a);
+            one.costs(&configs, &mut b);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b), "{}", ws.name);
+            seen.push(bits(&a));
+        }
+        // The two workspaces got different functions, the repeated one the same.
+        assert_ne!(seen[0], seen[1]);
+        assert_eq!(seen[0], seen[2]);
+        assert!(model.functions(&[], 1.0).unwrap().is_empty());
+    }
 }

@@ -6,8 +6,6 @@ use std::borrow::Cow;
 use std::collections::HashMap;
 use std::path::Path;
 
-use candle_core::{DType, Device, Tensor};
-use candle_nn::VarBuilder;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use safetensors::tensor::{Dtype, SafeTensors, View};
@@ -149,7 +147,13 @@ impl Params {
     }
 
     /// The encoder's tensors as a candle var builder rooted at `encoder`.
-    pub fn encoder_vb(&self, device: &Device) -> Result<VarBuilder<'static>, NetError> {
+    #[cfg(test)]
+    pub fn encoder_vb(
+        &self,
+        device: &candle_core::Device,
+    ) -> Result<candle_nn::VarBuilder<'static>, NetError> {
+        use candle_core::{DType, Tensor};
+        use candle_nn::VarBuilder;
         let mut map = HashMap::new();
         for t in &self.encoder {
             let name = t.name.strip_prefix("encoder.").unwrap_or(&t.name).to_string();

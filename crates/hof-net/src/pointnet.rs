@@ -202,6 +202,79 @@ pub(crate) fn forward(plan: &Plan, enc: &[Named], cloud: &[f32], n: usize) -> Ac
     Acts { n, x: cloud.to_vec(), point, arg1, concat, global, arg2, pooled, pool }
 }
 
+/// Points per task of [`encode`]'s per-point stages. Every task's products go through the
+/// same kernels as a whole cloud's (`matrixmultiply`, or the small kernel that gives its
+/// bits), and each output row depends on its own input row only, so the split changes no
+/// bit.
+const ENCODE_ROWS: usize = 256;
+
+/// The latent code of one cloud (`n × 2` points): [`forward`]`(..).z()`, bit for bit, without
+/// keeping the activations, and with the per-point stages split into rayon tasks of
+/// [`ENCODE_ROWS`] points. This is the inference path ([`crate::Model::function`]).
+pub(crate) fn encode(plan: &Plan, enc: &[Named], cloud: &[f32], n: usize) -> Vec<f32> {
+    let s = plan.slope;
+    let chunks: Vec<(usize, usize)> =
+        (0..n).step_by(ENCODE_ROWS).map(|r| (r, ENCODE_ROWS.min(n - r))).collect();
+    let c1 = plan.point.last().map_or(2, |d| d.out);
+    // The first stage per task: the last-but-one layer's output (the second stage's input)
+    // and the task's max pool of the last.
+    let first: Vec<(Vec<f32>, Vec<f32>)> = chunks
+        .par_iter()
+        .map(|&(r0, rows)| {
+            let mut before = cloud[2 * r0..2 * (r0 + rows)].to_vec();
+            let mut h = before.clone();
+            for (k, &d) in plan.point.iter().enumerate() {
+                let next = dense_fwd(d, enc, &h, rows, s);
+                if k + 1 == plan.point.len() {
+                    before = std::mem::replace(&mut h, next);
+                } else {
+                    h = next;
+                }
+            }
+            (before, max_pool(&h, rows, c1).0)
+        })
+        .collect();
+    let mut pooled = merge_max(first.iter().map(|(_, m)| m.as_slice()));
+    if !plan.global.is_empty() {
+        let c2 = plan.global.last().map_or(0, |d| d.out);
+        let second: Vec<Vec<f32>> = first
+            .par_iter()
+            .zip(&chunks)
+            .map(|((before, _), &(_, rows))| {
+                let cp = before.len() / rows.max(1);
+                let mut h = Vec::with_capacity(rows * (cp + c1));
+                for row in before.chunks_exact(cp.max(1)) {
+                    h.extend_from_slice(row);
+                    h.extend_from_slice(&pooled);
+                }
+                for &d in &plan.global {
+                    h = dense_fwd(d, enc, &h, rows, s);
+                }
+                max_pool(&h, rows, c2).0
+            })
+            .collect();
+        pooled = merge_max(second.iter().map(Vec::as_slice));
+    }
+    for &d in &plan.pool {
+        pooled = dense_fwd(d, enc, &pooled, 1, s);
+    }
+    pooled
+}
+
+/// The element-wise maximum of per-task max pools, earlier tasks winning ties as
+/// [`max_pool`]'s earlier rows do.
+fn merge_max<'a>(mut parts: impl Iterator<Item = &'a [f32]>) -> Vec<f32> {
+    let mut m = parts.next().map(<[f32]>::to_vec).unwrap_or_default();
+    for p in parts {
+        for (mv, &v) in m.iter_mut().zip(p) {
+            if v > *mv {
+                *mv = v;
+            }
+        }
+    }
+    m
+}
+
 /// Backward pass of one cloud from dL/dz; returns dL/d(every encoder tensor).
 pub(crate) fn backward(plan: &Plan, enc: &[Named], a: &Acts, dz: &[f32]) -> Vec<Vec<f32>> {
     let s = plan.slope;
@@ -311,4 +384,37 @@ pub(crate) fn backward_batch(
         }
     }
     sum
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use crate::params::Params;
+
+    #[test]
+    fn encode_gives_the_training_forwards_bits() {
+        // A second stage whose first layer's inner dimension (16 + 272) is beyond the small
+        // kernel's, so that both kernels run; clouds of one task, of two, and of a full task
+        // and a remainder of 44 points (the small kernel's size).
+        let cfg = ModelConfig {
+            width: 8,
+            point_layers: vec![16, 272],
+            global_layers: vec![32, 48],
+            pool_layers: vec![24],
+            points_per_cloud: 300,
+            ..ModelConfig::default()
+        };
+        let params = Params::init(&cfg, 5);
+        let plan = Plan::new(&cfg);
+        for n in [40usize, 300, 512] {
+            let cloud: Vec<f32> = (0..2 * n).map(|i| ((i * 7919) % 1000) as f32 / 1000.0).collect();
+            let want = forward(&plan, &params.encoder, &cloud, n);
+            let got = encode(&plan, &params.encoder, &cloud, n);
+            assert_eq!(got.len(), 24);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(want.z()), "{n} points");
+        }
+    }
 }

@@ -10,6 +10,7 @@
 use rayon::prelude::*;
 
 use crate::adam::{AdamStep, fused_head_update, update};
+use crate::head::HEAD_COLS;
 use crate::mlp::{self, BLOCK_ROWS, Layout, Scratch};
 use crate::params::Params;
 use crate::pointnet::{Acts, Plan, backward_batch, forward_batch};
@@ -281,9 +282,6 @@ fn l2(v: &[f32]) -> f64 {
     }
     s.sqrt()
 }
-
-/// Columns of the head computed per task of [`head_forward`].
-const HEAD_COLS: usize = 2048;
 
 /// `Θ = bias + Z · H` for `nb` latent codes (`nb × latent`), in parallel over fixed column
 /// blocks. Each block streams its rows of `H` once and accumulates into all `nb` outputs
