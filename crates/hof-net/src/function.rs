@@ -6,7 +6,7 @@ use world::{DistanceField, HolonomicGrid};
 
 use crate::HeadKind;
 use crate::features::{FeatureEncoding, PAIR_FEATURES, POSE_FEATURES};
-use crate::gemm::{Mat, dot, gemm};
+use crate::gemm::{Mat, dot, gemm, gemm_sparse_a};
 use crate::mlp::{self, Layout};
 
 /// Configurations evaluated per block; the scratch buffers hold one block.
@@ -59,6 +59,9 @@ struct Weights {
     b3: Vec<f32>,
     w4: Vec<f32>,
     b4: f32,
+    /// Whether every weight of the two W × W layers is finite, so that their products may
+    /// skip the zeros of the ReLU activations without changing a bit (`gemm_sparse_a`).
+    skip_zeros: bool,
 }
 
 /// The buffers of one block of configurations.
@@ -114,6 +117,7 @@ impl C2gFunction {
             b3: theta[lay.b3()..lay.w4()].to_vec(),
             w4: theta[lay.w4()..lay.b4()].to_vec(),
             b4: theta[lay.b4()],
+            skip_zeros: theta[lay.w2()..lay.w4()].iter().all(|v| v.is_finite()),
         };
         let mut f = C2gFunction {
             net,
@@ -274,9 +278,18 @@ impl Weights {
             w,
         );
         relu_add(&mut s.ha[..nk], goal_h, w);
-        gemm(1.0, Mat::rows(&s.ha, k, w, w), Mat::rows(&self.w2, w, w, w), 0.0, &mut s.hb[..nk], w);
+        // The two W × W layers, skipping the zeros of the ReLU activations: the same bits.
+        let layer = |x: &[f32], wm: &[f32], out: &mut [f32]| {
+            let (x, wm) = (Mat::rows(x, k, w, w), Mat::rows(wm, w, w, w));
+            if self.skip_zeros {
+                gemm_sparse_a(x, wm, out, w)
+            } else {
+                gemm(1.0, x, wm, 0.0, out, w)
+            }
+        };
+        layer(&s.ha, &self.w2, &mut s.hb[..nk]);
         relu_add(&mut s.hb[..nk], &self.b2, w);
-        gemm(1.0, Mat::rows(&s.hb, k, w, w), Mat::rows(&self.w3, w, w, w), 0.0, &mut s.ha[..nk], w);
+        layer(&s.hb, &self.w3, &mut s.ha[..nk]);
         relu_add(&mut s.ha[..nk], &self.b3, w);
         for (i, (o, c)) in out.iter_mut().zip(configs).enumerate() {
             let raw = dot(&s.ha[i * w..(i + 1) * w], &self.w4) + self.b4;
@@ -301,6 +314,54 @@ fn relu_add(h: &mut [f32], b: &[f32], w: usize) {
     for row in h.chunks_exact_mut(w) {
         for (v, bj) in row.iter_mut().zip(b) {
             *v = (*v + bj).max(0.0);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use crate::{Model, ModelConfig};
+
+    #[test]
+    fn skipping_activation_zeros_changes_no_cost() {
+        let cfg = ModelConfig {
+            width: 64,
+            point_layers: vec![16, 32],
+            global_layers: Vec::new(),
+            points_per_cloud: 64,
+            head: HeadKind::LowerBound,
+            ..ModelConfig::default()
+        };
+        let ws = world::Workspace::open(
+            "open",
+            world::Bounds { xmin: 0.0, xmax: 10.0, ymin: 0.0, ymax: 10.0 },
+        );
+        let mut fast = Model::init(&cfg, 9).unwrap().function(&ws, 1.0).unwrap();
+        assert!(fast.net.skip_zeros);
+        let mut dense = fast.clone();
+        dense.net.skip_zeros = false;
+        // Blocks of the planner's size, of more than the small kernel's 64 rows, and a
+        // whole block of 256 with a remainder.
+        for count in [10usize, 36, 100, 300] {
+            let configs: Vec<Pose> = (0..count)
+                .map(|i| {
+                    let t = i as f64;
+                    Pose::new((t * 0.37) % 10.0, (t * 0.73) % 10.0, t * 0.29 - 3.0)
+                })
+                .collect();
+            let goal = Pose::new(9.0, 1.0, 2.0);
+            fast.set_goal(&goal);
+            dense.set_goal(&goal);
+            let (mut a, mut b) = (vec![0.0; count], vec![0.0; count]);
+            fast.costs(&configs, &mut a);
+            dense.costs(&configs, &mut b);
+            for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert_eq!(x.to_bits(), y.to_bits(), "{count} configurations, {i}");
+                assert!(x.is_finite());
+            }
         }
     }
 }

@@ -54,6 +54,35 @@ pub(crate) fn gemm(alpha: f32, a: Mat<'_>, b: Mat<'_>, beta: f32, c: &mut [f32],
     gemm_with(alpha, a, b, beta, c, ldc, true);
 }
 
+/// `c ← a · b` (`c` row-major, row stride `ldc`), the same bits as `gemm(1.0, a, b, 0.0, c,
+/// ldc)` where `b` is finite, faster where `a` has many zeros (the ReLU activations of the
+/// generated MLP): for each group of six rows it multiplies only the inner indices where
+/// one of the six is not zero.
+///
+/// Why the bits are the same: both kernels accumulate each element from +0 with fused
+/// multiply-adds in order of the inner index (see the `small` module), and a step whose
+/// `a` value is ±0 adds `±0 · b`, a zero, which leaves a non-zero sum unchanged and a +0
+/// sum +0 (the sum starts at +0, and a fused multiply-add that rounds to zero gives +0
+/// unless both its terms are -0, so it is never -0). Skipping the step changes nothing.
+/// `NaN` values of `a` are not skipped. With an infinite or `NaN` value in `b`, `0 · b` is
+/// `NaN`, and the caller must use [`gemm`].
+pub(crate) fn gemm_sparse_a(a: Mat<'_>, b: Mat<'_>, c: &mut [f32], ldc: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let (m, k, n) = (a.rows, a.cols, b.cols);
+        let fits = b.rows == k && m > 0 && n > 0 && ldc >= n && (m - 1) * ldc + n <= c.len();
+        if fits && small::applies_any_rows(&a, &b) {
+            a.check("A");
+            b.check("B");
+            // SAFETY: `applies_any_rows` checked the CPU, the views' layout and the inner
+            // dimension; `fits` and the checks above bound every index of `a`, `b` and `c`.
+            unsafe { small::gemm_skip(a, b, c, ldc) };
+            return;
+        }
+    }
+    gemm(1.0, a, b, 0.0, c, ldc);
+}
+
 /// `gemm`, with the small kernel allowed (`small_ok`) or not (only `matrixmultiply`).
 fn gemm_with(
     alpha: f32,
@@ -125,8 +154,8 @@ fn gemm_with(
 #[cfg(target_arch = "x86_64")]
 mod small {
     use std::arch::x86_64::{
-        __m256, _mm256_broadcast_ss, _mm256_fmadd_ps, _mm256_loadu_ps, _mm256_setzero_ps,
-        _mm256_storeu_ps,
+        __m256, _CMP_NEQ_UQ, _mm256_broadcast_ss, _mm256_cmp_ps, _mm256_fmadd_ps, _mm256_loadu_ps,
+        _mm256_movemask_ps, _mm256_setzero_ps, _mm256_storeu_ps,
     };
 
     use super::Mat;
@@ -151,6 +180,132 @@ mod small {
             && b.cols.is_multiple_of(COLS)
             && std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("fma")
+    }
+
+    /// [`applies`] without the bound on the rows: the kernel gives `matrixmultiply`'s bits
+    /// for any number of rows when the inner dimension is within `MAX_INNER`.
+    pub(super) fn applies_any_rows(a: &Mat<'_>, b: &Mat<'_>) -> bool {
+        a.cs == 1
+            && b.cs == 1
+            && a.cols <= MAX_INNER
+            && b.cols.is_multiple_of(COLS)
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+    }
+
+    /// `c ← a · b` as [`gemm`] computes it, skipping for each group of rows the inner
+    /// indices where every row of the group is zero (see `super::gemm_sparse_a`).
+    ///
+    /// # Safety
+    /// `applies_any_rows(&a, &b)` must hold, and `c` must hold `(a.rows - 1) * ldc +
+    /// b.cols` elements with `ldc >= b.cols`; `a.data` and `b.data` must hold every element
+    /// of their views (what `Mat::check` asserts).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn gemm_skip(a: Mat<'_>, b: Mat<'_>, c: &mut [f32], ldc: usize) {
+        let (m, k, n) = (a.rows, a.cols.min(MAX_INNER), b.cols);
+        // The group's non-zero inner indices and its rows' values there, index-major.
+        let mut idx = [0usize; MAX_INNER];
+        let mut packed = [[0.0f32; ROWS]; MAX_INNER];
+        let mut r0 = 0;
+        while r0 < m {
+            let rows = (m - r0).min(ROWS);
+            // Which inner indices any row of the group has non-zero (`NaN` counts), eight
+            // at a time.
+            let mut mask = [0u32; MAX_INNER / 8];
+            let full = k / 8;
+            for r in 0..rows {
+                let row = &a.data[(r0 + r) * a.rs..(r0 + r) * a.rs + k];
+                for (m, v8) in mask.iter_mut().zip(row.chunks_exact(8)) {
+                    // SAFETY: `v8` holds eight elements.
+                    let v = unsafe { _mm256_loadu_ps(v8.as_ptr()) };
+                    let nz = _mm256_cmp_ps::<_CMP_NEQ_UQ>(v, _mm256_setzero_ps());
+                    *m |= _mm256_movemask_ps(nz).cast_unsigned();
+                }
+                if let Some(m) = mask.get_mut(full) {
+                    for (b, v) in row[8 * full..].iter().enumerate() {
+                        if *v != 0.0 {
+                            *m |= 1 << b;
+                        }
+                    }
+                }
+            }
+            let mut nnz = 0;
+            for (c8, &m) in mask.iter().enumerate() {
+                let mut m = m;
+                while m != 0 {
+                    let i = 8 * c8 + m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    if let (Some(slot), Some(dst)) = (idx.get_mut(nnz), packed.get_mut(nnz)) {
+                        *slot = i;
+                        for (r, v) in dst.iter_mut().enumerate() {
+                            *v = if r < rows { a.data[(r0 + r) * a.rs + i] } else { 0.0 };
+                        }
+                        nnz += 1;
+                    }
+                }
+            }
+            let (ix, pk) = (&idx[..nnz], &packed[..nnz]);
+            let mut j = 0;
+            while j < n {
+                // SAFETY: rows r0..r0 + rows < m and columns j..j + 16 <= n lie inside `c`,
+                // and every index in `ix` is below k, a row of `b`, as the caller
+                // guarantees.
+                unsafe {
+                    match rows {
+                        6 => skip_block::<6>(ix, pk, &b, c, ldc, r0, j),
+                        5 => skip_block::<5>(ix, pk, &b, c, ldc, r0, j),
+                        4 => skip_block::<4>(ix, pk, &b, c, ldc, r0, j),
+                        3 => skip_block::<3>(ix, pk, &b, c, ldc, r0, j),
+                        2 => skip_block::<2>(ix, pk, &b, c, ldc, r0, j),
+                        _ => skip_block::<1>(ix, pk, &b, c, ldc, r0, j),
+                    }
+                }
+                j += COLS;
+            }
+            r0 += rows;
+        }
+    }
+
+    /// Rows `r0..r0 + R` and columns `j..j + 16` of `c ← a · b` from the group's packed
+    /// values `pk` (one array of `ROWS` per index in `ix`).
+    ///
+    /// # Safety
+    /// As for [`gemm_skip`], with `r0 + R <= a.rows`, `j + 16 <= b.cols`, every index in
+    /// `ix` below `b.rows` and `pk.len() == ix.len()`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn skip_block<const R: usize>(
+        ix: &[usize],
+        pk: &[[f32; ROWS]],
+        b: &Mat<'_>,
+        c: &mut [f32],
+        ldc: usize,
+        r0: usize,
+        j: usize,
+    ) {
+        let mut acc: [[__m256; 2]; R] = [[_mm256_setzero_ps(); 2]; R];
+        let bp = b.data.as_ptr();
+        for (&i, vals) in ix.iter().zip(pk) {
+            // SAFETY: element (i, j..j + 16) of b lies inside its slice by the contract.
+            unsafe {
+                let b0 = _mm256_loadu_ps(bp.add(i * b.rs + j));
+                let b1 = _mm256_loadu_ps(bp.add(i * b.rs + j + 8));
+                for (r, acc) in acc.iter_mut().enumerate() {
+                    let x = _mm256_broadcast_ss(&vals[r]);
+                    acc[0] = _mm256_fmadd_ps(x, b0, acc[0]);
+                    acc[1] = _mm256_fmadd_ps(x, b1, acc[1]);
+                }
+            }
+        }
+        let cp = c.as_mut_ptr();
+        for (r, acc) in acc.iter().enumerate() {
+            // SAFETY: row r0 + r < m, columns j..j + 16 <= n: inside `c` by the contract.
+            unsafe {
+                let out = cp.add((r0 + r) * ldc + j);
+                _mm256_storeu_ps(out, acc[0]);
+                _mm256_storeu_ps(out.add(8), acc[1]);
+            }
+        }
     }
 
     /// `c ← a · b`, `c` row-major with row stride `ldc`.
@@ -341,6 +496,50 @@ mod tests {
         assert!(!small::applies(&Mat::rows(&x, 8, 257, 257), &Mat::rows(&x, 257, 16, 16)));
         assert!(!small::applies(&Mat::rows(&x, 8, 64, 64), &Mat::rows(&x, 64, 40, 40)));
         assert!(!small::applies(&Mat::rows_t(&x, 64, 8, 8), &Mat::rows(&x, 64, 64, 64)));
+    }
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn skipping_zeros_of_a_gives_the_dense_products_bits() {
+        let probe = (Mat::rows(&[0.0; 16], 1, 1, 1), Mat::rows(&[0.0; 16], 1, 16, 16));
+        if !small::applies(&probe.0, &probe.1) {
+            eprintln!("no AVX2/FMA: the skipping kernel never runs here");
+            return;
+        }
+        let fill = |len: usize, seed: u32| -> Vec<f32> {
+            (0..len)
+                .map(|i| {
+                    let h = (i as u32).wrapping_mul(2_654_435_761).wrapping_add(seed);
+                    (h >> 8) as f32 / (1u32 << 24) as f32 - 0.5
+                })
+                .collect()
+        };
+        for (k, n) in [(9, 64), (64, 64), (256, 256), (200, 48)] {
+            for m in [1, 5, 6, 13, 36, 64, 100, 256] {
+                let (lda, ldc) = (k + 3, n + 16);
+                // ReLU'd values: about half are zero, some of them -0; a few rows and
+                // columns are zero throughout, and one group of rows is all zero.
+                let mut a = fill(m * lda, 7);
+                for (t, v) in a.iter_mut().enumerate() {
+                    let (r, i) = (t / lda, t % lda);
+                    if *v < 0.0 || r % 11 == 3 || i % 17 == 5 || (6..12).contains(&r) {
+                        *v = if t % 3 == 0 { -0.0 } else { 0.0 };
+                    }
+                }
+                let bm = fill(k * n, 9);
+                let (av, bv) = (Mat::rows(&a, m, k, lda), Mat::rows(&bm, k, n, n));
+                let mut want = vec![f32::NAN; m * ldc];
+                gemm(1.0, av, bv, 0.0, &mut want, ldc);
+                let mut got = vec![f32::NAN; m * ldc];
+                gemm_sparse_a(av, bv, &mut got, ldc);
+                for (i, (g, w)) in got.chunks(ldc).zip(want.chunks(ldc)).enumerate() {
+                    for (j, (g, w)) in g[..n].iter().zip(&w[..n]).enumerate() {
+                        assert_eq!(g.to_bits(), w.to_bits(), "m {m} k {k} n {n} at ({i}, {j})");
+                    }
+                    assert!(g[n..].iter().all(|v| v.is_nan()), "padding of row {i}");
+                }
+            }
+        }
     }
 
     #[test]
