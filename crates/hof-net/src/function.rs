@@ -144,6 +144,15 @@ impl C2gFunction {
         self.lanes.resize_with(lanes.max(1), || Scratch::new(w, kc));
     }
 
+    /// Whether the two W × W layers skip the zeros of their ReLU inputs: on by default,
+    /// and only ever on where every weight of those layers is finite. The costs are the
+    /// same bits either way (`skipping_activation_zeros_changes_no_cost` checks it); off
+    /// runs the dense kernels, for comparisons.
+    pub fn set_skip_zeros(&mut self, on: bool) {
+        let finite = self.net.w2.iter().chain(&self.net.w3).all(|v| v.is_finite());
+        self.net.skip_zeros = on && finite;
+    }
+
     /// The lanes set by [`C2gFunction::set_lanes`].
     #[must_use]
     pub fn lanes(&self) -> usize {
@@ -342,7 +351,8 @@ mod tests {
         let mut fast = Model::init(&cfg, 9).unwrap().function(&ws, 1.0).unwrap();
         assert!(fast.net.skip_zeros);
         let mut dense = fast.clone();
-        dense.net.skip_zeros = false;
+        dense.set_skip_zeros(false);
+        assert!(!dense.net.skip_zeros);
         // Blocks of the planner's size, of more than the small kernel's 64 rows, and a
         // whole block of 256 with a remainder.
         for count in [10usize, 36, 100, 300] {

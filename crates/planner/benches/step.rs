@@ -218,6 +218,7 @@ fn main() {
     let open10 = problem(OPEN10);
     let config = PlannerConfig::default();
     let mut table = Vec::new();
+    let mut skip_table = Vec::new();
 
     // The paper's fine lattice (K = 36) and the coarse one the coarse-to-fine search starts
     // on (K = 10).
@@ -289,6 +290,20 @@ fn main() {
                     black_box(floor.run());
                 },
             );
+            // The same step with the dense kernels (no skipping of the activations' zeros):
+            // the same costs, bit for bit; the ratio is what skipping saves.
+            let mut dense_fn = net.function().clone();
+            dense_fn.set_skip_zeros(false);
+            let mut dense = NetworkCost::from_function(dense_fn, p.rho);
+            let mut planner2 = Planner::new(lattice_config.clone(), p.rho).unwrap();
+            let (_, step_dense, skip_ratio) = paired(
+                || {
+                    black_box(planner.step(&checker, &mut net, &p.start));
+                },
+                || {
+                    black_box(planner2.step(&checker, &mut dense, &p.start));
+                },
+            );
             let c2g = median_time(|| net.costs(&candidates[..k], &mut out));
             let step2 = median_time(|| {
                 black_box(planner.step(&checker, &mut net2, &p.start));
@@ -300,14 +315,26 @@ fn main() {
             // The floor's flops are 2 × params × K by construction, so step / floor is the
             // per-round ratio of the two timings.
             debug_assert!((floor.flops() - 2.0 * params as f64 * k as f64).abs() < 1.0);
-            let traj = median_time(|| {
-                black_box(
-                    planner.plan(&checker, &mut proxy, &p.start, &p.goal).map(|t| t.steps).ok(),
-                );
-            });
+            let mut proxy_dense =
+                Proxy { net: dense.clone(), rs: RsCost::new(p.rho).unwrap(), scratch: Vec::new() };
+            let (traj, traj_dense, traj_ratio) = paired(
+                || {
+                    black_box(planner.plan(&checker, &mut proxy, &p.start, &p.goal).ok());
+                },
+                || {
+                    black_box(planner2.plan(&checker, &mut proxy_dense, &p.start, &p.goal).ok());
+                },
+            );
             let desc = planner
                 .plan(&checker, &mut proxy, &p.start, &p.goal)
                 .map_or_else(|e| e.kind().to_string(), |t| t.summary());
+            skip_table.push(format!(
+                "| {w} | {lattice} | {k} | {:.1} | {:.1} | {skip_ratio:.2} | {:.2} | {:.2} | {traj_ratio:.2} |",
+                micros(step_dense),
+                micros(step),
+                traj_dense.as_secs_f64() * 1e3,
+                traj.as_secs_f64() * 1e3,
+            ));
             table.push(format!(
                 "| {w} | {lattice} | {k} | {params} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} ({desc}) |",
                 micros(step),
@@ -416,6 +443,17 @@ fn main() {
         );
         println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
         for r in &table {
+            println!("{r}");
+        }
+        println!(
+            "\nSkipping the activations' zeros (the same costs, bit for bit), each pair timed in \
+             alternating batches, median µs and ms, ratio = median of the per-round ratios:\n"
+        );
+        println!(
+            "| W | lattice | K | step, dense | step, skipping | skipping / dense | proxy trajectory ms, dense | skipping | skipping / dense |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|");
+        for r in &skip_table {
             println!("{r}");
         }
         println!("\nWhole trajectories (median ms):\n");

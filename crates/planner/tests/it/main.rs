@@ -424,6 +424,43 @@ fn network_cost_plans_and_refuses_another_rho() {
 }
 
 #[test]
+#[cfg(feature = "network")]
+fn skipping_activation_zeros_leaves_every_step_of_a_greedy_descent_the_same() {
+    use planner::NetworkCost;
+    // An untrained W = 64 network with the geodesic inputs and the lower-bound head, floored,
+    // greedy on boxes5: its sparse and dense kernels must choose the same control at every
+    // step and end the same way.
+    let cfg = hof_net::ModelConfig {
+        width: 64,
+        point_layers: vec![16, 32],
+        global_layers: vec![],
+        points_per_cloud: 64,
+        head: hof_net::HeadKind::LowerBound,
+        inputs: hof_net::Inputs::Geodesic { resolution: 0.5 },
+        ..hof_net::ModelConfig::default()
+    };
+    let model = hof_net::Model::init(&cfg, 3).unwrap();
+    let p = problem(world::BOXES5_JSON);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let fast = model.function(&p.workspace, p.rho).unwrap();
+    let mut dense = fast.clone();
+    dense.set_skip_zeros(false);
+    let mut results = Vec::new();
+    for f in [fast, dense] {
+        let mut cost = Floored::new(NetworkCost::from_function(f, p.rho), p.rho).unwrap();
+        let mut planner =
+            Planner::new(PlannerConfig { expand_every: 0, ..Default::default() }, p.rho).unwrap();
+        // Everything but the wall-clock planning time.
+        let r = planner
+            .plan(&checker, &mut cost, &p.start, &p.goal)
+            .map(|t| format!("{:?}", (t.arcs, t.length, t.steps, t.cost_evaluations, t.finish)));
+        results.push(format!("{r:?}"));
+    }
+    assert!(results[0].len() > 100, "{}", results[0]);
+    assert_eq!(results[0], results[1]);
+}
+
+#[test]
 fn floored_costs_are_the_max_of_both() {
     let rho = 1.0;
     let rs_dist = ReedsShepp::new(rho).unwrap();
