@@ -4,7 +4,10 @@
 //! matmul rate, the floor of a step), and whole trajectories on the reference problems.
 //!
 //! After criterion's own report the bench prints a table of step time over floor, where the
-//! floor is 2 × generated parameters × K flops at the measured sgemm rate. The trained
+//! floor is 2 × generated parameters × K flops at the measured sgemm rate, and a table of the
+//! step and the proxy trajectory with hof-net's zero-skipping kernel over the dense one
+//! (`C2gFunction::set_skip_zeros`; the same costs, bit for bit), each pair timed in
+//! alternating batches. The trained
 //! models in `datasets/{quick,standard}/models/adaptive/` (or `C2G_MODEL_DIR`) add
 //! trajectories planned by them; without one the W-sized trajectory figure is a timing proxy
 //! (see `Proxy`).
