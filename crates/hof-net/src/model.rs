@@ -469,7 +469,7 @@ mod tests {
             let d = f64::from((got[j] - want[j]).abs()) / scale.max(f64::from(f32::MIN_POSITIVE));
             worst = worst.max(d);
         }
-        assert!(worst < 1e-5, "worst relative difference {worst}");
+        assert!(worst < 1e-6, "worst relative difference {worst}");
         // It is not the same code by accident: a single wrong weight would show.
         let mut broken = got.clone();
         broken[p / 2] += 1e-3;
