@@ -416,7 +416,7 @@ mod tests {
     use crate::{HeadKind, Inputs, PointNetEncoder};
 
     fn walled() -> world::Workspace {
-        let p: world::Problem = serde_json::from_str(world::BOXES5_JSON).unwrap();
+        let p = world::Problem::from_json_str(world::BOXES5_JSON).unwrap();
         p.workspace
     }
 
