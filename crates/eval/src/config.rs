@@ -4,7 +4,7 @@ use planner::PlannerConfig;
 use serde::{Deserialize, Serialize};
 use tree_sampler::{Budget, RrtConfig, RrtStarConfig};
 
-use crate::{EvalError, SuiteKind, TrainedOn};
+use crate::{EvalError, ParkingSuite, SuiteKind, TrainedOn};
 
 /// A c2g planner variant that a profile adds to the lineup without code (`eval.variants`):
 /// its row label, the cost-to-go it follows and its whole planner configuration.
@@ -63,6 +63,10 @@ pub struct EvalConfig {
     pub problems_per_workspace: usize,
     /// Problems of each hard kind (reversed heading close by, parallel beside). Default 8.
     pub hard_problems: usize,
+    /// The parking suite on the profile's site (bay to bay, entrance to bay); default off,
+    /// and then not serialised.
+    #[serde(skip_serializing_if = "ParkingSuite::is_off")]
+    pub parking: ParkingSuite,
     /// Minimum start-goal distance of random problems, in units of ρ. Default 2.0.
     pub min_separation_rho: f64,
     /// The RRT baseline: tree-sampler's defaults (3 % goal bias, as in the paper, stop at
@@ -130,6 +134,7 @@ impl Default for EvalConfig {
             cluttered_workspaces: 8,
             problems_per_workspace: 2,
             hard_problems: 8,
+            parking: ParkingSuite::default(),
             min_separation_rho: 2.0,
             rrt: RrtConfig { budget: Budget::seconds(2.0), ..RrtConfig::default() },
             rrt_star: RrtStarConfig { budget: Budget::seconds(1.0), ..RrtStarConfig::default() },
@@ -227,5 +232,6 @@ impl EvalConfig {
             + self.five_obstacle_problems
             + self.cluttered_workspaces * self.problems_per_workspace
             + 2 * self.hard_problems
+            + self.parking.problem_count()
     }
 }

@@ -9,6 +9,7 @@ mod figures;
 mod metrics;
 mod models;
 mod output;
+mod parking;
 mod planners;
 mod report;
 mod runner;
@@ -29,6 +30,7 @@ pub use models::HofModel;
 pub use output::{
     EvalOutput, MachineInfo, ModelInfo, RESULTS_FILE, evaluate, read_eval, slug, write_eval,
 };
+pub use parking::ParkingSuite;
 pub use planners::{CostModel, Lineup, NamedModel, PlannerKind, TrainedOn, run_one};
 pub use report::{
     Headline, REPORT_FILE, ReportContext, ReportSummary, SUMMARY_FILE, StageTiming, TrainingRow,

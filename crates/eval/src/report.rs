@@ -453,6 +453,7 @@ pub fn write_report(
         (SuiteKind::Cluttered, "Table III", "Figs. 10, 11b and 12b"),
         (SuiteKind::HardReversed, "Table IV a", "Fig. 13, bottom left"),
         (SuiteKind::HardParallel, "Table IV b", "Fig. 13, bottom right"),
+        (SuiteKind::Parking, "Parking", "beyond the paper"),
     ];
     for (kind, table, paper) in numbered {
         let Some(s) = out.summaries.iter().find(|s| s.kind == kind) else { continue };

@@ -334,6 +334,14 @@ pub fn draw_figures(
             if out.records.iter().any(|r| r.suite == s.kind && r.planner == searched) {
                 v.push(searched);
             }
+            // On a real site, also the classical baseline and the coarse-to-fine search.
+            if s.kind == SuiteKind::Parking {
+                for l in ["Hybrid A*".to_string(), format!("{main}+coarse")] {
+                    if out.records.iter().any(|r| r.suite == s.kind && r.planner == l) {
+                        v.push(l);
+                    }
+                }
+            }
             v
         };
         let panels: Vec<TrajectoryPanel> = s
@@ -380,6 +388,7 @@ pub fn draw_figures(
             SuiteKind::Cluttered => ("fig10_traj_cluttered", "Fig. 10"),
             SuiteKind::HardReversed => ("fig13_traj_hard_reversed", "Fig. 13, bottom left"),
             SuiteKind::HardParallel => ("fig13_traj_hard_parallel", "Fig. 13, bottom right"),
+            SuiteKind::Parking => ("traj_parking", "beyond the paper"),
         };
         let cols = panels.len().min(4);
         let fig = TrajectoryFigure { title: format!("{} ({paper})", s.kind.title()), panels, cols };

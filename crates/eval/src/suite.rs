@@ -33,16 +33,20 @@ pub enum SuiteKind {
     HardReversed,
     /// Goal parallel to the start and beside it (Fig. 13, bottom right).
     HardParallel,
+    /// Held-out workspaces on the profile's site: bay to bay and entrance to bay (beyond the
+    /// paper; `eval.parking`).
+    Parking,
 }
 
 impl SuiteKind {
     /// Every suite, in report order.
-    pub const ALL: [SuiteKind; 5] = [
+    pub const ALL: [SuiteKind; 6] = [
         SuiteKind::FreeSpace,
         SuiteKind::FiveObstacles,
         SuiteKind::Cluttered,
         SuiteKind::HardReversed,
         SuiteKind::HardParallel,
+        SuiteKind::Parking,
     ];
 
     /// The file-name-safe name (`free_space`, ...).
@@ -54,6 +58,7 @@ impl SuiteKind {
             SuiteKind::Cluttered => "cluttered",
             SuiteKind::HardReversed => "hard_reversed",
             SuiteKind::HardParallel => "hard_parallel",
+            SuiteKind::Parking => "parking",
         }
     }
 
@@ -66,6 +71,7 @@ impl SuiteKind {
             SuiteKind::Cluttered => "Cluttered, unseen workspaces",
             SuiteKind::HardReversed => "Hard: reversed heading, close by",
             SuiteKind::HardParallel => "Hard: parallel, beside",
+            SuiteKind::Parking => "Parking lot: bay to bay, entrance to bay",
         }
     }
 
@@ -90,7 +96,7 @@ pub struct SuiteProblem {
     pub problem: Problem,
     /// The optimal obstacle-free Reeds-Shepp length from start to goal.
     pub rs_length: f64,
-    /// The seed the workspace was generated from (cluttered suite only).
+    /// The seed the workspace was generated from (cluttered and parking suites only).
     pub workspace_seed: Option<u64>,
 }
 
@@ -127,6 +133,7 @@ pub fn build_suites(cfg: &EvalConfig, ctx: &SuiteContext) -> Result<Vec<Suite>, 
             SuiteKind::FiveObstacles => five_obstacles(cfg, ctx, &rs)?,
             SuiteKind::Cluttered => cluttered(cfg, ctx, &rs)?,
             SuiteKind::HardReversed | SuiteKind::HardParallel => hard(cfg, ctx, &rs, kind)?,
+            SuiteKind::Parking => crate::parking::parking(cfg, ctx, &rs)?,
         };
         if !problems.is_empty() {
             suites.push(Suite { kind, problems });

@@ -156,15 +156,21 @@ impl Profile {
         Ok(ProfileSource { profile, text, origin })
     }
 
-    /// Parses and validates profile text; `origin` names it in errors.
+    /// Parses and validates profile text; `origin` names it in errors. A site's base file
+    /// (`workspaces.site.file`) is read relative to the folder of `origin` where that is a
+    /// file, and relative to the repository's `datasets/` otherwise.
     ///
     /// # Errors
     /// [`RunError::ProfileSyntax`] for text that is not a profile, and
     /// [`RunError::InvalidProfile`] around [`Profile::validate`]'s error.
     pub fn parse(text: &str, origin: &str) -> Result<Profile> {
-        let profile: Profile = ron::from_str(text).map_err(|e| RunError::ProfileSyntax {
+        let mut profile: Profile = ron::from_str(text).map_err(|e| RunError::ProfileSyntax {
             origin: origin.to_owned(),
             source: Box::new(e),
+        })?;
+        profile.workspaces.load_site(&site_dir(origin)).map_err(|e| RunError::InvalidProfile {
+            origin: origin.to_owned(),
+            source: Box::new(RunError::Section { section: "workspaces", source: e.into() }),
         })?;
         profile.validate().map_err(|e| RunError::InvalidProfile {
             origin: origin.to_owned(),
@@ -264,6 +270,16 @@ impl Profile {
     }
 }
 
+/// The folder a profile's site file is relative to: the profile file's folder, or
+/// `datasets/` for text that came from no file (the embedded `quick`).
+fn site_dir(origin: &str) -> PathBuf {
+    let path = Path::new(origin);
+    match path.parent() {
+        Some(dir) if path.is_file() => dir.to_path_buf(),
+        _ => project_root().join("datasets"),
+    }
+}
+
 /// Names of the profiles in `datasets/`.
 fn available() -> Vec<String> {
     let dir = project_root().join("datasets");
@@ -290,7 +306,7 @@ mod tests {
 
     #[test]
     fn every_committed_profile_loads() {
-        for name in ["tiny", "quick", "standard", "paper"] {
+        for name in ["tiny", "quick", "standard", "paper", "parking"] {
             let p = Profile::load(name).unwrap();
             assert_eq!(p.name, name);
         }

@@ -251,7 +251,7 @@ pub fn evaluation_table(p: &Profile, root: &Path, model: &Model, dir: &Path) -> 
     );
     let mut saved: HeldOutErrors = Vec::new();
     let mut detour_tables = String::new();
-    let free = p.workspaces.count == [0, 0];
+    let free = p.workspaces.is_obstacle_free();
     for kind in [DatasetKind::Adaptive, DatasetKind::Uniform] {
         let Some(vd) = layout.validation(kind) else { continue };
         let ds = open_dataset(&vd, &p.name)?;

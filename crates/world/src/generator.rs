@@ -5,11 +5,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, TAU};
+use std::path::Path;
 
 use crate::bounds::Bounds;
 use crate::error::{WorldError, join};
 use crate::footprint::Footprint;
 use crate::obstacle::Obstacle;
+use crate::site::{SiteConfig, SiteDraw};
 use crate::workspace::Workspace;
 
 /// Relative weights of the obstacle kinds a generator draws (need not sum to 1).
@@ -77,6 +79,13 @@ pub struct GeneratorConfig {
     pub margin: f64,
     /// Placement attempts per obstacle before giving up (default 1000).
     pub max_tries: u32,
+    /// A real site to draw on instead of an empty rectangle (default none): its base
+    /// workspace's obstacles, cars parked in its bays, then this generator's random
+    /// obstacles (`count`, `size`, `mix`, `gap` from everything placed before), all inside
+    /// the base's bounds, which `bounds` must equal. Left out when none, so profiles without
+    /// a site serialise, and draw, exactly as before sites existed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub site: Option<SiteConfig>,
 }
 
 impl Default for GeneratorConfig {
@@ -100,6 +109,7 @@ impl GeneratorConfig {
             gap: 0.3,
             margin: 0.0,
             max_tries: 1000,
+            site: None,
         }
     }
 
@@ -165,6 +175,21 @@ impl GeneratorConfig {
                 expected: "finite and >= 1",
             });
         }
+        if let Some(site) = &self.site {
+            site.validate("site")?;
+            if let Some(base) = site.base()
+                && base.bounds != self.bounds
+            {
+                let b = base.bounds;
+                return Err(impossible(
+                    "bounds",
+                    format!(
+                        "the site's bounds are {:?}: set `bounds` to them (the network normalises by them)",
+                        [b.xmin, b.xmax, b.ymin, b.ymax]
+                    ),
+                ));
+            }
+        }
         if self.count[1] == 0 {
             return Ok(());
         }
@@ -201,11 +226,65 @@ impl GeneratorConfig {
     }
 
     /// Draws the workspace for `seed`: the same configuration and seed give the same
-    /// workspace on every machine.
+    /// workspace on every machine. With a [`SiteConfig`], the site's draw
+    /// ([`GeneratorConfig::generate_site`]).
     pub fn generate(&self, seed: u64) -> Result<Workspace, WorldError> {
+        if self.site.is_some() {
+            return self.generate_site(seed).map(|d| d.workspace);
+        }
         self.validate()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let count = rng.random_range(self.count[0]..=self.count[1]) as usize;
+        let mut obstacles: Vec<Obstacle> = Vec::with_capacity(count);
+        self.place(&mut rng, count, &mut obstacles, Vec::with_capacity(count))?;
+        Ok(Workspace {
+            name: format!("{}-{seed}", self.name),
+            bounds: self.bounds,
+            obstacles,
+            robot: self.robot,
+        })
+    }
+
+    /// Draws the workspace for `seed` on the site: the base's obstacles, the parked cars,
+    /// then `count` random obstacles at least `gap` from everything before them; with the
+    /// bays left empty.
+    ///
+    /// # Errors
+    /// [`WorldError::MissingField`] without a site (or with its base not loaded), the
+    /// validation errors, and [`WorldError::PlacementFailed`].
+    pub fn generate_site(&self, seed: u64) -> Result<SiteDraw, WorldError> {
+        self.validate()?;
+        let missing = || WorldError::MissingField {
+            field: "site".into(),
+            reason: "generate_site needs a site with its base loaded",
+        };
+        let site = self.site.as_ref().ok_or_else(missing)?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (mut obstacles, empty_bays) = site.park(&mut rng).ok_or_else(missing)?;
+        let placed = obstacles
+            .iter()
+            .map(Obstacle::to_parry)
+            .collect::<Result<Vec<_>, WorldError>>()?;
+        let count = rng.random_range(self.count[0]..=self.count[1]) as usize;
+        self.place(&mut rng, count, &mut obstacles, placed)?;
+        let workspace = Workspace {
+            name: format!("{}-{seed}", self.name),
+            bounds: self.bounds,
+            obstacles,
+            robot: self.robot,
+        };
+        Ok(SiteDraw { workspace, empty_bays })
+    }
+
+    /// Places `count` random obstacles into `obstacles`, each at least `gap` from those in
+    /// `placed` (the parry shapes of everything placed so far).
+    fn place(
+        &self,
+        rng: &mut ChaCha8Rng,
+        count: usize,
+        obstacles: &mut Vec<Obstacle>,
+        mut placed: Vec<(parry2d_f64::math::Pose, parry2d_f64::shape::SharedShape)>,
+    ) -> Result<(), WorldError> {
         let b = &self.bounds;
         let room = [
             b.xmin + self.margin,
@@ -213,12 +292,10 @@ impl GeneratorConfig {
             b.ymin + self.margin,
             b.ymax - self.margin,
         ];
-        let mut obstacles: Vec<Obstacle> = Vec::with_capacity(count);
-        let mut placed = Vec::with_capacity(count);
         for index in 0..count {
             let mut done = false;
             for _ in 0..self.max_tries {
-                let Some(o) = self.draw(&mut rng, room) else { continue };
+                let Some(o) = self.draw(rng, room) else { continue };
                 let Ok(shape) = o.to_parry() else { continue };
                 let apart = placed.iter().all(
                     |other: &(parry2d_f64::math::Pose, parry2d_f64::shape::SharedShape)| {
@@ -237,12 +314,25 @@ impl GeneratorConfig {
                 return Err(WorldError::PlacementFailed { index, count, tries: self.max_tries });
             }
         }
-        Ok(Workspace {
-            name: format!("{}-{seed}", self.name),
-            bounds: *b,
-            obstacles,
-            robot: self.robot,
-        })
+        Ok(())
+    }
+
+    /// Reads the site's base workspace, if there is a site, relative to `dir` (the folder of
+    /// the profile that names it).
+    ///
+    /// # Errors
+    /// As [`SiteConfig::load`].
+    pub fn load_site(&mut self, dir: &Path) -> Result<(), WorldError> {
+        match &mut self.site {
+            Some(site) => site.load(dir),
+            None => Ok(()),
+        }
+    }
+
+    /// Whether every workspace drawn is obstacle-free (no site and no random obstacles).
+    #[must_use]
+    pub fn is_obstacle_free(&self) -> bool {
+        self.count == [0, 0] && self.site.is_none()
     }
 
     /// One obstacle drawn inside `room` (`[xmin, xmax, ymin, ymax]`), or `None` when the

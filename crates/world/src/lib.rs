@@ -12,6 +12,7 @@ mod map;
 mod obstacle;
 mod polygon;
 mod result;
+mod site;
 mod workspace;
 
 pub use bounds::Bounds;
@@ -25,6 +26,7 @@ pub use map::{
 };
 pub use obstacle::Obstacle;
 pub use result::{FailureKind, PlanResult};
+pub use site::{Bay, BayRow, SiteConfig, SiteDraw};
 pub use workspace::{Problem, Workspace};
 
 /// The `rand` that `Workspace::point_cloud` and `CollisionChecker::sample_free` take a

@@ -252,3 +252,27 @@ fn random_generator_settings_are_errors_or_workspaces_never_panics() {
     }
     assert!(ok > 20 && err > 20, "ok {ok} err {err}");
 }
+
+/// FNV-1a over bytes: a fingerprint for the pinned draws below.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x100_0000_01b3))
+}
+
+/// The random generator's draws are pinned: the presets and the `quick` profile's generator
+/// give the same workspaces, to the byte, as before sites were added (a profile that names
+/// no site must keep its datasets).
+#[test]
+fn random_draws_are_pinned() {
+    let quick: GeneratorConfig = ron::from_str(
+        "(name: \"mixed\", bounds: (0.0, 10.0, 0.0, 10.0), count: (2, 10), size: (0.8, 2.5), gap: 0.6)",
+    )
+    .unwrap();
+    let mut text = String::new();
+    for cfg in [GeneratorConfig::five_obstacles(), GeneratorConfig::cluttered(), quick.clone()] {
+        for seed in 0..16 {
+            text.push_str(&cfg.generate(seed).unwrap().to_json_pretty());
+        }
+    }
+    text.push_str(&ron::to_string(&quick).unwrap());
+    assert_eq!((fnv1a(text.as_bytes()), text.len()), (16_223_030_936_004_495_176, 100_284));
+}

@@ -10,3 +10,4 @@ mod generate;
 mod maps;
 mod oracle;
 mod plan;
+mod site;
