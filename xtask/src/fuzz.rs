@@ -279,6 +279,10 @@ fn fuzz_target(
     if name == "profile_ron" {
         seeds.push(crate::project_root().join("datasets"));
     }
+    if name == "map_yaml" {
+        // The example maps (their YAML files; the rest of the folder is JSON and images).
+        seeds.push(crate::project_root().join("docs/examples"));
+    }
     if name == "problem_json" {
         // The reference problems, kept once in the world crate.
         seeds.push(crate::project_root().join("crates/world/data"));

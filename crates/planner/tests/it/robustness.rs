@@ -303,3 +303,47 @@ fn the_same_problem_gives_the_same_trajectory() {
     assert_eq!(first, third, "a fresh planner drove differently");
     assert_eq!(first.to_json().unwrap(), third.to_json().unwrap());
 }
+
+/// A start or goal in an unknown or occupied cell of an occupancy-grid map is refused as
+/// `InCollision` naming it, by the c2g planner and by Hybrid A*; with unknown cells counted
+/// free, the same start plans.
+#[test]
+fn starts_and_goals_in_unknown_or_occupied_map_cells_are_refused() {
+    use std::sync::Arc;
+    use world::{GridMap, Obstacle, OccupancyGrid, UnknownCells};
+    // 12 × 12 cells of 1 m, free but for an unknown cell at (1, 1) and an occupied one at
+    // (10, 10).
+    let mut cells = vec![0_i8; 144];
+    cells[12 + 1] = -1;
+    cells[10 * 12 + 10] = 100;
+    let grid = OccupancyGrid::new(12, 12, 1.0, [0.0, 0.0], cells).unwrap();
+    let workspace = |unknown| Workspace {
+        name: "grid".into(),
+        bounds: world::Bounds::new(0.0, 12.0, 0.0, 12.0).unwrap(),
+        obstacles: vec![Obstacle::Grid(Arc::new(GridMap::from_grid(grid.clone(), unknown)))],
+        robot: Footprint::Point,
+    };
+    let (unknown, occupied, free) =
+        (Pose::new(1.5, 1.5, 0.0), Pose::new(10.5, 10.5, 0.0), Pose::new(6.0, 6.0, 0.0));
+    let ws = workspace(UnknownCells::Occupied);
+    for (start, goal, which) in [(unknown, free, "start"), (free, occupied, "goal"), (free, unknown, "goal")] {
+        let p = Problem { name: "grid".into(), workspace: ws.clone(), start, goal, rho: 1.0 };
+        let e = plan(&p, &mut RsCost::new(1.0).unwrap(), start, goal).unwrap_err();
+        assert!(matches!(e, PlanError::InCollision { which: w, .. } if w == which), "{which}: {e}");
+        assert!(e.to_string().contains(which), "{e}");
+        let e = planner::HybridAStar::new(planner::HybridAStarConfig::default(), 1.0)
+            .unwrap()
+            .plan_problem(&p)
+            .unwrap_err();
+        assert!(matches!(e, PlanError::InCollision { which: w, .. } if w == which), "hybrid {which}: {e}");
+    }
+    let p = Problem {
+        name: "grid".into(),
+        workspace: workspace(UnknownCells::Free),
+        start: unknown,
+        goal: free,
+        rho: 1.0,
+    };
+    let t = plan(&p, &mut RsCost::new(1.0).unwrap(), unknown, free).unwrap();
+    assert!(t.length > 0.0);
+}

@@ -219,10 +219,23 @@ fn bad_map_files_name_the_file_and_field() {
     write_pgm(&dir.join("map.pgm"), &PIXELS);
     std::fs::write(dir.join("junk.pgm"), b"GIF89a not a map").unwrap();
     let base = "image: map.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
-    let cases: [(&str, String, &str); 10] = [
+    // A 1 × 1 BMP: a real image, of a type map files may not use.
+    let bmp: [u8; 58] = [
+        0x42, 0x4d, 58, 0, 0, 0, 0, 0, 0, 0, 54, 0, 0, 0, 40, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1,
+        0, 24, 0, 0, 0, 0, 0, 4, 0, 0, 0, 0x13, 0x0b, 0, 0, 0x13, 0x0b, 0, 0, 0, 0, 0, 0, 0, 0,
+        0, 0, 255, 255, 255, 0,
+    ];
+    std::fs::write(dir.join("map.bmp"), bmp).unwrap();
+    let cases: [(&str, String, &str); 16] = [
         ("no image", base.replace("image: map.pgm\n", ""), "`image`"),
         ("zero resolution", base.replace("0.05", "0"), "`resolution`"),
         ("nan resolution", base.replace("0.05", ".nan"), "`resolution`"),
+        ("infinite resolution", base.replace("0.05", ".inf"), "`resolution`"),
+        ("negative resolution", base.replace("0.05", "-0.05"), "`resolution`"),
+        ("infinite origin", base.replace("[0, 0, 0]", "[.inf, 0, 0]"), "`origin[0]`"),
+        ("nan origin", base.replace("[0, 0, 0]", "[0, .nan, 0]"), "`origin[1]`"),
+        ("threshold below 0", base.replace("0.196", "-0.1"), "`free_thresh`"),
+        ("unsupported image type", base.replace("map.pgm", "map.bmp"), "`image`"),
         ("short origin", base.replace("[0, 0, 0]", "[0, 0]"), "`origin`"),
         ("rotated", base.replace("[0, 0, 0]", "[0, 0, 0.5]"), "`origin[2]`"),
         ("threshold above 1", base.replace("0.65", "1.5"), "`occupied_thresh`"),
@@ -239,6 +252,30 @@ fn bad_map_files_name_the_file_and_field() {
         assert!(matches!(err, WorldError::Map { .. } | WorldError::Io { .. }), "{what}: {err:?}");
         assert!(msg.contains(mention), "{what}: `{msg}` does not mention {mention}");
     }
+}
+
+/// A header that claims more cells than memory should hold fails with the size, before
+/// any pixel is allocated; so does an image of no cells.
+#[test]
+fn huge_maps_fail_with_their_size() {
+    let meta = world::MapYaml::parse(
+        "image: x.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        Path::new("x.yaml"),
+    )
+    .unwrap();
+    let huge = b"P5\n100000 100000\n255\n";
+    let err = OccupancyGrid::from_image_bytes(huge, &meta, Path::new("huge.pgm")).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        matches!(err, WorldError::MapTooLarge { width: 100_000, height: 100_000, .. }),
+        "{err:?}"
+    );
+    assert!(msg.contains("100000 × 100000") && msg.contains("huge.pgm"), "{msg}");
+    let err = OccupancyGrid::from_image_bytes(b"P5\n0 7\n255\n", &meta, Path::new("empty.pgm"))
+        .unwrap_err();
+    assert!(matches!(err, WorldError::MapTooLarge { width: 0, height: 7, .. }) || err.to_string().contains("image"), "{err:?}");
+    // The in-memory constructor refuses the same sizes without allocating them.
+    assert!(OccupancyGrid::new(1 << 14, 1 << 14, 0.05, [0.0, 0.0], Vec::new()).is_err());
 }
 
 #[test]
