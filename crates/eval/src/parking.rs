@@ -70,9 +70,7 @@ pub(crate) fn parking(
     };
     let entrance = site.entrance();
     if pc.entrance_to_bay > 0 && entrance.is_none() {
-        return Err(suite_error(
-            "entrance-to-bay problems need `workspaces.site.entrance`".into(),
-        ));
+        return Err(suite_error("entrance-to-bay problems need `workspaces.site.entrance`".into()));
     }
     let bays = site.bays();
     let robot = ctx.generator.robot;
@@ -90,7 +88,8 @@ pub(crate) fn parking(
             ctx.generator.generate_site(seed).map_err(|e| EvalError::upstream("world", e))?;
         let mut ws = draw.workspace;
         ws.name = format!("eval-parking-{w:03}");
-        let ck = CollisionChecker::new(&ws, ctx.rho).map_err(|e| EvalError::upstream("world", e))?;
+        let ck =
+            CollisionChecker::new(&ws, ctx.rho).map_err(|e| EvalError::upstream("world", e))?;
         // The free parking poses of the empty bays, nose-in and backed in.
         let poses: Vec<Pose> = draw
             .empty_bays
@@ -108,7 +107,9 @@ pub(crate) fn parking(
             let (start, goal) =
                 pick(&poses, entrance.filter(|_| from_entrance), &ck, &mut rng, cfg, ctx, site)?;
             out.push(SuiteProblem {
-                rs_length: rs.distance(&start, &goal).map_err(|e| EvalError::upstream("rs-curves", e))?,
+                rs_length: rs
+                    .distance(&start, &goal)
+                    .map_err(|e| EvalError::upstream("rs-curves", e))?,
                 problem: world::Problem {
                     name: format!("parking-{w:03}-{tag}-{k}"),
                     workspace: ws.clone(),
@@ -160,4 +161,95 @@ fn pick(
          lower `workspaces.site.parked` or `eval.min_separation_rho`",
         poses.len()
     )))
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use crate::{SuiteContext, build_suites};
+    use std::collections::BTreeSet;
+    use world::GeneratorConfig;
+
+    /// The parking profile's generator (the site beside the profiles in `datasets/`).
+    fn parking_generator() -> GeneratorConfig {
+        let text = "(name: \"parking\", bounds: (0.0, 40.0, 0.0, 30.0),
+          robot: (type: \"rectangle\", length: 4.5, width: 1.8, ref_to_center: 1.25),
+          site: Some((file: \"parking_site.json\",
+            bays: [(first: (9.35, 2.8), step: (2.7, 0.0), count: 9, size: (2.7, 5.0), heading: -1.5707963267948966),
+                   (first: (9.35, 14.8), step: (2.7, 0.0), count: 9, size: (2.7, 5.0), heading: 1.5707963267948966),
+                   (first: (9.35, 20.2), step: (2.7, 0.0), count: 9, size: (2.7, 5.0), heading: -1.5707963267948966)],
+            parked: (0.2, 0.8), entrance: Some((2.5, 8.8, 0.0)))))";
+        let mut g: GeneratorConfig = ron::from_str(text).unwrap();
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../datasets");
+        g.load_site(&dir).unwrap();
+        g
+    }
+
+    fn config(workspaces: usize) -> EvalConfig {
+        EvalConfig {
+            free_problems: 0,
+            five_obstacle_problems: 0,
+            cluttered_workspaces: 0,
+            hard_problems: 0,
+            parking: ParkingSuite { workspaces, bay_to_bay: 2, entrance_to_bay: 1 },
+            ..EvalConfig::default()
+        }
+    }
+
+    #[test]
+    fn parking_problems_start_and_end_free_in_bays_on_unseen_draws() {
+        let generator = parking_generator();
+        let first = derive_seed(EvalConfig::default().seed, "parking_workspace", 0);
+        let ctx = SuiteContext {
+            generator: generator.clone(),
+            rho: 5.0,
+            excluded_seeds: BTreeSet::from([first]),
+        };
+        let suites = build_suites(&config(3), &ctx).unwrap();
+        assert_eq!(suites.len(), 1);
+        let s = &suites[0];
+        assert_eq!(s.kind, SuiteKind::Parking);
+        assert_eq!(s.problems.len(), 9);
+        assert_eq!(suites, build_suites(&config(3), &ctx).unwrap(), "not deterministic");
+        let site = generator.site.as_ref().unwrap();
+        let entrance = site.entrance().unwrap();
+        let bays = site.bays();
+        let in_a_bay = |p: &Pose| {
+            bays.iter().any(|b| {
+                [false, true].iter().any(|&r| {
+                    let q = b.pose(&generator.robot, r);
+                    q.distance(p) < 1e-9 && (q.theta - p.theta).abs() < 1e-9
+                })
+            })
+        };
+        for sp in &s.problems {
+            let p = &sp.problem;
+            assert_ne!(sp.workspace_seed, Some(first), "an excluded seed was used");
+            let ck = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+            assert!(ck.pose_free(&p.start) && ck.pose_free(&p.goal), "{}", p.name);
+            assert!(in_a_bay(&p.goal), "{}: goal {:?} is in no bay", p.name, p.goal);
+            if p.name.contains("entrance") {
+                assert_eq!(p.start, entrance, "{}", p.name);
+            } else {
+                assert!(in_a_bay(&p.start), "{}: start {:?} is in no bay", p.name, p.start);
+            }
+            assert!(p.start.distance(&p.goal) >= 10.0 - 1e-9);
+            assert!(sp.rs_length >= p.start.distance(&p.goal));
+        }
+    }
+
+    #[test]
+    fn no_parking_suite_by_default_and_none_without_a_site() {
+        assert!(EvalConfig::default().parking.is_off());
+        let text = ron::to_string(&EvalConfig::default()).unwrap();
+        assert!(!text.contains("parking"), "{text}");
+        let ctx = SuiteContext {
+            generator: GeneratorConfig::open(),
+            rho: 1.0,
+            excluded_seeds: BTreeSet::new(),
+        };
+        let e = build_suites(&config(1), &ctx).unwrap_err();
+        assert!(e.to_string().contains("needs a site"), "{e}");
+    }
 }

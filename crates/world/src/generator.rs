@@ -261,10 +261,8 @@ impl GeneratorConfig {
         let site = self.site.as_ref().ok_or_else(missing)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (mut obstacles, empty_bays) = site.park(&mut rng).ok_or_else(missing)?;
-        let placed = obstacles
-            .iter()
-            .map(Obstacle::to_parry)
-            .collect::<Result<Vec<_>, WorldError>>()?;
+        let placed =
+            obstacles.iter().map(Obstacle::to_parry).collect::<Result<Vec<_>, WorldError>>()?;
         let count = rng.random_range(self.count[0]..=self.count[1]) as usize;
         self.place(&mut rng, count, &mut obstacles, placed)?;
         let workspace = Workspace {

@@ -296,7 +296,8 @@ impl SiteConfig {
         } else {
             self.parked[0]
         };
-        let wobble = |rng: &mut ChaCha8Rng, v: f64| if v > 0.0 { rng.random_range(-v..=v) } else { 0.0 };
+        let wobble =
+            |rng: &mut ChaCha8Rng, v: f64| if v > 0.0 { rng.random_range(-v..=v) } else { 0.0 };
         for (i, bay) in self.bays().iter().enumerate() {
             if rng.random::<f64>() >= share {
                 empty.push(i);

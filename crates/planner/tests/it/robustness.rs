@@ -326,7 +326,9 @@ fn starts_and_goals_in_unknown_or_occupied_map_cells_are_refused() {
     let (unknown, occupied, free) =
         (Pose::new(1.5, 1.5, 0.0), Pose::new(10.5, 10.5, 0.0), Pose::new(6.0, 6.0, 0.0));
     let ws = workspace(UnknownCells::Occupied);
-    for (start, goal, which) in [(unknown, free, "start"), (free, occupied, "goal"), (free, unknown, "goal")] {
+    for (start, goal, which) in
+        [(unknown, free, "start"), (free, occupied, "goal"), (free, unknown, "goal")]
+    {
         let p = Problem { name: "grid".into(), workspace: ws.clone(), start, goal, rho: 1.0 };
         let e = plan(&p, &mut RsCost::new(1.0).unwrap(), start, goal).unwrap_err();
         assert!(matches!(e, PlanError::InCollision { which: w, .. } if w == which), "{which}: {e}");
@@ -335,7 +337,10 @@ fn starts_and_goals_in_unknown_or_occupied_map_cells_are_refused() {
             .unwrap()
             .plan_problem(&p)
             .unwrap_err();
-        assert!(matches!(e, PlanError::InCollision { which: w, .. } if w == which), "hybrid {which}: {e}");
+        assert!(
+            matches!(e, PlanError::InCollision { which: w, .. } if w == which),
+            "hybrid {which}: {e}"
+        );
     }
     let p = Problem {
         name: "grid".into(),

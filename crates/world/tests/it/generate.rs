@@ -255,7 +255,9 @@ fn random_generator_settings_are_errors_or_workspaces_never_panics() {
 
 /// FNV-1a over bytes: a fingerprint for the pinned draws below.
 fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x100_0000_01b3))
+    bytes
+        .iter()
+        .fold(0xcbf2_9ce4_8422_2325_u64, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x100_0000_01b3))
 }
 
 /// The random generator's draws are pinned: the presets and the `quick` profile's generator

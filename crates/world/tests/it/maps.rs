@@ -222,8 +222,8 @@ fn bad_map_files_name_the_file_and_field() {
     // A 1 × 1 BMP: a real image, of a type map files may not use.
     let bmp: [u8; 58] = [
         0x42, 0x4d, 58, 0, 0, 0, 0, 0, 0, 0, 54, 0, 0, 0, 40, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1,
-        0, 24, 0, 0, 0, 0, 0, 4, 0, 0, 0, 0x13, 0x0b, 0, 0, 0x13, 0x0b, 0, 0, 0, 0, 0, 0, 0, 0,
-        0, 0, 255, 255, 255, 0,
+        0, 24, 0, 0, 0, 0, 0, 4, 0, 0, 0, 0x13, 0x0b, 0, 0, 0x13, 0x0b, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+        0, 255, 255, 255, 0,
     ];
     std::fs::write(dir.join("map.bmp"), bmp).unwrap();
     let cases: [(&str, String, &str); 16] = [
@@ -273,7 +273,11 @@ fn huge_maps_fail_with_their_size() {
     assert!(msg.contains("100000 × 100000") && msg.contains("huge.pgm"), "{msg}");
     let err = OccupancyGrid::from_image_bytes(b"P5\n0 7\n255\n", &meta, Path::new("empty.pgm"))
         .unwrap_err();
-    assert!(matches!(err, WorldError::MapTooLarge { width: 0, height: 7, .. }) || err.to_string().contains("image"), "{err:?}");
+    assert!(
+        matches!(err, WorldError::MapTooLarge { width: 0, height: 7, .. })
+            || err.to_string().contains("image"),
+        "{err:?}"
+    );
     // The in-memory constructor refuses the same sizes without allocating them.
     assert!(OccupancyGrid::new(1 << 14, 1 << 14, 0.05, [0.0, 0.0], Vec::new()).is_err());
 }

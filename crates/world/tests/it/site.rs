@@ -66,7 +66,9 @@ fn cars_park_in_bays_and_leave_the_empty_bays_free() {
 
 #[test]
 fn random_boxes_keep_their_gap_from_the_site_and_the_cars() {
-    let g = parking("count: (2, 3), size: (0.4, 0.8), gap: 0.5, mix: (boxes: 1.0, rotated_boxes: 1.0, discs: 0.0, polygons: 0.0),");
+    let g = parking(
+        "count: (2, 3), size: (0.4, 0.8), gap: 0.5, mix: (boxes: 1.0, rotated_boxes: 1.0, discs: 0.0, polygons: 0.0),",
+    );
     let base = g.site.as_ref().unwrap().base().unwrap().obstacles.len();
     for seed in 0..6 {
         let d = g.generate_site(seed).unwrap();
@@ -79,7 +81,11 @@ fn random_boxes_keep_their_gap_from_the_site_and_the_cars() {
             for o in &obs[..base + cars + k] {
                 let b = o.to_parry().unwrap();
                 let dist = query::distance(&a.0, a.1.as_ref(), &b.0, b.1.as_ref()).unwrap();
-                assert!(dist.distance >= 0.5 - 1e-9, "seed {seed}: {e:?} is {} from {o:?}", dist.distance);
+                assert!(
+                    dist.distance >= 0.5 - 1e-9,
+                    "seed {seed}: {e:?} is {} from {o:?}",
+                    dist.distance
+                );
             }
         }
     }
@@ -120,8 +126,11 @@ fn bad_sites_are_clear_errors() {
     let dir = std::env::temp_dir().join(format!("c2g-site-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let lot = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/examples/lot.yaml");
-    std::fs::write(dir.join("mapped.json"), format!("{{\"name\": \"m\", \"map\": {:?}}}", lot.display().to_string()))
-        .unwrap();
+    std::fs::write(
+        dir.join("mapped.json"),
+        format!("{{\"name\": \"m\", \"map\": {:?}}}", lot.display().to_string()),
+    )
+    .unwrap();
     g.site.as_mut().unwrap().file = "mapped.json".into();
     let err = g.load_site(&dir).unwrap_err();
     assert!(err.to_string().contains("names a map"), "{err}");
