@@ -52,7 +52,11 @@ fuzz_target!(|data: &[u8]| {
         robot: world::Footprint::Rectangle { length: 0.1, width: 0.05, ref_to_center: 0.02 },
     };
     if let Ok(ck) = CollisionChecker::new(&ws, 0.5) {
-        let c = rs_curves::Pose::new(0.5 * (bounds.xmin + bounds.xmax), 0.5 * (bounds.ymin + bounds.ymax), 0.3);
+        let c = rs_curves::Pose::new(
+            0.5 * (bounds.xmin + bounds.xmax),
+            0.5 * (bounds.ymin + bounds.ymax),
+            0.3,
+        );
         let _ = ck.pose_free(&c);
         let _ = ck.arc_free(&c, 2.0, 0.2);
     }

@@ -388,12 +388,18 @@ pub fn draw_figures(
             SuiteKind::Cluttered => ("fig10_traj_cluttered", "Fig. 10"),
             SuiteKind::HardReversed => ("fig13_traj_hard_reversed", "Fig. 13, bottom left"),
             SuiteKind::HardParallel => ("fig13_traj_hard_parallel", "Fig. 13, bottom right"),
-            SuiteKind::Parking => ("traj_parking", "beyond the paper"),
+            SuiteKind::Parking => ("traj_parking", ""),
         };
         let cols = panels.len().min(4);
-        let fig = TrajectoryFigure { title: format!("{} ({paper})", s.kind.title()), panels, cols };
+        // The parking suite has no figure in the paper: its trajectories are drawn over the site.
+        let (title, source) = if paper.is_empty() {
+            (s.kind.title().to_string(), "over the site's obstacles and parked cars".to_string())
+        } else {
+            (format!("{} ({paper})", s.kind.title()), format!("the paper's {paper}"))
+        };
+        let fig = TrajectoryFigure { title, panels, cols };
         let caption = format!(
-            "{}: trajectories of {} (the paper's {paper}); the start is blue, the goal red, with a black \
+            "{}: trajectories of {} ({source}); the start is blue, the goal red, with a black \
              tick along the heading; thin outlines show the car along each path. Only successful runs are drawn.",
             s.kind.title(),
             wanted.join(", ")
