@@ -324,7 +324,8 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
         }
     }
     for r in versus_hybrid(out) {
-        let obstacle = matches!(r.suite, SuiteKind::FiveObstacles | SuiteKind::Cluttered);
+        let obstacle =
+            matches!(r.suite, SuiteKind::FiveObstacles | SuiteKind::Cluttered | SuiteKind::Parking);
         if !(obstacle && r.planner.ends_with("+coarse")) {
             continue;
         }
@@ -543,6 +544,7 @@ pub fn write_report(
         (SuiteKind::Cluttered, "Table III", "Figs. 10, 11b and 12b"),
         (SuiteKind::HardReversed, "Table IV a", "Fig. 13, bottom left"),
         (SuiteKind::HardParallel, "Table IV b", "Fig. 13, bottom right"),
+        (SuiteKind::Parking, "Parking", "beyond the paper"),
     ];
     for (kind, table, paper) in numbered {
         let Some(s) = out.summaries.iter().find(|s| s.kind == kind) else { continue };

@@ -308,6 +308,7 @@ fn runs_are_the_same_on_one_and_two_threads_apart_from_times() {
         for r in &mut full {
             r.result.planning_time_s = 0.0;
             r.setup_s = 0.0;
+            r.precompute_s = r.precompute_s.map(|_| 0.0);
         }
         full
     };
