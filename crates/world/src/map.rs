@@ -311,8 +311,14 @@ impl OccupancyGrid {
                 .map_err(|e| bad(e.to_string()))
         };
         let probe = reader()?;
-        if probe.format().is_none() {
-            return Err(bad("not a PGM or PNG image".into()));
+        // Only the two formats map_server's maps come in, whatever other decoders the
+        // `image` crate has compiled in for the rest of the build (plotters enables more).
+        match probe.format() {
+            Some(image::ImageFormat::Pnm | image::ImageFormat::Png) => {}
+            Some(other) => {
+                return Err(bad(format!("a {other:?} image: only PGM and PNG are read")));
+            }
+            None => return Err(bad("not a PGM or PNG image".into())),
         }
         let (w, h) = probe.into_dimensions().map_err(|e| bad(e.to_string()))?;
         if w == 0 || h == 0 || u64::from(w) * u64::from(h) > MAX_MAP_CELLS {
