@@ -463,9 +463,17 @@ impl Draw for HistogramFigure {
 }
 
 impl Draw for TrajectoryFigure {
+    /// Panels of 380 × 400 pixels for square bounds; wider ones (the first panel's aspect,
+    /// clamped to [1, 3]) get a wider plot, so that a 40 × 30 m site is not stretched.
     fn size(&self) -> (u32, u32) {
         let (rows, cols) = grid(self.panels.len(), self.cols);
-        (cols as u32 * 380, rows as u32 * 400 + 40)
+        let aspect = self.panels.first().map_or(1.0, |p| {
+            let [x0, x1, y0, y1] = p.bounds;
+            let a = (x1 - x0) / (y1 - y0);
+            if a.is_finite() { a.clamp(1.0, 3.0) } else { 1.0 }
+        });
+        let width = 60 + (320.0 * aspect).round() as u32;
+        (cols as u32 * width, rows as u32 * 400 + 40)
     }
 
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {

@@ -84,6 +84,18 @@ fn all_figure_kinds_render() {
         cols: 1,
     };
     check(&write_trajectories(&traj, &dir, "traj").unwrap());
+    // A 40 × 30 m site gets a panel about 4:3 wide, not a square that stretches it.
+    let mut site = traj.clone();
+    if let Some(p) = site.panels.first_mut() {
+        p.bounds = [0.0, 40.0, 0.0, 30.0];
+    }
+    let files = write_trajectories(&site, &dir, "traj-site").unwrap();
+    check(&files);
+    let png = std::fs::read(&files.png).unwrap();
+    let dim = |at: usize| u32::from_be_bytes([png[at], png[at + 1], png[at + 2], png[at + 3]]);
+    let (square_w, site_w) = (380, dim(16));
+    assert_eq!(site_w, 60 + (320.0_f64 * 4.0 / 3.0).round() as u32, "width {site_w}");
+    assert!(site_w > square_w);
 
     for log_y in [false, true] {
         let bars = BarFigure {
