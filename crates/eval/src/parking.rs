@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use world::{CollisionChecker, SiteConfig};
 
 use crate::seeds::{derive_seed, rng_for};
-use crate::suite::{SuiteContext, SuiteKind, SuiteProblem};
+use crate::suite::{SuiteContext, SuiteKind, SuiteProblem, rs_length};
 use crate::{EvalConfig, EvalError};
 
 /// Draws tried per problem before the suite gives up.
@@ -107,9 +107,7 @@ pub(crate) fn parking(
             let (start, goal) =
                 pick(&poses, entrance.filter(|_| from_entrance), &ck, &mut rng, cfg, ctx, site)?;
             out.push(SuiteProblem {
-                rs_length: rs
-                    .distance(&start, &goal)
-                    .map_err(|e| EvalError::upstream("rs-curves", e))?,
+                rs_length: rs_length(rs, &start, &goal)?,
                 problem: world::Problem {
                     name: format!("parking-{w:03}-{tag}-{k}"),
                     workspace: ws.clone(),

@@ -439,8 +439,8 @@ fn run_with_cost(
     let rho = problem.rho;
     let heuristic = cfg.hybrid_astar.as_ref().map(|h| h.heuristic.clone()).unwrap_or_default();
     let t0 = Instant::now();
-    let network = |m: Option<&NamedModel>| -> Result<Box<dyn CostToGo + Send>, EvalError> {
-        let m = m.ok_or_else(|| EvalError::Inconsistent {
+    let network = || -> Result<Box<dyn CostToGo + Send>, EvalError> {
+        let m = model.ok_or_else(|| EvalError::Inconsistent {
             what: format!("planner {label} follows a network but the lineup has none"),
         })?;
         m.model.instantiate(&problem.workspace, rho)
@@ -456,12 +456,12 @@ fn run_with_cost(
             Ok(c2g_record(problem, label, config, checker, &mut cost, 0.0))
         }
         EntryCost::Network(_) => {
-            let mut cost = network(model)?;
+            let mut cost = network()?;
             let setup_s = t0.elapsed().as_secs_f64();
             Ok(c2g_record(problem, label, config, checker, &mut cost, setup_s))
         }
         EntryCost::Floored(_) => {
-            let mut cost = Floored::new(network(model)?, rho).map_err(upstream)?;
+            let mut cost = Floored::new(network()?, rho).map_err(upstream)?;
             let setup_s = t0.elapsed().as_secs_f64();
             Ok(c2g_record(problem, label, config, checker, &mut cost, setup_s))
         }
@@ -473,7 +473,7 @@ fn run_with_cost(
             Ok((record, run))
         }
         EntryCost::MaxClassical(_) => {
-            let mut cost = MaxCost::new(network(model)?, classical()?).map_err(upstream)?;
+            let mut cost = MaxCost::new(network()?, classical()?).map_err(upstream)?;
             let setup_s = t0.elapsed().as_secs_f64();
             let (record, mut run) = c2g_record(problem, label, config, checker, &mut cost, setup_s);
             run.precompute_s = Some(cost.parts().1.precompute_s());

@@ -218,15 +218,6 @@ fn suite_table(s: &SuiteSummary, md: &mut String) {
             .collect();
         let _ = writeln!(md, "Failures: {}.", parts.join("; "));
     }
-    if !s.setup_mean_s.is_empty() {
-        let parts: Vec<String> =
-            s.setup_mean_s.iter().map(|(l, t)| format!("{l} {}", seconds(Some(*t)))).collect();
-        let _ = writeln!(
-            md,
-            "Per-workspace setup, mean (the network's generation, or the classical heuristic's grid; once per workspace, not in the times above): {}.",
-            parts.join(", ")
-        );
-    }
 }
 
 fn find<'a>(out: &'a EvalOutput, kind: SuiteKind, planner: &str) -> Option<&'a PlannerSummary> {

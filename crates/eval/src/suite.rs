@@ -181,7 +181,7 @@ fn checker(ws: &Workspace, rho: f64) -> Result<CollisionChecker, EvalError> {
     CollisionChecker::new(ws, rho).map_err(|e| EvalError::upstream("world", e))
 }
 
-fn rs_length(rs: &ReedsShepp, a: &Pose, b: &Pose) -> Result<f64, EvalError> {
+pub(crate) fn rs_length(rs: &ReedsShepp, a: &Pose, b: &Pose) -> Result<f64, EvalError> {
     rs.distance(a, b).map_err(|e| EvalError::upstream("rs-curves", e))
 }
 

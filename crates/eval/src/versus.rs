@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::metrics::{AMORTISE_QUERIES, mean, quantile};
+use crate::metrics::mean;
 use crate::output::EvalOutput;
 use crate::runner::RunRecord;
 use crate::scenes::main_c2g_label;
@@ -17,7 +17,7 @@ pub const HYBRID_LABEL: &str = "Hybrid A*";
 /// The target of `c2g+coarse` against Hybrid A* (issue 15): at most this length ratio...
 pub const COARSE_LENGTH_TARGET: f64 = 1.01;
 /// ...and at least this speed-up, with the generation amortised over
-/// [`AMORTISE_QUERIES`] queries per workspace.
+/// [`AMORTISE_QUERIES`](crate::AMORTISE_QUERIES) queries per workspace.
 pub const COARSE_SPEEDUP_TARGET: f64 = 2.0;
 
 /// One c2g planner against Hybrid A* on one suite.
@@ -43,7 +43,7 @@ pub struct VersusRow {
     pub setup_median_s: Option<f64>,
     /// Median of generation + planning: the first query in a new workspace, s.
     pub first_query_median_s: Option<f64>,
-    /// Median of planning + generation / [`AMORTISE_QUERIES`], s.
+    /// Median of planning + generation / [`AMORTISE_QUERIES`](crate::AMORTISE_QUERIES), s.
     pub amortised_median_s: Option<f64>,
     /// Hybrid A*'s median time over all its runs, per-goal precompute included, s.
     pub hybrid_time_median_s: Option<f64>,
@@ -92,21 +92,18 @@ pub fn versus_hybrid(out: &EvalOutput) -> Vec<VersusRow> {
         let hybrid: Vec<Option<&RunRecord>> = (0..s.problems)
             .map(|i| records.iter().copied().find(|r| r.problem == i && r.planner == HYBRID_LABEL))
             .collect();
-        if hybrid.iter().all(Option::is_none) {
-            continue;
-        }
-        let hybrid_times: Vec<f64> =
-            hybrid.iter().flatten().map(|r| r.result.planning_time_s).collect();
-        let hybrid_time = finite(quantile(&hybrid_times, 0.5));
-        let hybrid_successes = hybrid.iter().flatten().filter(|r| r.result.success).count();
+        // The medians and counts are the suite summary's, made from the same records; only
+        // the pairing with Hybrid A* on each problem is computed here.
+        let summary = |label: &str| s.planners.iter().find(|p| p.planner == label);
+        let Some(h) = summary(HYBRID_LABEL) else { continue };
+        let hybrid_time = h.time_median_s;
         for label in compared_labels(out, &records) {
-            let mine: Vec<&RunRecord> =
-                records.iter().copied().filter(|r| r.planner == label).collect();
+            let Some(p) = summary(&label) else { continue };
             let (mut ours, mut theirs, mut ex_ours, mut ex_theirs) =
                 (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-            for r in &mine {
+            for r in records.iter().filter(|r| r.planner == label && r.result.success) {
                 let Some(Some(h)) = hybrid.get(r.problem) else { continue };
-                if !(r.result.success && h.result.success) {
+                if !h.result.success {
                     continue;
                 }
                 if let (Some(a), Some(b)) = (r.result.length, h.result.length) {
@@ -118,31 +115,21 @@ pub fn versus_hybrid(out: &EvalOutput) -> Vec<VersusRow> {
                     ex_theirs.push(b as f64);
                 }
             }
-            let times: Vec<f64> = mine.iter().map(|r| r.result.planning_time_s).collect();
-            let setups: Vec<f64> = mine.iter().map(|r| r.setup_s).filter(|t| *t > 0.0).collect();
-            let first: Vec<f64> =
-                mine.iter().map(|r| r.result.planning_time_s + r.setup_s).collect();
-            let amortised: Vec<f64> = mine
-                .iter()
-                .map(|r| r.result.planning_time_s + r.setup_s / AMORTISE_QUERIES)
-                .collect();
-            let first_query = finite(quantile(&first, 0.5));
-            let amortised_median = finite(quantile(&amortised, 0.5));
             rows.push(VersusRow {
                 suite: s.kind,
                 planner: label,
                 runs: s.problems,
-                successes: mine.iter().filter(|r| r.result.success).count(),
-                hybrid_successes,
+                successes: p.successes,
+                hybrid_successes: h.successes,
                 both: ours.len(),
                 length_ratio: ratio(finite(mean(&ours)), finite(mean(&theirs))),
-                time_median_s: finite(quantile(&times, 0.5)),
-                setup_median_s: finite(quantile(&setups, 0.5)),
-                first_query_median_s: first_query,
-                amortised_median_s: amortised_median,
+                time_median_s: p.time_median_s,
+                setup_median_s: p.setup_median_s,
+                first_query_median_s: p.first_query_median_s,
+                amortised_median_s: p.amortised_median_s,
                 hybrid_time_median_s: hybrid_time,
-                speedup_amortised: ratio(hybrid_time, amortised_median),
-                speedup_first_query: ratio(hybrid_time, first_query),
+                speedup_amortised: ratio(hybrid_time, p.amortised_median_s),
+                speedup_first_query: ratio(hybrid_time, p.first_query_median_s),
                 expansions: (!ex_ours.is_empty()).then(|| (mean(&ex_ours), mean(&ex_theirs))),
             });
         }
