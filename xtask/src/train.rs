@@ -56,6 +56,9 @@ pub(crate) struct Args {
     /// Skip training: only evaluate the model folder on the held-out workspaces.
     #[arg(long)]
     eval_only: bool,
+    /// Train on the first N training workspaces only (a learning curve over the data).
+    #[arg(long, value_name = "N")]
+    workspaces: Option<usize>,
 }
 
 /// Runs `cargo xtask train`.
@@ -75,6 +78,7 @@ pub(crate) fn run(args: Args, quiet: bool) -> Result<()> {
         steps: args.steps,
         resume: args.resume,
         out: args.out.clone(),
+        workspaces: args.workspaces,
     };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
     let summary = pool.install(|| -> Result<String> {

@@ -67,6 +67,59 @@ pub trait SampleSource: Sync {
     fn load_group(&self, group: usize) -> Result<Vec<WorkspaceSamples>, NetError>;
 }
 
+/// The first `count` workspaces (by global index) of another source: a smaller training
+/// set from the same dataset, for learning curves over the number of workspaces.
+pub struct FirstWorkspaces<'a> {
+    /// The whole source.
+    pub source: &'a dyn SampleSource,
+    /// Workspaces kept: those whose global index is among the `count` lowest of the source.
+    pub count: usize,
+}
+
+impl FirstWorkspaces<'_> {
+    /// The highest kept global index plus one.
+    fn end(&self) -> u32 {
+        let mut all: Vec<u32> = self.source.groups().into_iter().flatten().collect();
+        all.sort_unstable();
+        match self.count.checked_sub(1).and_then(|i| all.get(i)) {
+            Some(&last) => last + 1,
+            None if self.count == 0 => 0,
+            None => u32::MAX,
+        }
+    }
+}
+
+impl SampleSource for FirstWorkspaces<'_> {
+    fn name(&self) -> String {
+        format!("{} (first {} workspaces)", self.source.name(), self.count)
+    }
+
+    fn groups(&self) -> Vec<Vec<u32>> {
+        let end = self.end();
+        let mut groups: Vec<Vec<u32>> = self
+            .source
+            .groups()
+            .into_iter()
+            .map(|mut g| {
+                g.retain(|&w| w < end);
+                g
+            })
+            .collect();
+        // Group indices must stay those of the source; only empty trailing groups go.
+        while groups.last().is_some_and(Vec::is_empty) {
+            groups.pop();
+        }
+        groups
+    }
+
+    fn load_group(&self, group: usize) -> Result<Vec<WorkspaceSamples>, NetError> {
+        let end = self.end();
+        let mut ws = self.source.load_group(group)?;
+        ws.retain(|w| w.index < end);
+        Ok(ws)
+    }
+}
+
 impl SampleSource for dataset_io::Dataset {
     fn name(&self) -> String {
         self.dir().display().to_string()
@@ -384,4 +437,40 @@ pub(crate) fn visit(p: &Prepared, k: usize, seed: u64, loss: Loss) -> WorkItem {
         }
     }
     it
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn ws(index: u32) -> WorkspaceSamples {
+        WorkspaceSamples {
+            index,
+            bounds: world::Bounds::new(0.0, 1.0, 0.0, 1.0).unwrap(),
+            rho: 1.0,
+            obstacle_free: true,
+            points: vec![[0.5, 0.5]],
+            pairs: vec![[0.0; 6]],
+            costs: vec![0.0],
+            workspace: None,
+        }
+    }
+
+    #[test]
+    fn first_workspaces_keeps_a_prefix_and_the_group_indices() {
+        let source = MemorySource {
+            name: "m".into(),
+            groups: vec![vec![ws(0), ws(1), ws(2)], vec![ws(3), ws(4), ws(5)], vec![ws(6)]],
+        };
+        let first = FirstWorkspaces { source: &source, count: 4 };
+        assert_eq!(first.groups(), vec![vec![0, 1, 2], vec![3]]);
+        let loaded: Vec<u32> = first.load_group(1).unwrap().iter().map(|w| w.index).collect();
+        assert_eq!(loaded, vec![3]);
+        assert!(first.name().contains("first 4"));
+        // More than there are keeps everything; none keeps nothing.
+        let all = FirstWorkspaces { source: &source, count: 10 };
+        assert_eq!(all.groups(), source.groups());
+        assert!(FirstWorkspaces { source: &source, count: 0 }.groups().is_empty());
+    }
 }

@@ -170,6 +170,7 @@ struct Totals {
     cross_shortfall: u64,
     shortcut: u64,
     rerooted: u64,
+    branch_shortcuts: u64,
 }
 
 /// What a generation did.
@@ -201,6 +202,8 @@ pub struct Summary {
     pub shortcut: u64,
     /// Trees grown again from another root (`sampler.reroot_below`).
     pub rerooted: u64,
+    /// Vertices moved to a higher ancestor (`sampler.branch_shortcut_levels`).
+    pub branch_shortcuts: u64,
     /// Each dataset folder with its manifest (final or slice) and, for whole datasets, its
     /// ratio histogram.
     pub datasets: Vec<(PathBuf, Manifest, Option<Histogram>)>,
@@ -243,6 +246,13 @@ impl std::fmt::Display for Summary {
                 self.cross_shortfall,
                 self.shortcut
             )?;
+            if self.branch_shortcuts > 0 {
+                writeln!(
+                    f,
+                    "  branch shortcut: {} vertices moved to a higher ancestor",
+                    self.branch_shortcuts
+                )?;
+            }
         }
         for (dir, m, _) in &self.datasets {
             writeln!(
@@ -349,6 +359,7 @@ pub fn generate(
                 t.cross_shortfall += o.stats.cross_shortfall as u64;
                 t.shortcut += o.stats.sampler.costs_shortcut;
                 t.rerooted += o.stats.rerooted as u64;
+                t.branch_shortcuts += o.stats.branch_shortcuts;
             }
             let full = {
                 let mut buf = buffers
@@ -418,6 +429,7 @@ pub fn generate(
         cross_shortfall: totals.cross_shortfall,
         shortcut: totals.shortcut,
         rerooted: totals.rerooted,
+        branch_shortcuts: totals.branch_shortcuts,
         datasets,
     })
 }

@@ -168,6 +168,7 @@ pub fn pipeline(
             steps: None,
             resume: true,
             out: None,
+            workspaces: None,
         };
         let dir = run.model_dir();
         let name = format!(

@@ -4,8 +4,8 @@
 
 use dataset_io::{Dataset, DatasetKind};
 use hof_net::{
-    EvalReport, HeadKind, Loss, Model, Progress, Provenance, SampleSource, TrainOptions,
-    TrainReport, Truth,
+    EvalReport, FirstWorkspaces, HeadKind, Loss, Model, Progress, Provenance, SampleSource,
+    TrainOptions, TrainReport, Truth,
 };
 use std::path::{Path, PathBuf};
 
@@ -37,6 +37,9 @@ pub struct TrainRun {
     pub resume: bool,
     /// The model folder (default [`Layout::model`]).
     pub out: Option<PathBuf>,
+    /// Train on the first this many training workspaces only (a learning curve over the
+    /// data); `None` trains on all of them.
+    pub workspaces: Option<usize>,
 }
 
 impl TrainRun {
@@ -95,7 +98,7 @@ fn open_dataset(dir: &Path, profile: &str) -> Result<Dataset> {
 /// The settings a run will train with (the profile's, with the run's overrides).
 ///
 /// # Errors
-/// [`RunError::InvalidOption`] for zero steps.
+/// [`RunError::InvalidOption`] for zero steps or zero workspaces.
 pub fn train_plan(p: &Profile, run: &TrainRun) -> Result<TrainPlan> {
     let mut model = p.model.clone();
     if let Some(h) = run.head {
@@ -111,6 +114,13 @@ pub fn train_plan(p: &Profile, run: &TrainRun) -> Result<TrainPlan> {
             });
         }
         train.steps = s;
+    }
+    if run.workspaces == Some(0) {
+        return Err(RunError::InvalidOption {
+            option: "--workspaces",
+            value: "0".into(),
+            reason: "train on at least one workspace",
+        });
     }
     let data_dir = Layout::new(&run.root).dataset(dataset_io::Split::Train, run.dataset);
     Ok(TrainPlan { dataset: run.dataset, model, train, data_dir, model_dir: run.model_dir() })
@@ -141,18 +151,25 @@ pub fn train_profile(
     let prov = Provenance {
         bounds: Some(p.workspaces.bounds),
         rho: Some(p.rho),
-        dataset: Some(format!(
-            "{} (profile {}, sha256 {})",
-            named.display(),
-            p.name,
-            train_ds.manifest().header.profile_sha256
-        )),
+        dataset: Some(
+            format!(
+                "{} (profile {}, sha256 {})",
+                named.display(),
+                p.name,
+                train_ds.manifest().header.profile_sha256
+            ) + &run.workspaces.map(|n| format!(", first {n} workspaces")).unwrap_or_default(),
+        ),
         dataset_kind: Some(run.dataset),
     };
     let seed = derive_seed(p.seed, TRAIN_STREAM, 0);
     let topts = TrainOptions { seed, resume: run.resume, provenance: prov, stop_after: None };
     let val_src: Option<&dyn SampleSource> = val_ds.as_ref().map(|d| d as &dyn SampleSource);
-    let report = hof_net::train(&plan.model, &plan.train, &train_ds, val_src, dir, &topts, on_step)
+    let first = run.workspaces.map(|count| FirstWorkspaces { source: &train_ds, count });
+    let train_src: &dyn SampleSource = match &first {
+        Some(f) => f,
+        None => &train_ds,
+    };
+    let report = hof_net::train(&plan.model, &plan.train, train_src, val_src, dir, &topts, on_step)
         .ctx(|| format!("training into {}", dir.display()))?;
     let model = Model::load(dir)?;
     let mut text = training_summary(&report, &plan.model.head, plan.train.loss);

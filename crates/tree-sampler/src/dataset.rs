@@ -88,6 +88,27 @@ pub struct GenConfig {
     /// upper bound: in free space, a median 3 % above RS on pairs more than 2ρ apart. Costs
     /// one RS curve and collision check per drawn pair. Default false (the paper's costs).
     pub shortcut: bool,
+    /// Beyond the paper: once a tree is grown, every vertex, from the root outwards, may
+    /// leave its parent for an ancestor up to this many levels higher when the RS curve from
+    /// that ancestor is collision-free and shortens its branch (the shortest such candidate
+    /// wins). The tree's branches, and so its same-branch costs, come closer to the true
+    /// cost-to-go: RRT* only rewires within its neighbour radius. Costs up to this many RS
+    /// lengths per vertex, and a collision check for each candidate that shortens.
+    /// Default 0 (off, the paper's trees).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub branch_shortcut_levels: usize,
+}
+
+/// Keeps a default-off field out of serialised profiles, so that their fingerprints (and
+/// the manifests that record them) stay what they were before the field existed.
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's `skip_serializing_if` passes a reference
+fn is_zero(v: &usize) -> bool {
+    *v == 0
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // as `is_zero`
+fn is_zero_u64(v: &u64) -> bool {
+    *v == 0
 }
 
 impl Default for GenConfig {
@@ -115,6 +136,7 @@ impl Default for GenConfig {
             flatten: 1.0,
             histogram_bins: (10..=30).map(|i| f64::from(i) / 10.0).collect(),
             shortcut: false,
+            branch_shortcut_levels: 0,
         }
     }
 }
@@ -212,6 +234,9 @@ pub struct GenStats {
     /// Trees grown again from another root because their first one covered too little.
     #[serde(default)]
     pub rerooted: usize,
+    /// Vertices that moved to a higher ancestor (`GenConfig::branch_shortcut_levels`).
+    #[serde(default, skip_serializing_if = "is_zero_u64")]
+    pub branch_shortcuts: u64,
     /// Mean coverage over the trees.
     pub mean_coverage: f64,
     /// Cross-vertex pairs the adaptive dataset wanted but could not find (replaced by
@@ -361,6 +386,7 @@ fn stats_of(
         min_coverage: trees.iter().map(|t| t.coverage).fold(1.0, f64::min),
         mean_coverage: trees.iter().map(|t| t.coverage).sum::<f64>() / n,
         rerooted: trees.iter().filter(|t| t.roots_tried > 1).count(),
+        branch_shortcuts: trees.iter().map(|t| t.branch_shortcuts).sum(),
         cross_shortfall,
         sampler,
     }

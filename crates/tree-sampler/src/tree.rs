@@ -150,6 +150,22 @@ impl Tree {
         edge: f64,
         stack: &mut Vec<u32>,
     ) {
+        self.relink(v, new_parent, edge);
+        let delta = self.cost(new_parent) + edge - self.cost(v);
+        stack.clear();
+        stack.push(v as u32);
+        while let Some(u) = stack.pop() {
+            if let Some(c) = self.cost.get_mut(u as usize) {
+                *c += delta;
+            }
+            stack.extend_from_slice(self.children(u as usize));
+        }
+    }
+
+    /// Makes `new_parent` the parent of `v` through an edge of length `edge`, leaving the
+    /// costs as they were: the caller refreshes them ([`Tree::refresh_costs`]) once it is
+    /// done. The caller guarantees that `new_parent` is not in `v`'s subtree.
+    pub(crate) fn relink(&mut self, v: usize, new_parent: usize, edge: f64) {
         if let Some(old) = self.parent(v)
             && let Some(ch) = self.children.get_mut(old)
             && let Some(pos) = ch.iter().position(|&c| c as usize == v)
@@ -164,15 +180,6 @@ impl Tree {
         }
         if let Some(ch) = self.children.get_mut(new_parent) {
             ch.push(v as u32);
-        }
-        let delta = self.cost(new_parent) + edge - self.cost(v);
-        stack.clear();
-        stack.push(v as u32);
-        while let Some(u) = stack.pop() {
-            if let Some(c) = self.cost.get_mut(u as usize) {
-                *c += delta;
-            }
-            stack.extend_from_slice(self.children(u as usize));
         }
     }
 

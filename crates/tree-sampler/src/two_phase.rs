@@ -228,6 +228,8 @@ pub struct TwoPhaseTree {
     /// Roots tried for this tree's slot (1 unless the first covered less than
     /// `reroot_below`); the kept tree is the best-covering one.
     pub roots_tried: usize,
+    /// Vertices that the branch shortcut moved to a higher ancestor.
+    pub branch_shortcuts: u64,
 }
 
 /// Grows one two-phase tree from `root`. Deterministic in `(cfg, workspace, rho, root, rng)`.
@@ -293,6 +295,7 @@ pub(crate) fn grow_tree(
         }
     }
     let mut tree = g.tree;
+    let branch_shortcuts = shortcut_branches(&mut tree, rs, checker, cfg.branch_shortcut_levels)?;
     tree.refresh_costs();
     Ok(TwoPhaseTree {
         tree,
@@ -300,7 +303,80 @@ pub(crate) fn grow_tree(
         phase2_iterations,
         coverage: cov.fraction(),
         roots_tried: 1,
+        branch_shortcuts,
     })
+}
+
+/// Relative gain a shortcut must make on a vertex's cost (below it the two branches agree
+/// up to rounding and nothing moves).
+const BRANCH_SHORTCUT_GAIN: f64 = 1e-9;
+
+/// Moves every vertex, from the root outwards, to the ancestor at most `levels` above its
+/// parent whose collision-free RS curve gives it the lowest cost, when that beats its own
+/// branch; returns how many moved. Costs stay valid upper bounds: each new edge is a
+/// checked curve. Deterministic: the vertices are visited breadth first from the root, as
+/// the tree stood before the pass. That order stays topological while vertices move, since
+/// a vertex only ever moves to one of its ancestors.
+fn shortcut_branches(
+    tree: &mut Tree,
+    rs: &ReedsShepp,
+    checker: &CollisionChecker,
+    levels: usize,
+) -> Result<u64, TreeError> {
+    if levels == 0 {
+        return Ok(0);
+    }
+    // Costs are kept current in that order: a vertex's ancestors, old or new, come before
+    // it, so their costs are final by the time it is visited.
+    let mut order = Vec::with_capacity(tree.len());
+    order.push(0u32);
+    let mut head = 0;
+    while let Some(&u) = order.get(head) {
+        head += 1;
+        order.extend_from_slice(tree.children(u as usize));
+    }
+    let mut cost = vec![0.0f64; tree.len()];
+    let mut candidates: Vec<(f64, usize)> = Vec::with_capacity(levels);
+    let mut moved = 0;
+    for &v in order.iter().skip(1) {
+        let v = v as usize;
+        let (Some(parent), Some(pv)) = (tree.parent(v), tree.pose(v)) else { continue };
+        let own = cost.get(parent).copied().unwrap_or(f64::INFINITY) + tree.edge_length(v);
+        candidates.clear();
+        let mut a = parent;
+        for _ in 0..levels {
+            let Some(up) = tree.parent(a) else { break };
+            a = up;
+            let Some(pa) = tree.pose(a) else { break };
+            let via = cost.get(a).copied().unwrap_or(f64::INFINITY) + rs.distance(&pa, &pv)?;
+            if via < own * (1.0 - BRANCH_SHORTCUT_GAIN) {
+                candidates.push((via, a));
+            }
+        }
+        // Shortest first; the first collision-free candidate is the best one.
+        candidates.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        let mut best = None;
+        for &(_, a) in &candidates {
+            let Some(pa) = tree.pose(a) else { continue };
+            let path = rs.shortest_path(&pa, &pv)?;
+            if checker.path_free(&pa, &path) {
+                best = Some((a, path.length()));
+                break;
+            }
+        }
+        let new_cost = match best {
+            Some((a, edge)) => {
+                tree.relink(v, a, edge);
+                moved += 1;
+                cost.get(a).copied().unwrap_or(f64::INFINITY) + edge
+            }
+            None => own,
+        };
+        if let Some(c) = cost.get_mut(v) {
+            *c = new_cost;
+        }
+    }
+    Ok(moved)
 }
 
 /// Grows `cfg.trees` two-phase trees in `workspace`, each from its own random free seed

@@ -187,11 +187,50 @@ fn gen_config_rejects_impossible_values() {
 fn two_phase_trees_hold_their_invariants() {
     let ws = cluttered(4);
     let rho = 1.0;
-    let rs = ReedsShepp::new(rho).unwrap();
-    let checker = CollisionChecker::new(&ws, rho).unwrap();
     let trees = build_trees(&small_gen(), &ws, rho, 21).unwrap();
     assert_eq!(trees.len(), 2);
-    for t in &trees {
+    assert!(trees.iter().all(|t| t.branch_shortcuts == 0));
+    assert_tree_invariants(&trees, &ws, rho);
+}
+
+#[test]
+fn branch_shortcuts_only_lower_costs_and_keep_the_invariants() {
+    let ws = cluttered(4);
+    let rho = 1.0;
+    let plain = build_trees(&small_gen(), &ws, rho, 21).unwrap();
+    let cfg = GenConfig { branch_shortcut_levels: 6, ..small_gen() };
+    let cut = build_trees(&cfg, &ws, rho, 21).unwrap();
+    assert_tree_invariants(&cut, &ws, rho);
+    assert_eq!(plain.len(), cut.len());
+    let (mut lower, mut total) = (0, 0);
+    for (a, b) in plain.iter().zip(&cut) {
+        // The pass runs after growth: same vertices, only parents and costs may change.
+        assert_eq!(a.tree.poses(), b.tree.poses());
+        assert!(b.branch_shortcuts > 0);
+        for v in 0..a.tree.len() {
+            assert!(b.tree.cost(v) <= a.tree.cost(v) + 1e-9, "vertex {v}");
+            lower += usize::from(b.tree.cost(v) < 0.99 * a.tree.cost(v));
+            total += 1;
+        }
+    }
+    assert!(lower > total / 20, "{lower} of {total} vertices at least 1 % cheaper");
+    // Deterministic, and off by default.
+    let again = build_trees(&cfg, &ws, rho, 21).unwrap();
+    for (b, c) in cut.iter().zip(&again) {
+        let costs = |t: &tree_sampler::TwoPhaseTree| {
+            (0..t.tree.len()).map(|v| t.tree.cost(v).to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(costs(b), costs(c));
+    }
+    assert_eq!(GenConfig::default().branch_shortcut_levels, 0);
+}
+
+/// Every vertex is free; costs sum the edges; a phase-2 edge is the shortest RS path between
+/// its ends and collision-free; phase-1 branches are the free-space optimum and never move.
+fn assert_tree_invariants(trees: &[tree_sampler::TwoPhaseTree], ws: &Workspace, rho: f64) {
+    let rs = ReedsShepp::new(rho).unwrap();
+    let checker = CollisionChecker::new(ws, rho).unwrap();
+    for t in trees {
         let tree = &t.tree;
         assert!(t.phase1_vertices > 1 && tree.len() > t.phase1_vertices);
         assert!(t.coverage > 0.3, "coverage {}", t.coverage);
