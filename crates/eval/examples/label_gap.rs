@@ -88,7 +88,7 @@ fn main() {
             }
             taken[bin] += 1;
             let better = match hybrid.plan(&checker, &mut heuristic, &s, &t) {
-                Ok(traj) => traj.length.min(cost),
+                Ok(traj) => traj.length().min(cost),
                 Err(_) => cost,
             };
             f.set_goal(&t);

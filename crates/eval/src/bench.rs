@@ -160,7 +160,7 @@ pub fn run_benches(
         format!(
             "{} s budget; best length {}",
             cfg.rrt_star_s,
-            out.solution.as_ref().map_or_else(|| "none".into(), |s| format!("{:.3} m", s.length))
+            out.solution.as_ref().map_or_else(|| "none".into(), |s| format!("{:.3} m", s.length()))
         ),
     );
 

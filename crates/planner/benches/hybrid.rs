@@ -30,7 +30,7 @@ fn main() {
         t.summary(),
         stats.nodes,
         stats.shots,
-        t.gear_switches,
+        t.gear_switches(),
         heuristic.cells(),
         heuristic.build_s() * 1e3,
         heuristic.precompute_s() * 1e3,
@@ -38,11 +38,11 @@ fn main() {
 
     let mut g = c.benchmark_group("hybrid_astar/boxes5");
     g.bench_function("with_precompute", |b| {
-        b.iter(|| black_box(planner.plan_problem(&p).map(|t| t.length)))
+        b.iter(|| black_box(planner.plan_problem(&p).map(|t| t.length())))
     });
     g.bench_function("without_precompute", |b| {
         b.iter(|| {
-            black_box(planner.plan(&checker, &mut heuristic, &p.start, &p.goal).map(|t| t.length))
+            black_box(planner.plan(&checker, &mut heuristic, &p.start, &p.goal).map(|t| t.length()))
         })
     });
     g.finish();

@@ -85,10 +85,12 @@ pub struct Trajectory {
     pub arcs: Vec<Arc>,
     /// Dense samples, about `sample_step_rho · ρ` apart, from the start to the end.
     pub samples: Vec<TrajectorySample>,
-    /// Total length, the sum of |arc lengths|, m.
-    pub length: f64,
-    /// Number of changes between forward and reverse along the arcs.
-    pub gear_switches: u32,
+    /// Total length, the sum of |arc lengths|, m ([`Trajectory::length`]; derived from the
+    /// arcs when the trajectory is built, so it is read through the method).
+    length: f64,
+    /// Number of changes between forward and reverse along the arcs
+    /// ([`Trajectory::gear_switches`]).
+    gear_switches: u32,
     /// Planner steps (controls chosen by the cost-to-go): the greedy descent's steps, or the
     /// depth in the control lattice of the search node the trajectory finishes from.
     pub steps: usize,
@@ -141,6 +143,19 @@ impl Trajectory {
             finish,
             planning_time_s: 0.0,
         }
+    }
+
+    /// Total length, the sum of |arc lengths|, m (as [`RsPath::length`]).
+    #[must_use]
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// Number of changes between forward and reverse along the arcs (as
+    /// [`RsPath::gear_switches`]).
+    #[must_use]
+    pub fn gear_switches(&self) -> u32 {
+        self.gear_switches
     }
 
     /// A one-line account for tables: `"119 steps, 39.727 m"` for the greedy descent,

@@ -192,11 +192,18 @@ pub struct Solution {
     pub poses: Vec<Pose>,
     /// `edges[i]` drives from `poses[i]` to `poses[i + 1]`.
     pub edges: Vec<RsPath>,
-    /// Total length, metres (sum of the edge lengths).
-    pub length: f64,
+    /// Total length, metres (sum of the edge lengths; [`Solution::length`]).
+    length: f64,
 }
 
 impl Solution {
+    /// Total length, metres: the sum of the edge lengths (a method, as on `RsPath` and
+    /// `planner::Trajectory`).
+    #[must_use]
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
     /// Poses along the whole path about every `step` metres (each edge sampled by
     /// `RsPath::sample`, the junctions kept once).
     #[must_use]

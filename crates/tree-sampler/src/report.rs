@@ -39,7 +39,7 @@ impl SeedFigures {
             first_solution_s: first.map(|f| f.time_s),
             first_length: first.map(|f| f.cost),
             length_at: checkpoints_s.iter().map(|&t| outcome.cost_at(t)).collect(),
-            final_length: outcome.solution.as_ref().map(|s| s.length),
+            final_length: outcome.solution.as_ref().map(|s| s.length()),
         }
     }
 }

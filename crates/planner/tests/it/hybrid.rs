@@ -31,7 +31,7 @@ fn solve(ws: &Workspace, rho: f64, start: &Pose, goal: &Pose) -> Result<Trajecto
     assert!(matches!(t.finish, Finish::ReedsShepp { .. }));
     dense_check(&checker, &t, 0.02);
     let rs = ReedsShepp::new(rho).unwrap().distance(start, goal).unwrap();
-    assert!(t.length >= rs - 1e-9, "{} shorter than the RS distance {rs}", t.length);
+    assert!(t.length() >= rs - 1e-9, "{} shorter than the RS distance {rs}", t.length());
     assert!(t.search_expansions >= 1 && t.search_expansions == planner.stats().expansions);
     Ok(t)
 }
@@ -40,14 +40,14 @@ fn solve(ws: &Workspace, rho: f64, start: &Pose, goal: &Pose) -> Result<Trajecto
 fn solves_boxes5_exactly_and_collision_free() {
     let p = problem(BOXES5);
     let t = solve(&p.workspace, p.rho, &p.start, &p.goal).unwrap();
-    println!("boxes5: {} ({} gear switches)", t.summary(), t.gear_switches);
+    println!("boxes5: {} ({} gear switches)", t.summary(), t.gear_switches());
     // RRT* reaches 12.06 m on boxes5 in 1 s (planner README); Hybrid A* must be close.
-    assert!(t.length < 12.06 * 1.03, "boxes5 length {}", t.length);
+    assert!(t.length() < 12.06 * 1.03, "boxes5 length {}", t.length());
     let mut planner = hybrid(p.rho);
     let again = planner.plan_problem(&p).unwrap();
     assert_eq!(again.arcs, t.arcs, "plan_problem plans the same path");
     let record = again.to_plan_result(&p.name, "hybrid-astar");
-    assert!(record.success && record.length == Some(t.length));
+    assert!(record.success && record.length == Some(t.length()));
 }
 
 #[test]
@@ -57,7 +57,7 @@ fn solves_the_five_obstacle_suite() {
     for (name, start, goal) in five_obstacles() {
         let t = solve(&p.workspace, p.rho, &start, &goal).unwrap_or_else(|e| panic!("{name}: {e}"));
         println!("{name}: {}", t.summary());
-        total += t.length;
+        total += t.length();
     }
     println!("five-obstacle suite: {total:.2} m in all");
 }
@@ -186,7 +186,7 @@ fn budgets_are_typed_failures() {
     // Start = goal is an empty success.
     let t = hybrid(p.rho).plan(&checker, &mut h, &p.start, &p.start).unwrap();
     assert_eq!(t.finish, Finish::AtStart);
-    assert_eq!(t.length, 0.0);
+    assert_eq!(t.length(), 0.0);
 }
 
 #[test]
@@ -351,7 +351,7 @@ fn hybrid_astar_against_rrt_star_on_boxes5() {
     let mut lengths = Vec::new();
     for seed in 0..3 {
         let out = rrt.plan(&p.start, &p.goal, seed).unwrap();
-        let len = out.solution.map_or(f64::INFINITY, |s| s.length);
+        let len = out.solution.map_or(f64::INFINITY, |s| s.length());
         println!("RRT* seed {seed}: {len:.3} m");
         lengths.push(len);
     }
@@ -361,7 +361,7 @@ fn hybrid_astar_against_rrt_star_on_boxes5() {
         "Hybrid A*: {} in {:.1} ms; RRT* median {median:.3} m; ratio {:.4}",
         t.summary(),
         t.planning_time_s * 1e3,
-        t.length / median
+        t.length() / median
     );
 }
 
@@ -381,7 +381,7 @@ fn hard_cases_in_free_space_are_the_optimal_rs_path() {
     ] {
         let t = solve(&ws, 1.0, &start, &goal).unwrap();
         let optimal = rs.distance(&start, &goal).unwrap();
-        assert!((t.length - optimal).abs() < 1e-9, "{} against {optimal}", t.length);
+        assert!((t.length() - optimal).abs() < 1e-9, "{} against {optimal}", t.length());
         assert_eq!(t.search_expansions, 1);
     }
 }

@@ -96,8 +96,8 @@ fn check_trajectory(t: &Trajectory, checker: &CollisionChecker, start: &Pose, go
         assert!(w[0].end().distance(&w[1].start) < 1e-9, "arcs not contiguous");
     }
     let sum: f64 = t.arcs.iter().map(|a| a.length.abs()).sum();
-    assert!((t.length - sum).abs() < 1e-9);
-    assert!((last.s - t.length).abs() < 1e-9);
+    assert!((t.length() - sum).abs() < 1e-9);
+    assert!((last.s - t.length()).abs() < 1e-9);
     for w in t.samples.windows(2) {
         let ds = w[1].s - w[0].s;
         assert!((0.0..=0.05 * t.rho + 1e-9).contains(&ds), "sample spacing {ds}");
@@ -134,7 +134,7 @@ fn oracle_suite(config: PlannerConfig, seed: u64, margin: f64) -> (usize, f64, f
                 assert!(t.reaches_goal_exactly());
                 successes += 1;
                 steps += t.steps;
-                ratios.push(t.length / optimal);
+                ratios.push(t.length() / optimal);
             }
             Err(e) => eprintln!("oracle failure {s:?} -> {g:?}: {e}"),
         }
@@ -182,16 +182,16 @@ fn boxes5_with_the_rs_oracle_is_collision_free_and_exact() {
         let t = planner.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &g).unwrap();
         check_trajectory(&t, &checker, &s, &g);
         let lower = ReedsShepp::new(p.rho).unwrap().distance(&s, &g).unwrap();
-        assert!(t.length >= lower - 1e-9);
+        assert!(t.length() >= lower - 1e-9);
         assert!(t.steps > 0, "the RS path from the start crosses boxes");
         // The JSON record round-trips and matches what the xtask prints.
         let back: Trajectory = serde_json::from_str(&t.to_json().unwrap()).unwrap();
         assert_eq!(back, t);
         let r = plan_result(&p, "c2g-rs", &Ok(t.clone()), 0.0);
         assert!(r.success && r.failure.is_none());
-        assert_eq!(r.length, Some(t.length));
+        assert_eq!(r.length, Some(t.length()));
         assert_eq!(r.waypoints.len(), t.samples.len());
-        assert_eq!(r.gear_switches, Some(t.gear_switches));
+        assert_eq!(r.gear_switches, Some(t.gear_switches()));
     }
 }
 
@@ -241,7 +241,7 @@ fn goal_equal_to_start_is_an_empty_success() {
     let mut planner = Planner::new(PlannerConfig::default(), p.rho).unwrap();
     let s = p.start;
     let t = planner.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &s).unwrap();
-    assert_eq!(t.length, 0.0);
+    assert_eq!(t.length(), 0.0);
     assert_eq!(t.finish, Finish::AtStart);
     assert_eq!(t.samples.len(), 1);
     assert!(t.arcs.is_empty());
@@ -451,9 +451,9 @@ fn skipping_activation_zeros_leaves_every_step_of_a_greedy_descent_the_same() {
         let mut planner =
             Planner::new(PlannerConfig { expand_every: 0, ..Default::default() }, p.rho).unwrap();
         // Everything but the wall-clock planning time.
-        let r = planner
-            .plan(&checker, &mut cost, &p.start, &p.goal)
-            .map(|t| format!("{:?}", (t.arcs, t.length, t.steps, t.cost_evaluations, t.finish)));
+        let r = planner.plan(&checker, &mut cost, &p.start, &p.goal).map(|t| {
+            format!("{:?}", (&t.arcs, t.length(), t.steps, t.cost_evaluations, &t.finish))
+        });
         results.push(format!("{r:?}"));
     }
     assert!(results[0].len() > 100, "{}", results[0]);

@@ -41,7 +41,7 @@ fn check(label: &str, start: Pose, goal: Pose, kind: &str) {
     let mut cost = RsCost::new(p.rho).unwrap();
     match plan(&p, &mut cost, start, goal) {
         Err(e) => assert_eq!(e.kind(), kind, "{label}: wrong error {e}"),
-        Ok(t) => panic!("{label}: planned {} m instead of failing with {kind}", t.length),
+        Ok(t) => panic!("{label}: planned {} m instead of failing with {kind}", t.length()),
     }
 }
 
@@ -71,7 +71,7 @@ fn goal_equal_to_start_is_an_empty_trajectory() {
     let mut cost = RsCost::new(p.rho).unwrap();
     let t = plan(&p, &mut cost, p.start, p.start).unwrap();
     assert_eq!(t.finish, Finish::AtStart);
-    assert_eq!(t.length, 0.0);
+    assert_eq!(t.length(), 0.0);
     assert!(t.arcs.is_empty());
 }
 
@@ -262,21 +262,16 @@ fn dense_check_catches_a_colliding_trajectory() {
     let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
     let start = Pose::new(1.0, 4.0, 0.0);
     let arc = planner::Arc { start, curvature: 0.0, length: 3.0 };
-    let t = Trajectory {
-        start,
-        goal: arc.end(),
-        rho: p.rho,
-        arcs: vec![arc],
-        samples: Vec::new(),
-        length: 3.0,
-        gear_switches: 0,
-        steps: 1,
-        cost_evaluations: 0,
-        search_expansions: 0,
-        fallbacks: 0,
-        finish: Finish::WithinTolerance { position_error: 0.0, heading_error: 0.0 },
-        planning_time_s: 0.0,
-    };
+    // A planned trajectory (its length and gear switches are derived, so it is not built
+    // field by field) with its arcs replaced by that one.
+    let mut planner = Planner::new(PlannerConfig::default(), p.rho).unwrap();
+    let mut t =
+        planner.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &p.start, &p.goal).unwrap();
+    assert!(dense_check(&checker, &t, 0.01).is_ok());
+    t.start = start;
+    t.goal = arc.end();
+    t.arcs = vec![arc];
+    t.finish = Finish::WithinTolerance { position_error: 0.0, heading_error: 0.0 };
     assert!(dense_check(&checker, &t, 0.01).is_err());
 }
 
@@ -350,5 +345,5 @@ fn starts_and_goals_in_unknown_or_occupied_map_cells_are_refused() {
         rho: 1.0,
     };
     let t = plan(&p, &mut RsCost::new(1.0).unwrap(), unknown, free).unwrap();
-    assert!(t.length > 0.0);
+    assert!(t.length() > 0.0);
 }

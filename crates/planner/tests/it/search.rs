@@ -97,7 +97,7 @@ fn search_gets_past_the_walls_where_greedy_stalls() {
         assert!(rs_curves::normalize_angle(t.end().theta - g.theta).abs() < 1e-6);
         assert!(dense_check(&checker, &t, 0.01) > 100);
         assert!(t.search_expansions > 0 && t.search_expansions <= 5000);
-        assert!(t.length >= rs.distance(&s, &g).unwrap() - 1e-9);
+        assert!(t.length() >= rs.distance(&s, &g).unwrap() - 1e-9);
         // The evaluations of the failed greedy descent (at least 100 stalled steps) count.
         assert!(t.cost_evaluations > 100, "{} evaluations", t.cost_evaluations);
         assert!(t.planning_time_s > 0.0);
@@ -137,9 +137,9 @@ fn five_obstacle_suite_with_the_oracle() {
                 eprintln!(
                     "{name}: greedy {}, search {:.3} m in {} expansions, {} gear switches",
                     e.kind(),
-                    b.length,
+                    b.length(),
                     b.search_expansions,
-                    b.gear_switches
+                    b.gear_switches()
                 );
             }
         }
@@ -164,10 +164,10 @@ fn search_first_solves_the_suite_with_shorter_paths_than_greedy() {
         dense_check(&checker, &b, 0.02);
         assert!(b.reaches_goal_exactly(), "{name}");
         let rs = ReedsShepp::new(p.rho).unwrap().distance(s, g).unwrap();
-        assert!(b.length >= rs - 1e-9, "{name}: {} below the RS bound {rs}", b.length);
+        assert!(b.length() >= rs - 1e-9, "{name}: {} below the RS bound {rs}", b.length());
         if let Ok(a) = greedy.plan(&checker, &mut cost, s, g) {
-            greedy_len += a.length;
-            search_len += b.length;
+            greedy_len += a.length();
+            search_len += b.length();
             both += 1;
         }
     }
@@ -204,7 +204,7 @@ fn search_off_by_default_keeps_the_greedy_trajectories() {
         let (s, g) = if name == "boxes5" { (p.start, p.goal) } else { five(name) };
         let t = planner.plan(&checker, &mut cost, &s, &g).unwrap();
         assert_eq!(
-            (digest(&t), t.length.to_bits(), t.steps, t.cost_evaluations),
+            (digest(&t), t.length().to_bits(), t.steps, t.cost_evaluations),
             (d, len, steps, evals),
             "{name}: the default planner drives differently"
         );

@@ -46,8 +46,8 @@ fn check_solution(p: &Problem, checker: &CollisionChecker, s: &tree_sampler::Sol
         assert!(checker.path_free(from, edge));
     }
     let sum: f64 = s.edges.iter().map(|e| e.length()).sum();
-    assert!((sum - s.length).abs() < 1e-9);
-    assert!(s.length >= rs.distance(&p.start, &p.goal).unwrap() - 1e-9);
+    assert!((sum - s.length()).abs() < 1e-9);
+    assert!(s.length() >= rs.distance(&p.start, &p.goal).unwrap() - 1e-9);
     let w = s.waypoints(0.05);
     assert!(w.windows(2).all(|w| w[0].distance(&w[1]) <= 0.05 + 1e-9));
     let end = w.last().unwrap();
@@ -67,7 +67,7 @@ fn rrt_solves_boxes5_deterministically() {
         assert_eq!(a.history.len(), 1, "classic RRT stops at its first solution");
         let b = rrt.plan(&p.start, &p.goal, seed).unwrap();
         assert_eq!((a.iterations, a.vertices), (b.iterations, b.vertices));
-        assert_eq!(s.length, b.solution.unwrap().length);
+        assert_eq!(s.length(), b.solution.unwrap().length());
     }
 }
 
@@ -90,10 +90,10 @@ fn rrt_star_improves_and_is_deterministic() {
         assert!(a.rewires > 0);
         assert!(a.history.windows(2).all(|w| w[1].cost < w[0].cost && w[1].time_s >= w[0].time_s));
         let last = a.history.last().unwrap().cost;
-        assert!((last - s.length).abs() < 1e-6, "history {last} vs solution {}", s.length);
+        assert!((last - s.length()).abs() < 1e-6, "history {last} vs solution {}", s.length());
         assert!(a.cost_at(f64::INFINITY) == Some(last));
         let b = star.plan(&p.start, &p.goal, 9).unwrap();
-        assert_eq!(s.length, b.solution.unwrap().length);
+        assert_eq!(s.length(), b.solution.unwrap().length());
         assert_eq!(a.vertices, b.vertices);
     }
 }

@@ -30,7 +30,7 @@ fn rrt_plans_on_the_example_map() {
     let rrt = Rrt::new(cfg, &checker).unwrap();
     let outcome = rrt.plan(&p.start, &p.goal, 7).unwrap();
     let sol = outcome.solution.expect("RRT reaches the goal on the example map");
-    assert!(sol.length > 13.0, "{}", sol.length);
+    assert!(sol.length() > 13.0, "{}", sol.length());
     for (pose, edge) in sol.poses.iter().zip(&sol.edges) {
         assert!(checker.path_free(pose, edge), "edge {edge} from {pose:?} collides");
     }
@@ -53,7 +53,7 @@ fn rrt_parks_in_the_example_parking_lot() {
         let sol = outcome
             .solution
             .unwrap_or_else(|| panic!("{name}: no path in {} iterations", outcome.iterations));
-        eprintln!("{name}: {:.2} m after {} iterations", sol.length, outcome.iterations);
+        eprintln!("{name}: {:.2} m after {} iterations", sol.length(), outcome.iterations);
         for (pose, edge) in sol.poses.iter().zip(&sol.edges) {
             assert!(checker.path_free(pose, edge), "{name}: edge {edge} from {pose:?} collides");
         }
