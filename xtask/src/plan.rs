@@ -2,11 +2,9 @@
 //! JSON object (`world::PlanResult`), or, with `--seeds N`, the medians over N seeds.
 
 use anyhow::{Context, Result, bail};
+use eval::{C2gCost, SolveDetail, SolveOptions, SolveRun, Solver};
 use std::path::PathBuf;
-use tree_sampler::{
-    AnytimeSummary, Budget, PlanOutcome, Rrt, RrtConfig, RrtStar, RrtStarConfig, SeedFigures,
-};
-use world::{CollisionChecker, PlanResult, Problem};
+use world::Problem;
 
 /// Which planner `plan` runs.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -41,18 +39,14 @@ enum CostArg {
 }
 
 impl CostArg {
-    fn needs_model(self) -> bool {
-        matches!(self, CostArg::Network | CostArg::Floored | CostArg::Max)
-    }
-
-    fn as_str(self) -> &'static str {
+    fn cost(self) -> C2gCost {
         match self {
-            CostArg::Network => "network",
-            CostArg::Floored => "floored",
-            CostArg::Rs => "rs",
-            CostArg::Euclid => "euclid",
-            CostArg::Classical => "classical",
-            CostArg::Max => "max",
+            CostArg::Network => C2gCost::Network,
+            CostArg::Floored => C2gCost::Floored,
+            CostArg::Rs => C2gCost::Rs,
+            CostArg::Euclid => C2gCost::Euclid,
+            CostArg::Classical => C2gCost::Classical,
+            CostArg::Max => C2gCost::Max,
         }
     }
 }
@@ -125,51 +119,70 @@ pub(crate) fn run(args: Args) -> Result<()> {
     let problem = Problem::load(&args.problem)
         .with_context(|| format!("reading problem {}", args.problem.display()))?;
     let model = load_model(&args)?;
-    if let (Some(n), false) = (args.seeds, args.planner == PlannerArg::C2g) {
-        return tree_seed_report(&args, &problem, n);
+    let options = options(&args)?;
+    if let (Some(n), Solver::Rrt | Solver::RrtStar) = (args.seeds, options.solver) {
+        let summary = eval::tree_seed_summary(&problem, &options, n, |fig| {
+            tracing::info!(
+                seed = fig.seed,
+                iterations = fig.iterations,
+                it_per_s = fig.iterations_per_s.round(),
+                first_s = ?fig.first_solution_s,
+                length_at = ?fig.length_at,
+                "run"
+            );
+        })?;
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+        return Ok(());
     }
-    let settings = load_config(&args)?;
-    println!("{}", solve(&args, &problem, model.as_ref(), &settings)?.to_json());
+    println!("{}", solve(&problem, &options, model.as_ref())?.to_json());
     Ok(())
 }
 
-/// The settings of the c2g planner and of Hybrid A*: `--config FILE`, `--profile`, or the
-/// defaults.
-fn load_config(args: &Args) -> Result<Settings> {
+/// The library's options for these arguments, with the settings of the c2g planner and of
+/// Hybrid A* from `--config FILE`, `--profile`, or the defaults.
+fn options(args: &Args) -> Result<SolveOptions> {
+    let solver = match args.planner {
+        PlannerArg::Rrt => Solver::Rrt,
+        PlannerArg::Rrtstar => Solver::RrtStar,
+        PlannerArg::HybridAstar => Solver::HybridAStar,
+        PlannerArg::C2g => Solver::C2g(args.cost.cost()),
+    };
+    let mut options = SolveOptions {
+        time_limit_s: args.time_limit,
+        iterations: args.iterations,
+        seed: args.seed,
+        step: args.step,
+        search: args.search,
+        search_fallback: args.search_fallback,
+        lanes: args.threads,
+        ..SolveOptions::new(solver)
+    };
     if let Some(name) = &args.profile {
         let p = runs::Profile::load(name)?;
-        let hybrid = p.eval.hybrid_astar.unwrap_or_default();
-        return Ok(Settings { planner: p.planner, hybrid });
+        options.hybrid = p.eval.hybrid_astar.unwrap_or_default();
+        options.planner = p.planner;
+    } else if let Some(path) = &args.config {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading planner config {}", path.display()))?;
+        let what = || format!("planner config {}", path.display());
+        options.planner = if path.extension().is_some_and(|x| x == "json") {
+            serde_json::from_str(&text).with_context(what)?
+        } else {
+            ron::from_str(&text).with_context(what)?
+        };
     }
-    let hybrid = planner::HybridAStarConfig::default();
-    let Some(path) = &args.config else {
-        return Ok(Settings { planner: planner::PlannerConfig::default(), hybrid });
-    };
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading planner config {}", path.display()))?;
-    let config: planner::PlannerConfig = if path.extension().is_some_and(|x| x == "json") {
-        serde_json::from_str(&text).with_context(|| format!("planner config {}", path.display()))?
-    } else {
-        ron::from_str(&text).with_context(|| format!("planner config {}", path.display()))?
-    };
-    Ok(Settings { planner: config, hybrid })
+    Ok(options)
 }
 
-/// The planner settings of one `plan` call.
-struct Settings {
-    planner: planner::PlannerConfig,
-    hybrid: planner::HybridAStarConfig,
-}
-
-/// The network a c2g run with `--cost network|floored` needs, loaded once.
+/// The network a c2g run with `--cost network|floored|max` needs, loaded once.
 fn load_model(args: &Args) -> Result<Option<hof_net::Model>> {
-    if args.planner != PlannerArg::C2g || !args.cost.needs_model() {
+    if args.planner != PlannerArg::C2g || !args.cost.cost().needs_model() {
         return Ok(None);
     }
     let Some(dir) = &args.model else {
         bail!(
             "--cost {} needs --model DIR (or use --cost rs|euclid|classical)",
-            args.cost.as_str()
+            args.cost.cost().name()
         );
     };
     let model =
@@ -177,18 +190,55 @@ fn load_model(args: &Args) -> Result<Option<hof_net::Model>> {
     Ok(Some(model))
 }
 
-/// One run of the chosen planner.
+/// One run of the chosen planner (`eval::solve`), its figures logged.
 fn solve(
-    args: &Args,
     problem: &Problem,
+    options: &SolveOptions,
     model: Option<&hof_net::Model>,
-    settings: &Settings,
-) -> Result<PlanResult> {
-    match args.planner {
-        PlannerArg::Rrt | PlannerArg::Rrtstar => tree_planner(args, problem),
-        PlannerArg::C2g => c2g_planner(args, problem, model, settings),
-        PlannerArg::HybridAstar => hybrid_planner(args, problem, &settings.hybrid),
+) -> Result<world::PlanResult> {
+    let SolveRun { result, detail } = eval::solve(problem, options, model)?;
+    let name = result.planner.as_str();
+    match &detail {
+        SolveDetail::Tree(out) => {
+            if let Some(first) = out.first_solution() {
+                tracing::info!(
+                    first_solution_time_s = first.time_s,
+                    first_length = first.cost,
+                    iterations_per_s = out.iterations_per_s().round(),
+                    vertices = out.vertices,
+                    "{name}"
+                );
+            }
+        }
+        SolveDetail::HybridAStar { stats, .. } => tracing::info!(
+            expansions = stats.expansions,
+            nodes = stats.nodes,
+            shots = stats.shots,
+            precompute_s = stats.precompute_s,
+            "hybrid-astar"
+        ),
+        SolveDetail::C2g { network, outcome } => {
+            if let Some(n) = network {
+                tracing::info!(
+                    width = n.width,
+                    generated_params = n.generated_params,
+                    encoder_s = n.encoder_s,
+                    "generated the workspace's c2g function"
+                );
+            }
+            match outcome {
+                Ok(tr) => tracing::info!(
+                    steps = tr.steps,
+                    cost_evaluations = tr.cost_evaluations,
+                    finish = ?tr.finish,
+                    "{name}"
+                ),
+                Err(e) => tracing::info!(failure = e.kind(), "{name}: {e}"),
+            }
+        }
+        _ => {}
     }
+    Ok(result)
 }
 
 /// Every problem file of a folder, one after the other (so each run has the machine to
@@ -197,225 +247,29 @@ fn run_folder(args: &Args) -> Result<()> {
     if args.seeds.is_some() {
         bail!("--seeds takes one problem file, not the folder {}", args.problem.display());
     }
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&args.problem)
-        .with_context(|| format!("reading folder {}", args.problem.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "json" || x == "ron"))
-        .collect();
-    files.sort();
-    if files.is_empty() {
-        bail!("no .json or .ron problem files in {}", args.problem.display());
-    }
+    let files = eval::problem_files(&args.problem)?;
     let model = load_model(args)?;
-    let settings = load_config(args)?;
-    let (mut times, mut lengths) = (Vec::new(), Vec::new());
+    let options = options(args)?;
+    let mut results = Vec::new();
     for f in &files {
         let problem =
             Problem::load(f).with_context(|| format!("reading problem {}", f.display()))?;
-        let r = solve(args, &problem, model.as_ref(), &settings)?;
+        let r = solve(&problem, &options, model.as_ref())?;
         println!("{}", r.to_json());
-        times.push(r.planning_time_s);
-        if let (true, Some(l)) = (r.success, r.length) {
-            lengths.push(l);
-        }
+        results.push(r);
     }
-    let length = if lengths.is_empty() {
-        "no length (none solved)".to_string()
-    } else {
-        format!("length median {:.3} m (solved runs)", eval::quantile(&lengths, 0.5))
+    let s = eval::FolderSummary::of(&results);
+    let length = match s.length_median {
+        None => "no length (none solved)".to_string(),
+        Some(l) => format!("length median {l:.3} m (solved runs)"),
     };
     eprintln!(
         "{}: {}/{} solved; planning time median {:.3} ms, p90 {:.3} ms (all runs); {length}",
         args.problem.display(),
-        lengths.len(),
-        files.len(),
-        1e3 * eval::quantile(&times, 0.5),
-        1e3 * eval::quantile(&times, 0.9),
+        s.solved,
+        s.total,
+        1e3 * s.time_median_s,
+        1e3 * s.time_p90_s,
     );
     Ok(())
-}
-
-/// The budget of an RRT or RRT* run: `--time-limit`, else 1 s unless `--iterations` caps it.
-fn tree_budget(args: &Args) -> Budget {
-    Budget {
-        time_limit_s: args.time_limit.or(if args.iterations.is_some() { None } else { Some(1.0) }),
-        max_iterations: args.iterations,
-    }
-}
-
-/// One RRT or RRT* run from tree-sampler.
-fn tree_plan(
-    args: &Args,
-    problem: &Problem,
-    checker: &CollisionChecker,
-    seed: u64,
-) -> Result<PlanOutcome> {
-    let budget = tree_budget(args);
-    let out = if args.planner == PlannerArg::Rrt {
-        let cfg = RrtConfig { budget, ..RrtConfig::default() };
-        Rrt::new(cfg, checker)?.plan(&problem.start, &problem.goal, seed)?
-    } else {
-        let cfg = RrtStarConfig { budget, ..RrtStarConfig::default() };
-        RrtStar::new(cfg, checker)?.plan(&problem.start, &problem.goal, seed)?
-    };
-    Ok(out)
-}
-
-fn tree_name(args: &Args) -> &'static str {
-    if args.planner == PlannerArg::Rrt { "rrt" } else { "rrt_star" }
-}
-
-/// `--seeds N` with RRT or RRT*: the medians over `n` seeds, printed as JSON.
-fn tree_seed_report(args: &Args, problem: &Problem, n: u64) -> Result<()> {
-    let name = tree_name(args);
-    let budget = tree_budget(args);
-    let checker = CollisionChecker::new(&problem.workspace, problem.rho)?;
-    let plan = |seed: u64| tree_plan(args, problem, &checker, seed);
-    let mut checkpoints = vec![1.0];
-    if let Some(t) = budget.time_limit_s.filter(|&t| t != 1.0) {
-        checkpoints.push(t);
-    }
-    let mut runs = Vec::new();
-    for seed in args.seed..args.seed + n {
-        let fig = SeedFigures::of(seed, &plan(seed)?, &checkpoints);
-        tracing::info!(
-            seed,
-            iterations = fig.iterations,
-            it_per_s = fig.iterations_per_s.round(),
-            first_s = ?fig.first_solution_s,
-            length_at = ?fig.length_at,
-            "run"
-        );
-        runs.push(fig);
-    }
-    let summary = AnytimeSummary::new(name, &checkpoints, runs);
-    println!("{}", serde_json::to_string_pretty(&summary)?);
-    Ok(())
-}
-
-/// RRT or RRT* from tree-sampler: one result.
-fn tree_planner(args: &Args, problem: &Problem) -> Result<PlanResult> {
-    let name = tree_name(args);
-    let checker = CollisionChecker::new(&problem.workspace, problem.rho)?;
-    let out = tree_plan(args, problem, &checker, args.seed)?;
-    if let Some(first) = out.first_solution() {
-        tracing::info!(
-            first_solution_time_s = first.time_s,
-            first_length = first.cost,
-            iterations_per_s = out.iterations_per_s().round(),
-            vertices = out.vertices,
-            "{name}"
-        );
-    }
-    Ok(out.to_plan_result(&problem.name, name, args.step))
-}
-
-/// Hybrid A* (planner crate) with the classical heuristic: one result. The obstacle grid
-/// and the per-goal Dijkstra count in its planning time.
-fn hybrid_planner(
-    args: &Args,
-    problem: &Problem,
-    config: &planner::HybridAStarConfig,
-) -> Result<PlanResult> {
-    let mut config =
-        planner::HybridAStarConfig { sample_step_rho: args.step / problem.rho, ..config.clone() };
-    if let Some(t) = args.time_limit {
-        config.time_limit_s = t;
-    }
-    if let Some(n) = args.iterations {
-        config.max_expansions = usize::try_from(n).unwrap_or(usize::MAX);
-    }
-    let mut planner = planner::HybridAStar::new(config, problem.rho)?;
-    let t = std::time::Instant::now();
-    let outcome = planner.plan_problem(problem);
-    let elapsed_s = t.elapsed().as_secs_f64();
-    let stats = planner.stats();
-    tracing::info!(
-        expansions = stats.expansions,
-        nodes = stats.nodes,
-        shots = stats.shots,
-        precompute_s = stats.precompute_s,
-        "hybrid-astar"
-    );
-    let mut result = planner::plan_result(problem, "hybrid_astar", &outcome, elapsed_s);
-    result.iterations = stats.expansions as u64;
-    Ok(result)
-}
-
-/// The c2g planner (planner crate) following the chosen cost-to-go (`model` for
-/// `--cost network|floored`): one result.
-fn c2g_planner(
-    args: &Args,
-    problem: &Problem,
-    model: Option<&hof_net::Model>,
-    settings: &Settings,
-) -> Result<PlanResult> {
-    use planner::{
-        ClassicalHeuristic, CostToGo, EuclideanCost, Floored, MaxCost, NetworkCost, Planner, RsCost,
-    };
-
-    let rho = problem.rho;
-    let checker = CollisionChecker::new(&problem.workspace, rho)?;
-    let mut config = settings.planner.clone();
-    let classical = || ClassicalHeuristic::new(&problem.workspace, rho, &settings.hybrid.heuristic);
-    config.for_each_in_chain(|c| {
-        c.sample_step_rho = args.step / rho;
-        if args.search > 0 {
-            c.search_expansions = args.search;
-            c.search_first = !args.search_fallback;
-        }
-    });
-    let (searches, chained) = (config.search_expansions > 0, config.fallback.is_some());
-    let mut planner = Planner::new(config, rho)?;
-    let mut cost: Box<dyn CostToGo> = match args.cost {
-        CostArg::Rs => Box::new(RsCost::new(rho)?),
-        CostArg::Euclid => Box::new(EuclideanCost::new()),
-        CostArg::Classical => Box::new(classical()?),
-        CostArg::Network | CostArg::Floored | CostArg::Max => {
-            let Some(model) = model else {
-                bail!(
-                    "--cost {} needs --model DIR (or use --cost rs|euclid|classical)",
-                    args.cost.as_str()
-                );
-            };
-            let t = std::time::Instant::now();
-            let mut net = NetworkCost::new(model, &problem.workspace, rho)?;
-            net.set_lanes(args.threads);
-            tracing::info!(
-                width = net.function().width(),
-                generated_params = net.function().generated_params(),
-                encoder_s = t.elapsed().as_secs_f64(),
-                "generated the workspace's c2g function"
-            );
-            match args.cost {
-                CostArg::Floored => Box::new(Floored::new(net, rho)?),
-                CostArg::Max => Box::new(MaxCost::new(net, classical()?)?),
-                _ => Box::new(net),
-            }
-        }
-    };
-    let mut name = if args.cost == CostArg::Network {
-        "c2g".to_string()
-    } else {
-        format!("c2g_{}", args.cost.as_str())
-    };
-    if searches {
-        name.push_str("+search");
-    }
-    if chained {
-        name.push_str("+fallback");
-    }
-    let t = std::time::Instant::now();
-    let outcome = planner.plan(&checker, &mut cost, &problem.start, &problem.goal);
-    let elapsed_s = t.elapsed().as_secs_f64();
-    match &outcome {
-        Ok(tr) => tracing::info!(
-            steps = tr.steps,
-            cost_evaluations = tr.cost_evaluations,
-            finish = ?tr.finish,
-            "{name}"
-        ),
-        Err(e) => tracing::info!(failure = e.kind(), "{name}: {e}"),
-    }
-    Ok(planner::plan_result(problem, &name, &outcome, elapsed_s))
 }

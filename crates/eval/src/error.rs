@@ -62,6 +62,12 @@ pub enum EvalError {
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+    /// A folder to solve holds no problem file (`.json` or `.ron`).
+    #[error("no .json or .ron problem files in {}", dir.display())]
+    NoProblemFiles {
+        /// The folder.
+        dir: PathBuf,
+    },
     /// The lineup or the runner's own bookkeeping is inconsistent (a bug, not an input).
     #[error("eval: {what}")]
     Inconsistent {

@@ -15,6 +15,7 @@ mod report;
 mod runner;
 mod scenes;
 mod seeds;
+mod solve;
 mod suite;
 mod versus;
 
@@ -42,8 +43,9 @@ pub use runner::{
 };
 pub use scenes::{FigureEntry, FigureInputs, draw_figures, figures_dir, main_c2g_label};
 pub use seeds::{derive_seed, rng_for};
-pub use suite::{Suite, SuiteContext, SuiteKind, SuiteProblem, build_suites};
-pub use versus::{
-    COARSE_LENGTH_TARGET, COARSE_SPEEDUP_TARGET, HYBRID_LABEL, VersusRow, coarse_target_holds,
-    versus_hybrid,
+pub use solve::{
+    C2gCost, FolderSummary, NetworkInfo, SolveDetail, SolveOptions, SolveRun, Solver,
+    problem_files, solve, tree_seed_summary,
 };
+pub use suite::{Suite, SuiteContext, SuiteKind, SuiteProblem, build_suites};
+pub use versus::{HYBRID_LABEL, VersusRow, versus_hybrid};

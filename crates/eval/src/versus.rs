@@ -15,10 +15,10 @@ use crate::suite::SuiteKind;
 pub const HYBRID_LABEL: &str = "Hybrid A*";
 
 /// The target of `c2g+coarse` against Hybrid A* (issue 15): at most this length ratio...
-pub const COARSE_LENGTH_TARGET: f64 = 1.01;
+pub(crate) const COARSE_LENGTH_TARGET: f64 = 1.01;
 /// ...and at least this speed-up, with the generation amortised over
 /// [`AMORTISE_QUERIES`](crate::AMORTISE_QUERIES) queries per workspace.
-pub const COARSE_SPEEDUP_TARGET: f64 = 2.0;
+pub(crate) const COARSE_SPEEDUP_TARGET: f64 = 2.0;
 
 /// One c2g planner against Hybrid A* on one suite.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -140,7 +140,7 @@ pub fn versus_hybrid(out: &EvalOutput) -> Vec<VersusRow> {
 /// Whether a `+coarse` row meets the target against Hybrid A*: `None` for other rows or
 /// without the figures.
 #[must_use]
-pub fn coarse_target_holds(row: &VersusRow) -> Option<bool> {
+pub(crate) fn coarse_target_holds(row: &VersusRow) -> Option<bool> {
     if !row.planner.ends_with("+coarse") {
         return None;
     }
