@@ -1,5 +1,5 @@
 //! `cargo xtask`: the c2g command line. One module per subcommand (none imports another's;
-//! `progress` draws the bars); the run itself is the `runs` crate, algorithms live in the
+//! `console` draws the bars); the run itself is the `runs` crate, algorithms live in the
 //! library crates, and this binary only parses arguments, shows progress and prints.
 #![warn(unreachable_pub)]
 
