@@ -20,37 +20,6 @@ enum PlannerArg {
     HybridAstar,
 }
 
-/// The c2g planner's cost-to-go.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-enum CostArg {
-    /// The trained network of `--model`.
-    Network,
-    /// max(network, RS distance).
-    Floored,
-    /// The exact Reeds-Shepp distance, the free-space oracle.
-    Rs,
-    /// The Euclidean distance, an ablation.
-    Euclid,
-    /// The classical Hybrid A* heuristic, max(RS, holonomic distance with obstacles), with no
-    /// network.
-    Classical,
-    /// max(network, classical heuristic).
-    Max,
-}
-
-impl CostArg {
-    fn cost(self) -> C2gCost {
-        match self {
-            CostArg::Network => C2gCost::Network,
-            CostArg::Floored => C2gCost::Floored,
-            CostArg::Rs => C2gCost::Rs,
-            CostArg::Euclid => C2gCost::Euclid,
-            CostArg::Classical => C2gCost::Classical,
-            CostArg::Max => C2gCost::Max,
-        }
-    }
-}
-
 /// Arguments of `cargo xtask plan`.
 #[derive(clap::Args, Debug)]
 pub(crate) struct Args {
@@ -69,7 +38,7 @@ pub(crate) struct Args {
     model: Option<PathBuf>,
     /// Cost-to-go of the c2g planner.
     #[arg(long, value_enum, default_value = "network")]
-    cost: CostArg,
+    cost: C2gCost,
     /// Wall-clock limit in seconds (default 1 s, or none when `--iterations` is given).
     #[arg(long)]
     time_limit: Option<f64>,
@@ -145,7 +114,7 @@ fn options(args: &Args) -> Result<SolveOptions> {
         PlannerArg::Rrt => Solver::Rrt,
         PlannerArg::Rrtstar => Solver::RrtStar,
         PlannerArg::HybridAstar => Solver::HybridAStar,
-        PlannerArg::C2g => Solver::C2g(args.cost.cost()),
+        PlannerArg::C2g => Solver::C2g(args.cost),
     };
     let mut options = SolveOptions {
         time_limit_s: args.time_limit,
@@ -176,14 +145,11 @@ fn options(args: &Args) -> Result<SolveOptions> {
 
 /// The network a c2g run with `--cost network|floored|max` needs, loaded once.
 fn load_model(args: &Args) -> Result<Option<hof_net::Model>> {
-    if args.planner != PlannerArg::C2g || !args.cost.cost().needs_model() {
+    if args.planner != PlannerArg::C2g || !args.cost.needs_model() {
         return Ok(None);
     }
     let Some(dir) = &args.model else {
-        bail!(
-            "--cost {} needs --model DIR (or use --cost rs|euclid|classical)",
-            args.cost.cost().name()
-        );
+        bail!("--cost {} needs --model DIR (or use --cost rs|euclid|classical)", args.cost.name());
     };
     let model =
         hof_net::Model::load(dir).with_context(|| format!("loading model {}", dir.display()))?;

@@ -34,10 +34,13 @@ pub enum Solver {
     C2g(C2gCost),
 }
 
-/// The cost-to-go the c2g planner follows in [`solve`].
+/// The cost-to-go the c2g planner follows in [`solve`]. With the `clap` feature it is a
+/// `clap::ValueEnum` (`network`, `floored`, `rs`, `euclid`, `classical`, `max`; these
+/// comments are the values' help).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum C2gCost {
-    /// The trained network.
+    /// The trained network of `--model`.
     Network,
     /// max(network, RS distance).
     Floored,
@@ -45,7 +48,8 @@ pub enum C2gCost {
     Rs,
     /// The Euclidean distance, an ablation.
     Euclid,
-    /// The classical Hybrid A* heuristic, max(RS, holonomic distance with obstacles).
+    /// The classical Hybrid A* heuristic, max(RS, holonomic distance with obstacles), with no
+    /// network.
     Classical,
     /// max(network, classical heuristic).
     Max,

@@ -444,25 +444,6 @@ mod tests {
 
     use super::*;
 
-    /// A fresh folder under the system's temporary one, removed on drop.
-    struct TempDir(PathBuf);
-
-    impl TempDir {
-        fn new(tag: &str) -> TempDir {
-            let dir =
-                std::env::temp_dir().join(format!("fuzz-driver-{tag}-{}", std::process::id()));
-            let _ = std::fs::remove_dir_all(&dir);
-            std::fs::create_dir_all(&dir).unwrap();
-            TempDir(dir)
-        }
-    }
-
-    impl Drop for TempDir {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-
     fn layout(root: &Path) -> Layout {
         Layout {
             root: root.to_path_buf(),
@@ -486,8 +467,8 @@ mod tests {
         assert!(e.to_string().starts_with("no fuzz target `nope` (targets: "), "{e}");
         assert_eq!(l.seeds("profile_ron").last(), Some(&root.join("datasets")));
         assert!(l.binary("x").ends_with("target/fuzz/test-triple/release/x"));
-        let missing = TempDir::new("missing");
-        let e = Layout::find(&missing.0).unwrap_err();
+        let missing = tempfile::tempdir().unwrap();
+        let e = Layout::find(missing.path()).unwrap_err();
         assert!(matches!(e, FuzzError::MissingCrate { .. }), "{e}");
     }
 
@@ -528,8 +509,8 @@ mod tests {
     #[cfg(unix)]
     #[test]
     fn a_run_sums_its_processes_and_reports_new_artifacts() {
-        let tmp = TempDir::new("run");
-        let l = layout(&tmp.0);
+        let tmp = tempfile::tempdir().unwrap();
+        let l = layout(tmp.path());
         fake_target(&l, "clean", false);
         fake_target(&l, "crashy", true);
         let config = FuzzConfig { seconds: 1, jobs: 2, max_findings: 2 };
