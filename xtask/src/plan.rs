@@ -129,7 +129,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         return tree_seed_report(&args, &problem, n);
     }
     let settings = load_config(&args)?;
-    println!("{}", solve(&args, &problem, model.as_ref(), &settings)?.to_json());
+    println!("{}", solve(&args, &problem, model.as_ref(), &settings, None)?.to_json());
     Ok(())
 }
 
@@ -183,10 +183,11 @@ fn solve(
     problem: &Problem,
     model: Option<&hof_net::Model>,
     settings: &Settings,
+    generated: Option<hof_net::C2gFunction>,
 ) -> Result<PlanResult> {
     match args.planner {
         PlannerArg::Rrt | PlannerArg::Rrtstar => tree_planner(args, problem),
-        PlannerArg::C2g => c2g_planner(args, problem, model, settings),
+        PlannerArg::C2g => c2g_planner(args, problem, model, settings, generated),
         PlannerArg::HybridAstar => hybrid_planner(args, problem, &settings.hybrid),
     }
 }
@@ -209,14 +210,23 @@ fn run_folder(args: &Args) -> Result<()> {
     let model = load_model(args)?;
     let settings = load_config(args)?;
     let (mut times, mut lengths) = (Vec::new(), Vec::new());
-    for f in &files {
-        let problem =
-            Problem::load(f).with_context(|| format!("reading problem {}", f.display()))?;
-        let r = solve(args, &problem, model.as_ref(), &settings)?;
-        println!("{}", r.to_json());
-        times.push(r.planning_time_s);
-        if let (true, Some(l)) = (r.success, r.length) {
-            lengths.push(l);
+    for chunk in files.chunks(FOLDER_BATCH) {
+        let problems = chunk
+            .iter()
+            .map(|f| Problem::load(f).with_context(|| format!("reading problem {}", f.display())))
+            .collect::<Result<Vec<_>>>()?;
+        let mut generated = match (args.planner, model.as_ref()) {
+            (PlannerArg::C2g, Some(m)) => generate_all(m, &problems),
+            _ => Vec::new(),
+        };
+        generated.resize_with(problems.len(), || None);
+        for (problem, function) in problems.iter().zip(generated) {
+            let r = solve(args, problem, model.as_ref(), &settings, function)?;
+            println!("{}", r.to_json());
+            times.push(r.planning_time_s);
+            if let (true, Some(l)) = (r.success, r.length) {
+                lengths.push(l);
+            }
         }
     }
     let length = if lengths.is_empty() {
@@ -233,6 +243,56 @@ fn run_folder(args: &Args) -> Result<()> {
         1e3 * eval::quantile(&times, 0.9),
     );
     Ok(())
+}
+
+/// Problems of a folder read, and their networks generated, at a time: their workspaces'
+/// functions come from one pass over the model's head, and at most this many are held.
+const FOLDER_BATCH: usize = 32;
+
+/// The generated functions of `problems`' workspaces, one per problem, from
+/// `Model::functions` (one pass over the head for every distinct workspace of each turning
+/// radius), the same bits as `Model::function` makes for each alone. Where a batch is
+/// refused (another ρ or workspace size than the model's) its problems get `None`, so that
+/// each goes the one-workspace way and reports its own error as a single problem would.
+fn generate_all(model: &hof_net::Model, problems: &[Problem]) -> Vec<Option<hof_net::C2gFunction>> {
+    let mut out: Vec<Option<hof_net::C2gFunction>> = vec![None; problems.len()];
+    let mut rhos: Vec<f64> = Vec::new();
+    for p in problems {
+        if !rhos.iter().any(|r| r.to_bits() == p.rho.to_bits()) {
+            rhos.push(p.rho);
+        }
+    }
+    for rho in rhos {
+        let mine: Vec<(usize, &Problem)> =
+            problems.iter().enumerate().filter(|(_, p)| p.rho.to_bits() == rho.to_bits()).collect();
+        // Distinct workspaces, and which of them each problem has.
+        let mut spaces: Vec<&world::Workspace> = Vec::new();
+        let mut which = Vec::with_capacity(mine.len());
+        for (_, p) in &mine {
+            let ws = &p.workspace;
+            let k = spaces.iter().position(|s| *s == ws).unwrap_or_else(|| {
+                spaces.push(ws);
+                spaces.len() - 1
+            });
+            which.push(k);
+        }
+        let t = std::time::Instant::now();
+        let Ok(functions) = model.functions(&spaces, rho) else {
+            continue;
+        };
+        tracing::info!(
+            workspaces = spaces.len(),
+            problems = mine.len(),
+            encoder_s = t.elapsed().as_secs_f64(),
+            "generated the workspaces' c2g functions in one pass over the head"
+        );
+        for (&(i, _), &k) in mine.iter().zip(&which) {
+            if let (Some(slot), Some(f)) = (out.get_mut(i), functions.get(k)) {
+                *slot = Some(f.clone());
+            }
+        }
+    }
+    out
 }
 
 /// The budget of an RRT or RRT* run: `--time-limit`, else 1 s unless `--iterations` caps it.
@@ -343,12 +403,14 @@ fn hybrid_planner(
 }
 
 /// The c2g planner (planner crate) following the chosen cost-to-go (`model` for
-/// `--cost network|floored`): one result.
+/// `--cost network|floored|max`): one result. `generated` is the model's function for this
+/// problem's workspace where it was made already (a folder's batch), else it is made here.
 fn c2g_planner(
     args: &Args,
     problem: &Problem,
     model: Option<&hof_net::Model>,
     settings: &Settings,
+    generated: Option<hof_net::C2gFunction>,
 ) -> Result<PlanResult> {
     use planner::{
         ClassicalHeuristic, CostToGo, EuclideanCost, Floored, MaxCost, NetworkCost, Planner, RsCost,
@@ -378,13 +440,17 @@ fn c2g_planner(
                     args.cost.as_str()
                 );
             };
-            let t = std::time::Instant::now();
-            let mut net = NetworkCost::new(model, &problem.workspace, rho)?;
+            let (t, batched) = (std::time::Instant::now(), generated.is_some());
+            let mut net = match generated {
+                Some(f) => NetworkCost::from_function(f, rho),
+                None => NetworkCost::new(model, &problem.workspace, rho)?,
+            };
             net.set_lanes(args.threads);
             tracing::info!(
                 width = net.function().width(),
                 generated_params = net.function().generated_params(),
                 encoder_s = t.elapsed().as_secs_f64(),
+                batched,
                 "generated the workspace's c2g function"
             );
             match args.cost {

@@ -32,7 +32,9 @@ pub use output::{
     EvalOutput, MachineInfo, ModelInfo, RESULTS_FILE, evaluate, read_eval, slug, write_eval,
 };
 pub use parking::ParkingSuite;
-pub use planners::{CostModel, Lineup, NamedModel, PlannerKind, RunStats, TrainedOn, run_one};
+pub use planners::{
+    CostModel, Lineup, NamedModel, PlannerKind, Prepared, RunStats, TrainedOn, run_one,
+};
 pub use report::{
     Headline, REPORT_FILE, ReportContext, ReportSummary, SUMMARY_FILE, StageTiming, TrainingRow,
     headlines, seconds, write_report,

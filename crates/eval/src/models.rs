@@ -1,5 +1,6 @@
 //! A trained hof-net model as a [`CostModel`]: its generated function for a workspace
-//! becomes the planner's `NetworkCost`.
+//! becomes the planner's `NetworkCost`; the workspaces of an evaluation get theirs from one
+//! pass over the head ([`CostModel::prepare`]).
 
 use std::path::{Path, PathBuf};
 
@@ -8,7 +9,7 @@ use planner::{CostToGo, NetworkCost};
 use world::Workspace;
 
 use crate::EvalError;
-use crate::planners::CostModel;
+use crate::planners::{CostModel, Prepared};
 
 /// A trained hof-net model read from its folder.
 #[derive(Debug)]
@@ -56,5 +57,24 @@ impl CostModel for HofModel {
     ) -> Result<Box<dyn CostToGo + Send>, EvalError> {
         let function = self.function(workspace, rho)?;
         Ok(Box::new(NetworkCost::from_function(function, rho)))
+    }
+
+    /// Every workspace's function from one pass over the head (`Model::functions`), each
+    /// the same bits as [`HofModel::function`] makes for it alone; each call copies it.
+    fn prepare<'a>(
+        &'a self,
+        workspaces: &[&'a Workspace],
+        rho: f64,
+    ) -> Result<Vec<Prepared<'a>>, EvalError> {
+        let functions =
+            self.model.functions(workspaces, rho).map_err(|e| EvalError::upstream("hof-net", e))?;
+        Ok(functions
+            .into_iter()
+            .map(|f| {
+                Box::new(move || -> Result<Box<dyn CostToGo + Send>, EvalError> {
+                    Ok(Box::new(NetworkCost::from_function(f.clone(), rho)))
+                }) as Prepared<'a>
+            })
+            .collect())
     }
 }

@@ -21,6 +21,11 @@ use crate::{EntryCost, EvalConfig, EvalError, PlannerEntry};
 /// default samples).
 const WAYPOINT_STEP_RHO: f64 = 0.05;
 
+/// A cost-to-go made ready for one workspace ([`CostModel::prepare`]): each call gives a
+/// run its own copy.
+pub type Prepared<'a> =
+    Box<dyn Fn() -> Result<Box<dyn CostToGo + Send>, EvalError> + Send + Sync + 'a>;
+
 /// A trained cost-to-go model: for one workspace it generates the cost-to-go the c2g
 /// planner follows (the paper's function-generating network run once per workspace).
 pub trait CostModel: Send + Sync {
@@ -30,6 +35,32 @@ pub trait CostModel: Send + Sync {
         workspace: &Workspace,
         rho: f64,
     ) -> Result<Box<dyn CostToGo + Send>, EvalError>;
+
+    /// The cost-to-go of each of `workspaces` for `rho`, in their order, made ready for the
+    /// runs on it: each [`Prepared`] call gives the same costs as
+    /// [`CostModel::instantiate`] on that workspace. The default generates nothing ahead
+    /// (each call instantiates); a model that shares work between workspaces does it here
+    /// ([`crate::HofModel`]: one pass over the head for all of them).
+    fn prepare<'a>(
+        &'a self,
+        workspaces: &[&'a Workspace],
+        rho: f64,
+    ) -> Result<Vec<Prepared<'a>>, EvalError> {
+        Ok(workspaces
+            .iter()
+            .map(|&ws| Box::new(move || self.instantiate(ws, rho)) as Prepared<'a>)
+            .collect())
+    }
+}
+
+/// A run's network cost-to-go made ahead for its workspace, with the share of the batch's
+/// generation time that counts as that workspace's setup (the batch's seconds over its
+/// workspaces).
+pub(crate) struct Ready<'a> {
+    /// Gives the run its copy.
+    pub make: &'a Prepared<'a>,
+    /// Seconds of the batch per workspace.
+    pub setup_s: f64,
 }
 
 /// Which dataset a network was trained on.
@@ -178,6 +209,22 @@ impl Lineup {
         self.models.iter().find(|m| m.trained_on == on && !m.lower_bound_head)
     }
 
+    /// The index in [`Lineup::models`] of the network planner `kind` follows, if it
+    /// follows one (a c2g row over a model, or a variant whose cost names one).
+    #[must_use]
+    pub fn network_of(&self, kind: &PlannerKind) -> Option<usize> {
+        match kind {
+            PlannerKind::C2g { model, .. } => Some(*model),
+            PlannerKind::Entry { index } => match self.variants.get(*index)?.cost {
+                EntryCost::Oracle | EntryCost::Classical => None,
+                EntryCost::Network(on) | EntryCost::Floored(on) | EntryCost::MaxClassical(on) => {
+                    self.models.iter().position(|m| m.trained_on == on && !m.lower_bound_head)
+                }
+            },
+            _ => None,
+        }
+    }
+
     /// The planners run on a suite of `kind`, in table order.
     #[must_use]
     pub fn planners_for(&self, kind: SuiteKind, cfg: &EvalConfig) -> Vec<PlannerKind> {
@@ -296,6 +343,21 @@ pub fn run_one(
     checker: &CollisionChecker,
     seed: u64,
 ) -> Result<(PlanResult, RunStats), EvalError> {
+    run_one_with(kind, lineup, cfg, problem, checker, seed, None)
+}
+
+/// [`run_one`], where a c2g planner over a network takes its cost-to-go from `ready` when
+/// given (made for this problem's workspace by [`Lineup::network_of`]'s model), and counts
+/// `ready.setup_s` into its setup; the same record otherwise.
+pub(crate) fn run_one_with(
+    kind: &PlannerKind,
+    lineup: &Lineup,
+    cfg: &EvalConfig,
+    problem: &Problem,
+    checker: &CollisionChecker,
+    seed: u64,
+    ready: Option<&Ready<'_>>,
+) -> Result<(PlanResult, RunStats), EvalError> {
     let label = lineup.label(kind);
     let rho = problem.rho;
     let (start, goal) = (problem.start, problem.goal);
@@ -405,7 +467,7 @@ pub fn run_one(
             } else {
                 EntryCost::Network(m.trained_on)
             };
-            run_with_cost(cost, Some(m), cfg, problem, &label, &config, checker)
+            run_with_cost(cost, Some(m), ready, cfg, problem, &label, &config, checker)
         }
         PlannerKind::Entry { index } => {
             let v = lineup.variants.get(*index).ok_or_else(|| EvalError::Inconsistent {
@@ -419,17 +481,19 @@ pub fn run_one(
                     })?)
                 }
             };
-            run_with_cost(v.cost, model, cfg, problem, &label, &v.planner, checker)
+            run_with_cost(v.cost, model, ready, cfg, problem, &label, &v.planner, checker)
         }
     }
 }
 
 /// Runs the c2g planner with `config` over the cost `cost` (`model` is the network it
-/// names, if any), timing the per-workspace setup (network generation, heuristic grid)
-/// apart from the planning.
+/// names, if any; `ready` its cost-to-go made ahead, if any), timing the per-workspace
+/// setup (network generation, heuristic grid) apart from the planning.
+#[allow(clippy::too_many_arguments)]
 fn run_with_cost(
     cost: EntryCost,
     model: Option<&NamedModel>,
+    ready: Option<&Ready<'_>>,
     cfg: &EvalConfig,
     problem: &Problem,
     label: &str,
@@ -443,7 +507,15 @@ fn run_with_cost(
         let m = model.ok_or_else(|| EvalError::Inconsistent {
             what: format!("planner {label} follows a network but the lineup has none"),
         })?;
-        m.model.instantiate(&problem.workspace, rho)
+        match ready {
+            Some(r) => (r.make)(),
+            None => m.model.instantiate(&problem.workspace, rho),
+        }
+    };
+    // The batch's share counts only where this run took its network from it.
+    let batch_s = match (cost, ready) {
+        (EntryCost::Oracle | EntryCost::Classical, _) | (_, None) => 0.0,
+        (_, Some(r)) => r.setup_s,
     };
     let classical = || {
         ClassicalHeuristic::new(&problem.workspace, rho, &heuristic)
@@ -457,12 +529,12 @@ fn run_with_cost(
         }
         EntryCost::Network(_) => {
             let mut cost = network()?;
-            let setup_s = t0.elapsed().as_secs_f64();
+            let setup_s = batch_s + t0.elapsed().as_secs_f64();
             Ok(c2g_record(problem, label, config, checker, &mut cost, setup_s))
         }
         EntryCost::Floored(_) => {
             let mut cost = Floored::new(network()?, rho).map_err(upstream)?;
-            let setup_s = t0.elapsed().as_secs_f64();
+            let setup_s = batch_s + t0.elapsed().as_secs_f64();
             Ok(c2g_record(problem, label, config, checker, &mut cost, setup_s))
         }
         EntryCost::Classical => {
@@ -474,7 +546,7 @@ fn run_with_cost(
         }
         EntryCost::MaxClassical(_) => {
             let mut cost = MaxCost::new(network()?, classical()?).map_err(upstream)?;
-            let setup_s = t0.elapsed().as_secs_f64();
+            let setup_s = batch_s + t0.elapsed().as_secs_f64();
             let (record, mut run) = c2g_record(problem, label, config, checker, &mut cost, setup_s);
             run.precompute_s = Some(cost.parts().1.precompute_s());
             Ok((record, run))

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use world::{CollisionChecker, PlanResult};
 
 use crate::metrics::{Outcome, PlannerSummary, summarize};
-use crate::planners::{Lineup, PlannerKind, run_one};
+use crate::planners::{Lineup, PlannerKind, Prepared, Ready, run_one_with};
 use crate::seeds::derive_seed;
 use crate::suite::{Suite, SuiteKind};
 use crate::{EvalConfig, EvalError};
@@ -30,7 +30,9 @@ pub struct RunRecord {
     pub seed: u64,
     /// Seconds spent once per workspace before planning (generating the network's
     /// cost-to-go, building the classical heuristic's grid), not part of
-    /// `result.planning_time_s`.
+    /// `result.planning_time_s`. A network's cost-to-go is made for all the workspaces of
+    /// an evaluation in one batch (`CostModel::prepare`), and each counts the batch's
+    /// seconds over its workspaces, plus its run's own copy.
     pub setup_s: f64,
     /// Node expansions of a search that found a path (Hybrid A*, c2g with a search);
     /// absent for the other planners and in records written before it existed.
@@ -144,6 +146,21 @@ pub fn run_suites(
         .num_threads(cfg.threads)
         .build()
         .map_err(|e| EvalError::upstream("rayon", e))?;
+    // Each network's cost-to-go for every workspace its runs plan in, made before the runs
+    // from one pass over its head per turning radius (`CostModel::prepare`).
+    let mut wanted: Vec<(usize, u64, &world::Workspace)> = Vec::new();
+    for job in &jobs {
+        let (Some(m), Some(sp)) =
+            (lineup.network_of(&job.kind), job.suite.problems.get(job.problem))
+        else {
+            continue;
+        };
+        let (rho, ws) = (sp.problem.rho.to_bits(), &sp.problem.workspace);
+        if !wanted.iter().any(|(wm, wr, w)| *wm == m && *wr == rho && w.name == ws.name) {
+            wanted.push((m, rho, ws));
+        }
+    }
+    let ready = pool.install(|| prepare_networks(lineup, &wanted))?;
     let mut out: Vec<((usize, usize, usize), RunRecord)> = pool.install(|| {
         // One run per rayon task: runs differ in length by orders of magnitude, and rayon's
         // default splitting would leave a long run queued behind others on one thread.
@@ -161,7 +178,20 @@ pub fn run_suites(
                 })?;
                 let tag = format!("run/{}/{}", job.suite.kind.as_str(), label);
                 let seed = derive_seed(cfg.seed, &tag, job.problem as u64);
-                let (result, stats) = run_one(&job.kind, lineup, cfg, &sp.problem, checker, seed)?;
+                let made = lineup.network_of(&job.kind).and_then(|m| {
+                    let key = (m, sp.problem.rho.to_bits(), sp.problem.workspace.name.as_str());
+                    ready.get(&key)
+                });
+                let made = made.map(|(make, setup_s)| Ready { make, setup_s: *setup_s });
+                let (result, stats) = run_one_with(
+                    &job.kind,
+                    lineup,
+                    cfg,
+                    &sp.problem,
+                    checker,
+                    seed,
+                    made.as_ref(),
+                )?;
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 progress(n, total);
                 Ok((
@@ -183,6 +213,39 @@ pub fn run_suites(
     })?;
     out.sort_by_key(|(order, _)| *order);
     Ok(out.into_iter().map(|(_, r)| r).collect())
+}
+
+/// What [`prepare_networks`] made: for (model, ρ bits, workspace name), the cost-to-go's
+/// maker and its workspace's share of the batch's seconds.
+type ReadyMap<'a> = HashMap<(usize, u64, &'a str), (Prepared<'a>, f64)>;
+
+/// Calls each model's [`crate::CostModel::prepare`] once per turning radius, on the
+/// workspaces `wanted` names for it (model index, ρ bits, workspace), and times it.
+fn prepare_networks<'a>(
+    lineup: &'a Lineup,
+    wanted: &[(usize, u64, &'a world::Workspace)],
+) -> Result<ReadyMap<'a>, EvalError> {
+    let mut groups: Vec<(usize, u64)> = Vec::new();
+    for &(m, rho, _) in wanted {
+        if !groups.contains(&(m, rho)) {
+            groups.push((m, rho));
+        }
+    }
+    let mut out = HashMap::new();
+    for (m, rho) in groups {
+        let named = lineup.models.get(m).ok_or_else(|| EvalError::Inconsistent {
+            what: format!("a planner names model {m}, which the lineup has not"),
+        })?;
+        let spaces: Vec<&world::Workspace> =
+            wanted.iter().filter(|w| (w.0, w.1) == (m, rho)).map(|w| w.2).collect();
+        let t0 = std::time::Instant::now();
+        let made = named.model.prepare(&spaces, f64::from_bits(rho))?;
+        let share = t0.elapsed().as_secs_f64() / spaces.len().max(1) as f64;
+        for (ws, make) in spaces.iter().zip(made) {
+            out.insert((m, rho, ws.name.as_str()), (make, share));
+        }
+    }
+    Ok(out)
 }
 
 /// The reference of a suite's length ratios: the optimal RS curve in obstacle-free suites,

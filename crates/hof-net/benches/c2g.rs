@@ -7,7 +7,9 @@
 //! After criterion's report the bench prints a table of generation time over its floor,
 //! head bytes ÷ bandwidth, where the bandwidth is the best of one and two threads summing
 //! a 512 MiB f32 buffer (far beyond the caches), timed in alternating batches with the
-//! generation.
+//! generation and with `Model::function_baseline` (the same function made the way it was
+//! before issue 18's kernels), so that before and after come from one run.
+//! `C2G_BENCH_WIDTHS=128` times only the widths listed.
 #![allow(unsafe_code, clippy::unwrap_used, clippy::expect_used)]
 
 use criterion::{Criterion, Throughput};
@@ -180,13 +182,21 @@ fn generation(c: &mut Criterion) -> Vec<String> {
     });
     g.finish();
     let mut rows = Vec::new();
-    for w in [128usize, 256] {
+    // `C2G_BENCH_WIDTHS=128` (a comma-separated list) times only those widths.
+    let widths: Vec<usize> = std::env::var("C2G_BENCH_WIDTHS")
+        .ok()
+        .map(|v| v.split(',').filter_map(|w| w.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![128, 256]);
+    for w in widths {
         let cfg = profile_arch(w);
         let model = Model::init(&cfg, 7).unwrap();
         let head_bytes = (cfg.latent() * cfg.generated_params() * 4) as f64;
         let mut g = c.benchmark_group(format!("function/W{w}"));
         g.sample_size(20);
         g.bench_function("boxes5", |b| b.iter(|| black_box(model.function(ws, p.rho).unwrap())));
+        g.bench_function("boxes5_baseline", |b| {
+            b.iter(|| black_box(model.function_baseline(ws, p.rho).unwrap()))
+        });
         g.finish();
         if test_mode {
             continue;
@@ -202,19 +212,24 @@ fn generation(c: &mut Criterion) -> Vec<String> {
                 &mut || {
                     black_box(buf.par_chunks(buf.len() / 2).map(sum).sum::<f32>());
                 },
+                &mut || {
+                    black_box(model.function_baseline(ws, p.rho).unwrap());
+                },
             ],
             15,
         );
         let bw = bytes / t[1].min(t[2]);
         let floor = head_bytes / bw;
         rows.push(format!(
-            "| {w} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} |",
+            "| {w} | {} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
             cfg.generated_params(),
             head_bytes / 1e6,
             bytes / t[1] / 1e9,
             bytes / t[2] / 1e9,
             floor * 1e3,
+            t[3] * 1e3,
             t[0] * 1e3,
+            t[3] / floor,
             t[0] / floor,
         ));
     }
@@ -236,12 +251,13 @@ fn main() {
     if !rows.is_empty() {
         println!(
             "\nModel::function on boxes5 (median ms; floor = head bytes / the better of the two \
-             bandwidths, timed in alternating batches):\n"
+             bandwidths; baseline = Model::function_baseline, the path before issue 18's \
+             kernels; all timed in alternating batches):\n"
         );
         println!(
-            "| W | generated params | head MB | read GB/s, 1 thread | read GB/s, 2 threads | floor ms | function ms | function / floor |"
+            "| W | generated params | head MB | read GB/s, 1 thread | read GB/s, 2 threads | floor ms | baseline ms | function ms | baseline / floor | function / floor |"
         );
-        println!("|---|---|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|---|---|---|");
         for r in &rows {
             println!("{r}");
         }

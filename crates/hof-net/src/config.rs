@@ -58,15 +58,24 @@ impl Inputs {
         &self,
         workspace: &world::Workspace,
     ) -> Result<Option<world::HolonomicGrid>, NetError> {
+        self.grid_with(workspace, world::HolonomicGrid::new)
+    }
+
+    /// [`Inputs::grid`] with the grid built by `build`.
+    pub(crate) fn grid_with(
+        &self,
+        workspace: &world::Workspace,
+        build: fn(&world::Workspace, f64) -> Result<world::HolonomicGrid, world::WorldError>,
+    ) -> Result<Option<world::HolonomicGrid>, NetError> {
         match *self {
             Inputs::Poses => Ok(None),
-            Inputs::Geodesic { resolution } => world::HolonomicGrid::new(workspace, resolution)
-                .map(Some)
-                .map_err(|e| NetError::InvalidConfig {
+            Inputs::Geodesic { resolution } => {
+                build(workspace, resolution).map(Some).map_err(|e| NetError::InvalidConfig {
                     field: "model.inputs.resolution",
                     value: format!("{resolution} ({e})"),
                     reason: "the workspace's holonomic grid cannot be built",
-                }),
+                })
+            }
         }
     }
 }

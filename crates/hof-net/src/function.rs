@@ -35,6 +35,9 @@ pub struct C2gFunction {
     goal_h: Vec<f32>,
     /// The holonomic grid (geodesic inputs only) and its field to the goal.
     geodesic: Option<(HolonomicGrid, DistanceField)>,
+    /// Whether that field is still to be computed for `goal`: a new function's default
+    /// goal gets its Dijkstra at its first [`C2gFunction::costs`] call, not at generation.
+    field_pending: bool,
     /// One set of buffers per lane; never empty.
     lanes: Vec<Scratch>,
 }
@@ -128,9 +131,12 @@ impl C2gFunction {
                 let f = g.empty_field();
                 (g, f)
             }),
+            field_pending: false,
             lanes: vec![Scratch::new(w, kc)],
         };
-        f.set_goal(&Pose::new(0.0, 0.0, 0.0));
+        // The default goal: its layer-1 half now, its field when first needed.
+        f.set_goal_network(&Pose::new(0.0, 0.0, 0.0));
+        f.field_pending = f.geodesic.is_some();
         f
     }
 
@@ -162,10 +168,16 @@ impl C2gFunction {
     /// Sets the goal of the following [`C2gFunction::costs`] calls and computes its half of
     /// the first layer.
     pub fn set_goal(&mut self, goal: &Pose) {
-        self.goal = *goal;
         if let Some((grid, field)) = &mut self.geodesic {
             grid.field_into([goal.x, goal.y], field);
         }
+        self.field_pending = false;
+        self.set_goal_network(goal);
+    }
+
+    /// [`C2gFunction::set_goal`] without the distance field.
+    fn set_goal_network(&mut self, goal: &Pose) {
+        self.goal = *goal;
         let (w, g) = (self.net.w, self.net.enc.pose(goal));
         self.goal_h.copy_from_slice(&self.net.b1);
         for (k, &gk) in g.iter().enumerate() {
@@ -185,6 +197,10 @@ impl C2gFunction {
     /// `out[i]`, for every `i` below the shorter of the two lengths. A configuration with a
     /// non-finite coordinate gets `f64::INFINITY`. Never panics, allocates nothing.
     pub fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        if self.field_pending {
+            let goal = self.goal;
+            self.set_goal(&goal);
+        }
         let n = configs.len().min(out.len());
         let (configs, out) = (&configs[..n], &mut out[..n]);
         let w = self.net.w;
@@ -219,9 +235,14 @@ impl C2gFunction {
         Layout::new(self.net.w, self.net.kc + POSE_FEATURES).params()
     }
 
-    /// The holonomic distance field to the current goal, with geodesic inputs.
+    /// The holonomic distance field to the current goal, with geodesic inputs, once it is
+    /// computed: by [`C2gFunction::set_goal`], or for a new function's default goal by its
+    /// first [`C2gFunction::costs`] call (`None` before).
     #[must_use]
     pub fn distance_field(&self) -> Option<&DistanceField> {
+        if self.field_pending {
+            return None;
+        }
         self.geodesic.as_ref().map(|g| &g.1)
     }
 

@@ -285,6 +285,33 @@ impl Model {
         workspaces: &[&world::Workspace],
         rho: f64,
     ) -> Result<Vec<C2gFunction>, NetError> {
+        self.functions_with(workspaces, rho, false)
+    }
+
+    /// [`Model::function`] as it was made before issue 18's kernels: the head's product one
+    /// latent row at a time for the baseline CPU, the holonomic grid with a full collision
+    /// check per edge, and the default goal's distance field computed at once. The same
+    /// function, bit for bit; kept for side-by-side benches and the test that says so.
+    #[doc(hidden)]
+    pub fn function_baseline(
+        &self,
+        workspace: &world::Workspace,
+        rho: f64,
+    ) -> Result<C2gFunction, NetError> {
+        let mut all = self.functions_with(&[workspace], rho, true)?;
+        all.pop().ok_or(NetError::InvalidConfig {
+            field: "workspaces",
+            value: "[]".into(),
+            reason: "no workspace was given",
+        })
+    }
+
+    fn functions_with(
+        &self,
+        workspaces: &[&world::Workspace],
+        rho: f64,
+        baseline: bool,
+    ) -> Result<Vec<C2gFunction>, NetError> {
         use rayon::prelude::*;
         let cfg = &self.card.architecture;
         let rs = self.check(workspaces, rho)?;
@@ -299,10 +326,20 @@ impl Model {
                     Ok(pointnet::encode(&self.plan, &self.params.encoder, &flat, n))
                 })
                 .collect::<Result<_, NetError>>()?;
-            Ok(self.head.forward(&self.params.head_b, &z.concat(), workspaces.len()))
+            let (bias, z) = (&self.params.head_b, z.concat());
+            Ok(if baseline {
+                self.head.forward_one_by_one(bias, &z, workspaces.len())
+            } else {
+                self.head.forward(bias, &z, workspaces.len())
+            })
+        };
+        let build = if baseline {
+            world::HolonomicGrid::new_edge_by_edge
+        } else {
+            world::HolonomicGrid::new
         };
         let make_grids = || -> Result<Vec<_>, NetError> {
-            workspaces.par_iter().map(|ws| cfg.inputs.grid(ws)).collect()
+            workspaces.par_iter().map(|ws| cfg.inputs.grid_with(ws, build)).collect()
         };
         let (theta, grids) = rayon::join(make_theta, make_grids);
         let (theta, grids) = (theta?, grids?);
@@ -314,7 +351,13 @@ impl Model {
             .zip(theta.chunks_exact(p.max(1)))
             .map(|((ws, grid), th)| {
                 let enc = FeatureEncoding::new(&ws.bounds, self.card.cost_scale);
-                C2gFunction::new(th, lay, enc, cfg.head, rs, grid)
+                let mut f = C2gFunction::new(th, lay, enc, cfg.head, rs, grid);
+                if baseline {
+                    // The default goal's distance field at once, as `new` once computed it.
+                    let goal = f.goal();
+                    f.set_goal(&goal);
+                }
+                f
             })
             .collect())
     }
@@ -474,6 +517,52 @@ mod tests {
         let mut broken = got.clone();
         broken[p / 2] += 1e-3;
         assert!(broken.iter().zip(&want).any(|(a, b)| (a - b).abs() > 1e-4));
+    }
+
+    #[test]
+    fn functions_are_the_baseline_paths_bit_for_bit() {
+        // Latent codes of 64 (whole groups of the head's four rows) and 30 (two left over).
+        let mut gen_cfg = world::GeneratorConfig::cluttered();
+        gen_cfg.count = [5, 8];
+        let mut cluttered = gen_cfg.generate(9).unwrap();
+        cluttered.robot = world::Footprint::Disc { radius: 0.25 };
+        for global_layers in [vec![48, 64], vec![30]] {
+            let cfg = ModelConfig { global_layers, ..small_cfg() };
+            let model = Model::init(&cfg, 5).unwrap();
+            for ws in [walled(), cluttered.clone()] {
+                let mut fast = model.function(&ws, 1.0).unwrap();
+                let mut base = model.function_baseline(&ws, 1.0).unwrap();
+                let mut rng = ChaCha8Rng::seed_from_u64(1);
+                let configs: Vec<Pose> = (0..300)
+                    .map(|_| {
+                        use rand::Rng;
+                        Pose::new(
+                            rng.random::<f64>() * 10.0,
+                            rng.random::<f64>() * 10.0,
+                            rng.random::<f64>() * 6.0 - 3.0,
+                        )
+                    })
+                    .collect();
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                // The default goal's field comes with the first call, not with the function.
+                assert!(fast.distance_field().is_none());
+                assert!(base.distance_field().is_some());
+                let (mut a, mut b) = (vec![0.0; 300], vec![0.0; 300]);
+                fast.costs(&configs, &mut a);
+                base.costs(&configs, &mut b);
+                assert_eq!(bits(&a), bits(&b), "{}, default goal", ws.name);
+                assert!(fast.distance_field().is_some());
+                for goal in [Pose::new(8.5, 1.5, 0.3), Pose::new(1.0, 9.0, -2.0)] {
+                    let (mut a, mut b) = (vec![0.0; 300], vec![0.0; 300]);
+                    fast.set_goal(&goal);
+                    base.set_goal(&goal);
+                    fast.costs(&configs, &mut a);
+                    base.costs(&configs, &mut b);
+                    assert!(a.iter().filter(|c| c.is_finite()).count() > 200);
+                    assert_eq!(bits(&a), bits(&b), "{}", ws.name);
+                }
+            }
+        }
     }
 
     #[test]

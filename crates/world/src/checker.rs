@@ -393,6 +393,50 @@ impl CollisionChecker {
         self.sweep(DVec2::new(pose.x, pose.y), DVec2::new(c, s), curvature, signed_length).is_some()
     }
 
+    /// [`Self::arc_free`] of a straight motion (curvature 0) from a pose already known to
+    /// be free, with the heading given as its `(sin, cos)`, the values `arc_free` takes
+    /// from `pose.theta.sin_cos()`: the same answer without checking the start again.
+    pub(crate) fn straight_free_from_free(&self, x: f64, y: f64, sc: (f64, f64), len: f64) -> bool {
+        if !len.is_finite() {
+            return false;
+        }
+        let (s, c) = sc;
+        self.sweep(DVec2::new(x, y), DVec2::new(c, s), 0.0, len).is_some()
+    }
+
+    /// [`Self::straight_free_from_free`] of several straight motions from one free point
+    /// at once, where that is cheap: for a point or disc robot, when no obstacle's grown
+    /// box meets the box around all the motions, each is free exactly where its segment
+    /// stays inside the bounds, and bit `e` of the answer says so for `fan[e]` (heading's
+    /// `(sin, cos)`, length). `None` where an obstacle is near (or for a rectangle): then
+    /// each motion needs its own check. Each motion's segment and box are computed as its
+    /// own check computes them, and a box inside the whole one meets no obstacle box that
+    /// the whole one does not, so the answer is the same.
+    pub(crate) fn straight_fan_clear(
+        &self,
+        x: f64,
+        y: f64,
+        fan: &[((f64, f64), f64)],
+    ) -> Option<u16> {
+        if matches!(self.robot, Robot::Rect(_)) || fan.len() > 16 {
+            return None;
+        }
+        let p = DVec2::new(x, y);
+        let mut whole = Aabb::point(p);
+        let mut inside = 0u16;
+        for (e, &((s, c), len)) in fan.iter().enumerate() {
+            if !len.is_finite() || len <= 0.0 {
+                return None;
+            }
+            let b = Motion::Shift(DVec2::new(c, s) * len).trace(p).aabb();
+            if b.inside(&self.inner) {
+                inside |= 1 << e;
+            }
+            whole = whole.union(b);
+        }
+        (!self.grid.any(&whole, |_| true)).then_some(inside)
+    }
+
     /// Whether the Reeds-Shepp `path` driven from `start` stays free throughout: each
     /// segment is an exact arc of curvature `kind.curvature(path.rho())`.
     #[must_use]

@@ -76,6 +76,26 @@ impl HolonomicGrid {
     /// Fails when the workspace does not validate, or `resolution` is not finite and
     /// positive or gives more than [`MAX_HOLONOMIC_NODES`] nodes.
     pub fn new(workspace: &Workspace, resolution: f64) -> Result<HolonomicGrid, WorldError> {
+        HolonomicGrid::build(workspace, resolution, false)
+    }
+
+    /// [`HolonomicGrid::new`] the way it was built before it took each edge heading's sine
+    /// and cosine once and skipped each edge's start check: every edge a full
+    /// [`CollisionChecker::arc_free`] call. The same grid; kept for side-by-side benches
+    /// and the test that the two agree.
+    #[doc(hidden)]
+    pub fn new_edge_by_edge(
+        workspace: &Workspace,
+        resolution: f64,
+    ) -> Result<HolonomicGrid, WorldError> {
+        HolonomicGrid::build(workspace, resolution, true)
+    }
+
+    fn build(
+        workspace: &Workspace,
+        resolution: f64,
+        edge_by_edge: bool,
+    ) -> Result<HolonomicGrid, WorldError> {
         WorldError::positive(|| "resolution".into(), resolution)?;
         let bounds = workspace.bounds;
         let cells = |extent: f64| (extent / resolution).ceil().max(1.0);
@@ -112,22 +132,52 @@ impl HolonomicGrid {
                 grid.free[j * nx + i] = grid.checker.pose_free(&Pose::new(x, y, 0.0));
             }
         }
-        // Each undirected edge once: the first half of each stencil half, both ends set.
+        // Each edge's heading as `arc_free` would take it from a pose: the same for every
+        // node, so its sine and cosine are taken once.
+        let headings = STENCIL.map(|(dx, dy)| {
+            let heading = (f64::from(dy) * hy).atan2(f64::from(dx) * hx);
+            Pose::new(0.0, 0.0, heading).theta.sin_cos()
+        });
+        // Each undirected edge once: the first half of each stencil half, both ends set. The
+        // start node is free (checked above, for a disc whatever the heading), so each edge
+        // is `arc_free` of its straight motion without the start's check, and where no
+        // obstacle is near the node its edges need only their bounds.
         for j in 0..ny {
             for i in 0..nx {
                 let a = j * nx + i;
                 if !grid.free[a] {
                     continue;
                 }
+                let [x, y] = grid.node_xy(i, j);
+                // The edges to free neighbours, then all of them at once where no obstacle
+                // is near, else one by one.
+                let mut fan = [((0.0, 0.0), 0.0); 8];
+                let mut ends = [(0usize, 0usize); 8];
+                let mut m = 0;
                 for k in [0, 1, 2, 3, 8, 9, 10, 11] {
                     let Some(b) = grid.step(i, j, k) else { continue };
-                    if !grid.free[b] {
-                        continue;
+                    if grid.free[b] {
+                        fan[m] = (headings[k], lengths[k]);
+                        ends[m] = (k, b);
+                        m += 1;
                     }
-                    let [x, y] = grid.node_xy(i, j);
-                    let (dx, dy) = STENCIL[k];
-                    let heading = (f64::from(dy) * hy).atan2(f64::from(dx) * hx);
-                    if grid.checker.arc_free(&Pose::new(x, y, heading), 0.0, lengths[k]) {
+                }
+                let clear = if edge_by_edge {
+                    None
+                } else {
+                    grid.checker.straight_fan_clear(x, y, &fan[..m])
+                };
+                for (e, &(k, b)) in ends[..m].iter().enumerate() {
+                    let free = match clear {
+                        Some(mask) => mask & (1 << e) != 0,
+                        None if edge_by_edge => {
+                            let (dx, dy) = STENCIL[k];
+                            let heading = (f64::from(dy) * hy).atan2(f64::from(dx) * hx);
+                            grid.checker.arc_free(&Pose::new(x, y, heading), 0.0, lengths[k])
+                        }
+                        None => grid.checker.straight_free_from_free(x, y, headings[k], lengths[k]),
+                    };
+                    if free {
                         grid.edges[a] |= 1 << k;
                         grid.edges[b] |= 1 << opposite(k);
                     }
@@ -398,6 +448,31 @@ mod tests {
         let mut ws = Workspace::open("t", Bounds { xmin: 0.0, xmax: 10.0, ymin: 0.0, ymax: 10.0 });
         ws.obstacles = obstacles;
         ws
+    }
+
+    #[test]
+    fn edges_are_those_arc_free_gives_each_edge() {
+        let mut config = crate::GeneratorConfig::cluttered();
+        config.count = [6, 10];
+        let mut seen_blocked = false;
+        for seed in 0..6u64 {
+            let mut ws = config.generate(seed).unwrap();
+            // Point robots, discs, and a rectangle's inscribed disc.
+            ws.robot = match seed % 3 {
+                0 => Footprint::Point,
+                1 => Footprint::Disc { radius: 0.3 },
+                _ => Footprint::Rectangle { length: 0.8, width: 0.5, ref_to_center: 0.2 },
+            };
+            for res in [0.25, 0.37] {
+                let grid = HolonomicGrid::new(&ws, res).unwrap();
+                let want = HolonomicGrid::new_edge_by_edge(&ws, res).unwrap().edges;
+                assert_eq!(grid.edges, want, "seed {seed}, resolution {res}");
+                assert_eq!(grid.free, HolonomicGrid::new_edge_by_edge(&ws, res).unwrap().free);
+                // Some edges between free nodes are blocked, so the check is not vacuous.
+                seen_blocked |= want.iter().zip(&grid.free).any(|(e, f)| *f && e.count_ones() < 16);
+            }
+        }
+        assert!(seen_blocked);
     }
 
     #[test]

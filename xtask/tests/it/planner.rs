@@ -134,3 +134,84 @@ fn plan_reads_planner_settings_from_a_file_and_names_what_is_wrong_in_it() {
     let out = run(&dir.path().join("missing.ron"));
     assert!(String::from_utf8_lossy(&out.stderr).contains("reading planner config"));
 }
+
+/// `cargo xtask plan --problem DIR --cost network`: the folder's workspaces get their
+/// functions from one pass over the head (`Model::functions`), and every problem's result
+/// is the same, bit for bit apart from its planning time, as planning that problem's file
+/// alone, which generates its one workspace's function (`Model::function`).
+#[test]
+fn a_folder_plans_with_batched_networks_exactly_as_its_files_one_by_one() {
+    let dir = crate::TempDir::new("plan-folder-network");
+    let problems = dir.path().join("problems");
+    std::fs::create_dir_all(&problems).unwrap();
+    let data = crate::root().join("crates/world/data");
+    for name in ["open10.json", "boxes5.json"] {
+        std::fs::copy(data.join(name), problems.join(name)).unwrap();
+    }
+    // The same workspace twice (one function serves both), with another start.
+    let boxes5 = std::fs::read_to_string(data.join("boxes5.json")).unwrap();
+    let mut again: serde_json::Value = serde_json::from_str(&boxes5).unwrap();
+    again["name"] = "boxes5b".into();
+    again["start"] = serde_json::json!([1.5, 8.5, 0.0]);
+    std::fs::write(problems.join("boxes5b.json"), again.to_string()).unwrap();
+    let cfg = hof_net::ModelConfig {
+        width: 16,
+        point_layers: vec![16, 32],
+        global_layers: vec![32],
+        points_per_cloud: 64,
+        inputs: hof_net::Inputs::Geodesic { resolution: 0.5 },
+        ..hof_net::ModelConfig::default()
+    };
+    let model = dir.path().join("model");
+    hof_net::Model::init(&cfg, 5).unwrap().save(&model).unwrap();
+    let plan = |problem: &std::path::Path, cost: &str| {
+        let mut c = crate::xtask(1);
+        c.args(["plan", "--planner", "c2g", "--cost", cost, "--model"]).arg(&model);
+        c.arg("--problem").arg(problem).env("RUST_LOG", "info");
+        let out = crate::output(c);
+        let log = without_colours(&String::from_utf8_lossy(&out.stderr));
+        assert!(out.status.success(), "{log}");
+        let lines = String::from_utf8_lossy(&out.stdout).lines().map(without_time).collect();
+        (lines, log)
+    };
+    for cost in ["network", "floored"] {
+        let (folder, log): (Vec<String>, _) = plan(&problems, cost);
+        // One batch: two distinct workspaces for the three problems.
+        assert!(log.contains("in one pass over the head"), "{log}");
+        assert!(log.contains("workspaces=2 problems=3"), "{log}");
+        let names = ["boxes5.json", "boxes5b.json", "open10.json"];
+        let alone: Vec<String> =
+            names.iter().flat_map(|n| plan(&problems.join(n), cost).0).collect();
+        assert_eq!(folder.len(), 3);
+        assert_eq!(folder, alone, "--cost {cost}");
+        assert!(folder.iter().all(|l| l.contains("\"waypoints\"")));
+    }
+}
+
+/// A result line without its `planning_time_s` value, the only field that differs run to
+/// run; every other number keeps the text it was written with.
+fn without_time(line: &str) -> String {
+    let key = "\"planning_time_s\":";
+    let Some(at) = line.find(key) else { return line.to_string() };
+    let rest = &line[at + key.len()..];
+    let end = rest.find([',', '}']).unwrap_or(rest.len());
+    format!("{}{}", &line[..at], &rest[end..])
+}
+
+/// `text` without its ANSI colour sequences (`ESC [ … m`), as the log writes them.
+fn without_colours(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut chars = text.chars();
+    while let Some(c) = chars.next() {
+        if c == '\u{1b}' {
+            for d in chars.by_ref() {
+                if d == 'm' {
+                    break;
+                }
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}

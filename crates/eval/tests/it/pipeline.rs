@@ -314,3 +314,54 @@ fn runs_are_the_same_on_one_and_two_threads_apart_from_times() {
     };
     assert_eq!(run(1), run(2));
 }
+
+/// A model that makes each run's network alone, as the runner did before it batched them:
+/// the trait's default `prepare`.
+struct OneByOne(HofModel);
+
+impl CostModel for OneByOne {
+    fn instantiate(
+        &self,
+        workspace: &world::Workspace,
+        rho: f64,
+    ) -> Result<Box<dyn planner::CostToGo + Send>, EvalError> {
+        self.0.instantiate(workspace, rho)
+    }
+}
+
+#[test]
+fn batched_networks_give_the_runs_of_networks_made_one_by_one() {
+    let tmp = crate::tmp("batched");
+    let mut cfg = small_config();
+    cfg.rrt.budget = Budget::iterations(3000);
+    cfg.floored_variant = true;
+    let ctx = context();
+    let batched = untrained_model(&tmp.0.join("model"));
+    let alone = NamedModel {
+        model: Arc::new(OneByOne(HofModel::load(&tmp.0.join("model")).unwrap())),
+        ..batched.clone()
+    };
+    let run = |m: NamedModel| {
+        let lineup = Lineup {
+            models: vec![m],
+            planner: planner::PlannerConfig::default(),
+            variants: Vec::new(),
+        };
+        let suites = build_suites(&cfg, &ctx).unwrap();
+        let (_, mut full) = evaluate("test", 1.0, suites, &lineup, &cfg, &|_, _| {}).unwrap();
+        let mut networks = 0;
+        for r in &mut full {
+            networks += usize::from(r.setup_s > 0.0 && r.planner.starts_with("c2g-adaptive"));
+            r.result.planning_time_s = 0.0;
+            r.setup_s = 0.0;
+            r.precompute_s = r.precompute_s.map(|_| 0.0);
+        }
+        (full, networks)
+    };
+    let (a, na) = run(batched);
+    let (b, nb) = run(alone);
+    // Every network run counted a setup, and some workspaces had several of them.
+    assert!(na > 0 && na == nb, "{na} vs {nb}");
+    assert!(a.iter().filter(|r| r.planner == "c2g-adaptive+floor").count() > 0);
+    assert_eq!(a, b);
+}
