@@ -103,7 +103,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&summary)?);
         return Ok(());
     }
-    println!("{}", solve(&problem, &options, model.as_ref())?.to_json());
+    println!("{}", solve(&problem, &options, model.as_ref(), None)?.to_json());
     Ok(())
 }
 
@@ -161,8 +161,10 @@ fn solve(
     problem: &Problem,
     options: &SolveOptions,
     model: Option<&hof_net::Model>,
+    generated: Option<hof_net::C2gFunction>,
 ) -> Result<world::PlanResult> {
-    let SolveRun { result, detail } = eval::solve(problem, options, model)?;
+    let batched = generated.is_some();
+    let SolveRun { result, detail } = eval::solve_generated(problem, options, model, generated)?;
     let name = result.planner.as_str();
     match &detail {
         SolveDetail::Tree(out) => {
@@ -189,6 +191,7 @@ fn solve(
                     width = n.width,
                     generated_params = n.generated_params,
                     encoder_s = n.encoder_s,
+                    batched,
                     "generated the workspace's c2g function"
                 );
             }
@@ -207,6 +210,10 @@ fn solve(
     Ok(result)
 }
 
+/// Problems of a folder read, and their networks generated, at a time: their workspaces'
+/// functions come from one pass over the model's head, and at most this many are held.
+const FOLDER_BATCH: usize = 32;
+
 /// Every problem file of a folder, one after the other (so each run has the machine to
 /// itself): one JSON line each, then the summary on stderr.
 fn run_folder(args: &Args) -> Result<()> {
@@ -217,12 +224,32 @@ fn run_folder(args: &Args) -> Result<()> {
     let model = load_model(args)?;
     let options = options(args)?;
     let mut results = Vec::new();
-    for f in &files {
-        let problem =
-            Problem::load(f).with_context(|| format!("reading problem {}", f.display()))?;
-        let r = solve(&problem, &options, model.as_ref())?;
-        println!("{}", r.to_json());
-        results.push(r);
+    for chunk in files.chunks(FOLDER_BATCH) {
+        let problems = chunk
+            .iter()
+            .map(|f| Problem::load(f).with_context(|| format!("reading problem {}", f.display())))
+            .collect::<Result<Vec<_>>>()?;
+        let mut generated = match (options.solver, model.as_ref()) {
+            (eval::Solver::C2g(cost), Some(m)) if cost.needs_model() => {
+                let (functions, passes) = eval::batch_functions(m, &problems);
+                for p in passes {
+                    tracing::info!(
+                        workspaces = p.workspaces,
+                        problems = p.problems,
+                        encoder_s = p.seconds,
+                        "generated the workspaces' c2g functions in one pass over the head"
+                    );
+                }
+                functions
+            }
+            _ => Vec::new(),
+        };
+        generated.resize_with(problems.len(), || None);
+        for (problem, function) in problems.iter().zip(generated) {
+            let r = solve(problem, &options, model.as_ref(), function)?;
+            println!("{}", r.to_json());
+            results.push(r);
+        }
     }
     let s = eval::FolderSummary::of(&results);
     let length = match s.length_median {

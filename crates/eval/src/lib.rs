@@ -33,7 +33,9 @@ pub use output::{
     EvalOutput, MachineInfo, ModelInfo, RESULTS_FILE, evaluate, read_eval, slug, write_eval,
 };
 pub use parking::ParkingSuite;
-pub use planners::{CostModel, Lineup, NamedModel, PlannerKind, RunStats, TrainedOn, run_one};
+pub use planners::{
+    CostModel, Lineup, NamedModel, PlannerKind, Prepared, RunStats, TrainedOn, run_one,
+};
 pub use report::{
     Headline, REPORT_FILE, ReportContext, ReportSummary, SUMMARY_FILE, StageTiming, TrainingRow,
     headlines, seconds, write_report,
@@ -44,8 +46,8 @@ pub use runner::{
 pub use scenes::{FigureEntry, FigureInputs, draw_figures, figures_dir, main_c2g_label};
 pub use seeds::{derive_seed, rng_for};
 pub use solve::{
-    C2gCost, FolderSummary, NetworkInfo, SolveDetail, SolveOptions, SolveRun, Solver,
-    problem_files, solve, tree_seed_summary,
+    BatchPass, C2gCost, FolderSummary, NetworkInfo, SolveDetail, SolveOptions, SolveRun, Solver,
+    batch_functions, problem_files, solve, solve_generated, tree_seed_summary,
 };
 pub use suite::{Suite, SuiteContext, SuiteKind, SuiteProblem, build_suites};
 pub use versus::{HYBRID_LABEL, VersusRow, versus_hybrid};

@@ -195,6 +195,21 @@ pub fn solve(
     options: &SolveOptions,
     model: Option<&hof_net::Model>,
 ) -> Result<SolveRun, EvalError> {
+    solve_generated(problem, options, model, None)
+}
+
+/// [`solve`] with the network's function for `problem`'s workspace already generated (for
+/// example by [`batch_functions`]); with `None`, or for a cost without a network, it is
+/// exactly [`solve`].
+///
+/// # Errors
+/// As [`solve`].
+pub fn solve_generated(
+    problem: &Problem,
+    options: &SolveOptions,
+    model: Option<&hof_net::Model>,
+    generated: Option<hof_net::C2gFunction>,
+) -> Result<SolveRun, EvalError> {
     match options.solver {
         Solver::Rrt | Solver::RrtStar => {
             let checker = checker(problem)?;
@@ -203,8 +218,68 @@ pub fn solve(
             Ok(SolveRun { result, detail: SolveDetail::Tree(outcome) })
         }
         Solver::HybridAStar => hybrid(options, problem),
-        Solver::C2g(cost) => c2g(options, cost, problem, model),
+        Solver::C2g(cost) => c2g(options, cost, problem, model, generated),
     }
+}
+
+/// The network functions of `problems`' workspaces, one per problem, made by
+/// [`hof_net::Model::functions`]: one pass over the model's head for the distinct
+/// workspaces of each turning radius, the same bits as [`hof_net::Model::function`] makes
+/// for each alone. Where a batch is refused (a ρ or workspace the model does not take) its
+/// problems get `None`, so that [`solve_generated`] makes each one alone and reports its
+/// own error. The second value is what each pass did, for a log line.
+#[must_use]
+pub fn batch_functions(
+    model: &hof_net::Model,
+    problems: &[Problem],
+) -> (Vec<Option<hof_net::C2gFunction>>, Vec<BatchPass>) {
+    let mut out: Vec<Option<hof_net::C2gFunction>> = vec![None; problems.len()];
+    let mut passes = Vec::new();
+    let mut rhos: Vec<f64> = Vec::new();
+    for p in problems {
+        if !rhos.iter().any(|r| r.to_bits() == p.rho.to_bits()) {
+            rhos.push(p.rho);
+        }
+    }
+    for rho in rhos {
+        let mine: Vec<usize> = (0..problems.len())
+            .filter(|&i| problems.get(i).is_some_and(|p| p.rho.to_bits() == rho.to_bits()))
+            .collect();
+        // Distinct workspaces, and which of them each problem has.
+        let mut spaces: Vec<&world::Workspace> = Vec::new();
+        let mut which = Vec::with_capacity(mine.len());
+        for p in mine.iter().filter_map(|&i| problems.get(i)) {
+            let k = spaces.iter().position(|s| **s == p.workspace).unwrap_or(spaces.len());
+            if k == spaces.len() {
+                spaces.push(&p.workspace);
+            }
+            which.push(k);
+        }
+        let t = Instant::now();
+        let Ok(functions) = model.functions(&spaces, rho) else { continue };
+        passes.push(BatchPass {
+            workspaces: spaces.len(),
+            problems: mine.len(),
+            seconds: t.elapsed().as_secs_f64(),
+        });
+        for (&i, &k) in mine.iter().zip(&which) {
+            if let (Some(slot), Some(f)) = (out.get_mut(i), functions.get(k)) {
+                *slot = Some(f.clone());
+            }
+        }
+    }
+    (out, passes)
+}
+
+/// One pass of [`batch_functions`] over the model's head.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BatchPass {
+    /// Distinct workspaces generated.
+    pub workspaces: usize,
+    /// Problems they serve.
+    pub problems: usize,
+    /// Wall-clock seconds of the pass.
+    pub seconds: f64,
 }
 
 /// RRT or RRT* over seeds `options.seed .. options.seed + seeds`: the medians of
@@ -342,6 +417,7 @@ fn c2g(
     cost_kind: C2gCost,
     problem: &Problem,
     model: Option<&hof_net::Model>,
+    generated: Option<hof_net::C2gFunction>,
 ) -> Result<SolveRun, EvalError> {
     let rho = problem.rho;
     let upstream = |e| EvalError::upstream("planner", e);
@@ -372,7 +448,10 @@ fn c2g(
                 reason: "the network, floored and max costs need a trained model",
             })?;
             let t = Instant::now();
-            let mut net = NetworkCost::new(model, &problem.workspace, rho).map_err(upstream)?;
+            let mut net = match generated {
+                Some(f) => NetworkCost::from_function(f, rho),
+                None => NetworkCost::new(model, &problem.workspace, rho).map_err(upstream)?,
+            };
             net.set_lanes(options.lanes);
             network = Some(NetworkInfo {
                 width: net.function().width(),
