@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use world::{CollisionChecker, SiteConfig};
 
 use crate::seeds::{derive_seed, rng_for};
-use crate::suite::{SuiteContext, SuiteKind, SuiteProblem, rs_length};
+use crate::suite::{SuiteContext, SuiteKind, SuiteProblem};
 use crate::{EvalConfig, EvalError};
 
 /// Draws tried per problem before the suite gives up.
@@ -106,17 +106,13 @@ pub(crate) fn parking(
             let mut rng = rng_for(cfg.seed, &format!("parking_{tag}"), (w * 1000 + k) as u64);
             let (start, goal) =
                 pick(&poses, entrance.filter(|_| from_entrance), &ck, &mut rng, cfg, ctx, site)?;
-            out.push(SuiteProblem {
-                rs_length: rs_length(rs, &start, &goal)?,
-                problem: world::Problem {
-                    name: format!("parking-{w:03}-{tag}-{k}"),
-                    workspace: ws.clone(),
-                    start,
-                    goal,
-                    rho: ctx.rho,
-                },
-                workspace_seed: Some(seed),
-            });
+            out.push(SuiteProblem::new(
+                rs,
+                format!("parking-{w:03}-{tag}-{k}"),
+                &ws,
+                (start, goal),
+                Some(seed),
+            )?);
         }
     }
     Ok(out)

@@ -185,6 +185,23 @@ pub(crate) fn rs_length(rs: &ReedsShepp, a: &Pose, b: &Pose) -> Result<f64, Eval
     rs.distance(a, b).map_err(|e| EvalError::upstream("rs-curves", e))
 }
 
+impl SuiteProblem {
+    /// The problem `name` from `start` to `goal` in `workspace`, with its RS length.
+    pub(crate) fn new(
+        rs: &ReedsShepp,
+        name: String,
+        workspace: &Workspace,
+        (start, goal): (Pose, Pose),
+        workspace_seed: Option<u64>,
+    ) -> Result<SuiteProblem, EvalError> {
+        Ok(SuiteProblem {
+            rs_length: rs_length(rs, &start, &goal)?,
+            problem: Problem { name, workspace: workspace.clone(), start, goal, rho: rs.rho() },
+            workspace_seed,
+        })
+    }
+}
+
 /// A free start/goal pair at least `min_sep` apart, or an error after [`MAX_DRAWS`].
 fn random_pair(
     checker: &CollisionChecker,
@@ -219,18 +236,7 @@ fn free_space(
             let mut rng = rng_for(cfg.seed, "free_space", i as u64);
             let (start, goal) =
                 random_pair(&ck, &mut rng, cfg.min_separation_rho * ctx.rho, SuiteKind::FreeSpace)?;
-            let problem = Problem {
-                name: format!("free-{i:03}"),
-                workspace: ws.clone(),
-                start,
-                goal,
-                rho: ctx.rho,
-            };
-            Ok(SuiteProblem {
-                rs_length: rs_length(rs, &start, &goal)?,
-                problem,
-                workspace_seed: None,
-            })
+            SuiteProblem::new(rs, format!("free-{i:03}"), &ws, (start, goal), None)
         })
         .collect()
 }
@@ -254,18 +260,7 @@ fn five_obstacles(
                 cfg.min_separation_rho * ctx.rho,
                 SuiteKind::FiveObstacles,
             )?;
-            let problem = Problem {
-                name: format!("five-{i:03}"),
-                workspace: ws.clone(),
-                start,
-                goal,
-                rho: ctx.rho,
-            };
-            Ok(SuiteProblem {
-                rs_length: rs_length(rs, &start, &goal)?,
-                problem,
-                workspace_seed: None,
-            })
+            SuiteProblem::new(rs, format!("five-{i:03}"), &ws, (start, goal), None)
         })
         .collect()
 }
@@ -294,17 +289,13 @@ fn cluttered(
                 rng_for(cfg.seed, "cluttered_pair", (w * cfg.problems_per_workspace + k) as u64);
             let (start, goal) =
                 random_pair(&ck, &mut rng, cfg.min_separation_rho * ctx.rho, SuiteKind::Cluttered)?;
-            out.push(SuiteProblem {
-                rs_length: rs_length(rs, &start, &goal)?,
-                problem: Problem {
-                    name: format!("cluttered-{w:03}-{k}"),
-                    workspace: ws.clone(),
-                    start,
-                    goal,
-                    rho: ctx.rho,
-                },
-                workspace_seed: Some(seed),
-            });
+            out.push(SuiteProblem::new(
+                rs,
+                format!("cluttered-{w:03}-{k}"),
+                &ws,
+                (start, goal),
+                Some(seed),
+            )?);
         }
     }
     Ok(out)
@@ -344,11 +335,7 @@ fn hard(
                 };
                 if ck.pose_free(&start) && ck.pose_free(&goal) {
                     let name = format!("{}-{i:03}", kind.as_str().replace('_', "-"));
-                    return Ok(SuiteProblem {
-                        rs_length: rs_length(rs, &start, &goal)?,
-                        problem: Problem { name, workspace: ws.clone(), start, goal, rho },
-                        workspace_seed: None,
-                    });
+                    return SuiteProblem::new(rs, name, &ws, (start, goal), None);
                 }
             }
             Err(EvalError::Suite {

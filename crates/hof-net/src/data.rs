@@ -70,22 +70,24 @@ pub trait SampleSource: Sync {
 /// The first `count` workspaces (by global index) of another source: a smaller training
 /// set from the same dataset, for learning curves over the number of workspaces.
 pub struct FirstWorkspaces<'a> {
-    /// The whole source.
-    pub source: &'a dyn SampleSource,
-    /// Workspaces kept: those whose global index is among the `count` lowest of the source.
-    pub count: usize,
+    source: &'a dyn SampleSource,
+    count: usize,
+    /// The highest kept global index plus one.
+    end: u32,
 }
 
-impl FirstWorkspaces<'_> {
-    /// The highest kept global index plus one.
-    fn end(&self) -> u32 {
-        let mut all: Vec<u32> = self.source.groups().into_iter().flatten().collect();
+impl<'a> FirstWorkspaces<'a> {
+    /// The workspaces of `source` whose global index is among its `count` lowest.
+    #[must_use]
+    pub fn new(source: &'a dyn SampleSource, count: usize) -> FirstWorkspaces<'a> {
+        let mut all: Vec<u32> = source.groups().into_iter().flatten().collect();
         all.sort_unstable();
-        match self.count.checked_sub(1).and_then(|i| all.get(i)) {
-            Some(&last) => last + 1,
-            None if self.count == 0 => 0,
-            None => u32::MAX,
-        }
+        let end = match count.checked_sub(1).map(|i| all.get(i)) {
+            None => 0,
+            Some(Some(&last)) => last + 1,
+            Some(None) => u32::MAX,
+        };
+        FirstWorkspaces { source, count, end }
     }
 }
 
@@ -95,7 +97,7 @@ impl SampleSource for FirstWorkspaces<'_> {
     }
 
     fn groups(&self) -> Vec<Vec<u32>> {
-        let end = self.end();
+        let end = self.end;
         let mut groups: Vec<Vec<u32>> = self
             .source
             .groups()
@@ -113,7 +115,7 @@ impl SampleSource for FirstWorkspaces<'_> {
     }
 
     fn load_group(&self, group: usize) -> Result<Vec<WorkspaceSamples>, NetError> {
-        let end = self.end();
+        let end = self.end;
         let mut ws = self.source.load_group(group)?;
         ws.retain(|w| w.index < end);
         Ok(ws)
@@ -463,14 +465,14 @@ mod tests {
             name: "m".into(),
             groups: vec![vec![ws(0), ws(1), ws(2)], vec![ws(3), ws(4), ws(5)], vec![ws(6)]],
         };
-        let first = FirstWorkspaces { source: &source, count: 4 };
+        let first = FirstWorkspaces::new(&source, 4);
         assert_eq!(first.groups(), vec![vec![0, 1, 2], vec![3]]);
         let loaded: Vec<u32> = first.load_group(1).unwrap().iter().map(|w| w.index).collect();
         assert_eq!(loaded, vec![3]);
         assert!(first.name().contains("first 4"));
         // More than there are keeps everything; none keeps nothing.
-        let all = FirstWorkspaces { source: &source, count: 10 };
+        let all = FirstWorkspaces::new(&source, 10);
         assert_eq!(all.groups(), source.groups());
-        assert!(FirstWorkspaces { source: &source, count: 0 }.groups().is_empty());
+        assert!(FirstWorkspaces::new(&source, 0).groups().is_empty());
     }
 }

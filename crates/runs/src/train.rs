@@ -164,7 +164,7 @@ pub fn train_profile(
     let seed = derive_seed(p.seed, TRAIN_STREAM, 0);
     let topts = TrainOptions { seed, resume: run.resume, provenance: prov, stop_after: None };
     let val_src: Option<&dyn SampleSource> = val_ds.as_ref().map(|d| d as &dyn SampleSource);
-    let first = run.workspaces.map(|count| FirstWorkspaces { source: &train_ds, count });
+    let first = run.workspaces.map(|count| FirstWorkspaces::new(&train_ds, count));
     let train_src: &dyn SampleSource = match &first {
         Some(f) => f,
         None => &train_ds,
