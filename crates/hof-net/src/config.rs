@@ -33,6 +33,16 @@ pub enum Inputs {
         /// Grid cell size, metres (> 0).
         resolution: f64,
     },
+    /// The geodesic inputs and one more number: 1 when the pair's obstacle-free
+    /// Reeds-Shepp curve (start to goal) hits an obstacle or leaves the bounds, else 0.
+    /// Where it is 0 the RS distance is the true cost; where it is 1 the cost is longer.
+    /// A model that cannot tell the two apart hedges between them, which pulls its
+    /// detour costs down. 14 numbers; costs one RS curve and an exact collision check per
+    /// evaluated configuration (beyond the paper).
+    GeodesicBlocked {
+        /// Grid cell size, metres (> 0).
+        resolution: f64,
+    },
 }
 
 impl Inputs {
@@ -44,7 +54,29 @@ impl Inputs {
             Inputs::Geodesic { .. } => {
                 crate::features::PAIR_FEATURES + crate::features::GEODESIC_FEATURES
             }
+            Inputs::GeodesicBlocked { .. } => {
+                crate::features::PAIR_FEATURES
+                    + crate::features::GEODESIC_FEATURES
+                    + crate::features::BLOCKED_FEATURES
+            }
         }
+    }
+
+    /// The holonomic grid's cell size, for the inputs that have one.
+    #[must_use]
+    pub fn resolution(&self) -> Option<f64> {
+        match *self {
+            Inputs::Poses => None,
+            Inputs::Geodesic { resolution } | Inputs::GeodesicBlocked { resolution } => {
+                Some(resolution)
+            }
+        }
+    }
+
+    /// Whether the inputs include the blocked-curve flag.
+    #[must_use]
+    pub fn blocked(&self) -> bool {
+        matches!(self, Inputs::GeodesicBlocked { .. })
     }
 
     /// The paper's input.
@@ -67,9 +99,9 @@ impl Inputs {
         workspace: &world::Workspace,
         build: fn(&world::Workspace, f64) -> Result<world::HolonomicGrid, world::WorldError>,
     ) -> Result<Option<world::HolonomicGrid>, NetError> {
-        match *self {
-            Inputs::Poses => Ok(None),
-            Inputs::Geodesic { resolution } => {
+        match self.resolution() {
+            None => Ok(None),
+            Some(resolution) => {
                 build(workspace, resolution).map(Some).map_err(|e| NetError::InvalidConfig {
                     field: "model.inputs.resolution",
                     value: format!("{resolution} ({e})"),
@@ -77,6 +109,25 @@ impl Inputs {
                 })
             }
         }
+    }
+
+    /// The exact collision checker the blocked-curve flag needs for `workspace` (`None` for
+    /// inputs without it).
+    pub(crate) fn checker(
+        &self,
+        workspace: &world::Workspace,
+        rho: f64,
+    ) -> Result<Option<world::CollisionChecker>, NetError> {
+        if !self.blocked() {
+            return Ok(None);
+        }
+        world::CollisionChecker::new(workspace, rho).map(Some).map_err(|e| {
+            NetError::InvalidConfig {
+                field: "model.inputs",
+                value: format!("GeodesicBlocked ({e})"),
+                reason: "the workspace's collision checker cannot be built",
+            }
+        })
     }
 }
 
@@ -225,7 +276,7 @@ impl ModelConfig {
                 "must be finite and ≥ 0",
             );
         }
-        if let Inputs::Geodesic { resolution } = self.inputs
+        if let Some(resolution) = self.inputs.resolution()
             && !(resolution.is_finite() && resolution > 0.0)
         {
             return bad(

@@ -242,7 +242,7 @@ impl Prepared {
         let geodesic = match (&ws.workspace, cfg.inputs) {
             (_, Inputs::Poses) => None,
             (Some(workspace), inputs) => inputs.grid(workspace)?,
-            (None, Inputs::Geodesic { .. }) => {
+            (None, Inputs::Geodesic { .. } | Inputs::GeodesicBlocked { .. }) => {
                 return Err(NetError::NoData {
                     what: "workspace obstacles",
                     reason: format!(
@@ -259,6 +259,10 @@ impl Prepared {
             })?)
         } else {
             None
+        };
+        let checker = match &ws.workspace {
+            Some(workspace) => cfg.inputs.checker(workspace, ws.rho)?,
+            None => None,
         };
         let mut fields: HashMap<usize, world::DistanceField> = HashMap::new();
         let mut item = WorkItem {
@@ -302,6 +306,10 @@ impl Prepared {
                     None => (f64::INFINITY, [0.0, 0.0]),
                 };
                 item.x.extend_from_slice(&enc.geodesic(sample, rs_len, p[2]));
+            }
+            if let (Some(checker), Some(rs)) = (&checker, &rs) {
+                let (s, t) = (Pose::new(p[0], p[1], p[2]), Pose::new(p[3], p[4], p[5]));
+                item.x.push(FeatureEncoding::blocked(rs, checker, &s, &t));
             }
             if head == HeadKind::LowerBound
                 && let Some(rs_len) = rs_len

@@ -21,6 +21,11 @@ pub const PAIR_FEATURES: usize = 2 * POSE_FEATURES;
 pub const GEODESIC_ENCODING: &str = "xy01-cos-sin+geodesic-v1";
 /// Features the holonomic distance field adds to a pair.
 pub const GEODESIC_FEATURES: usize = 5;
+/// Name and version of the encoding with [`crate::Inputs::GeodesicBlocked`]: the geodesic
+/// encoding's thirteen features, then the blocked-curve flag.
+pub const BLOCKED_ENCODING: &str = "xy01-cos-sin+geodesic+blocked-v1";
+/// Features the blocked-curve flag adds to a pair.
+pub const BLOCKED_FEATURES: usize = 1;
 /// The detour ratio feature `D / RS − 1` is capped at this value; an unreachable start
 /// counts as this detour.
 pub const DETOUR_CAP: f64 = 4.0;
@@ -31,6 +36,7 @@ pub fn encoding_name(inputs: &crate::Inputs) -> &'static str {
     match inputs {
         crate::Inputs::Poses => FEATURE_ENCODING,
         crate::Inputs::Geodesic { .. } => GEODESIC_ENCODING,
+        crate::Inputs::GeodesicBlocked { .. } => BLOCKED_ENCODING,
     }
 }
 
@@ -138,6 +144,20 @@ impl FeatureEncoding {
             along as f32,
             across as f32,
         ]
+    }
+
+    /// The blocked-curve flag of [`crate::Inputs::GeodesicBlocked`]: whether the obstacle-free
+    /// Reeds-Shepp curve from `start` to `goal` collides (or `rs` refuses the pair).
+    #[must_use]
+    #[inline]
+    pub fn blocked(
+        rs: &rs_curves::ReedsShepp,
+        checker: &world::CollisionChecker,
+        start: &Pose,
+        goal: &Pose,
+    ) -> f32 {
+        let free = rs.shortest_path(start, goal).is_ok_and(|p| checker.path_free(start, &p));
+        if free { 0.0 } else { 1.0 }
     }
 
     /// The factor costs are divided by, metres.

@@ -2,7 +2,7 @@
 //! many configurations against one goal, the planner's inner loop.
 
 use rs_curves::{Pose, ReedsShepp};
-use world::{DistanceField, HolonomicGrid};
+use world::{CollisionChecker, DistanceField, HolonomicGrid};
 
 use crate::HeadKind;
 use crate::features::{FeatureEncoding, PAIR_FEATURES, POSE_FEATURES};
@@ -49,8 +49,10 @@ struct Weights {
     enc: FeatureEncoding,
     head: HeadKind,
     rs: ReedsShepp,
+    /// The workspace's exact checker, for the blocked-curve flag (its inputs only).
+    checker: Option<CollisionChecker>,
     /// Features that change with the configuration: the start pose's 4, then the
-    /// geodesic ones (0 or 5).
+    /// geodesic ones (0 or 5), then the blocked-curve flag (0 or 1).
     kc: usize,
     /// Rows of W1 for the configuration's features (`kc × W`) and the goal's (`4 × W`).
     w1s: Vec<f32>,
@@ -99,6 +101,7 @@ impl C2gFunction {
         head: HeadKind,
         rs: ReedsShepp,
         grid: Option<HolonomicGrid>,
+        checker: Option<CollisionChecker>,
     ) -> Self {
         let w = lay.w;
         let w1 = &theta[lay.w1()..lay.b1()];
@@ -110,6 +113,7 @@ impl C2gFunction {
             enc,
             head,
             rs,
+            checker,
             kc,
             w1s,
             w1g: w1[POSE_FEATURES * w..PAIR_FEATURES * w].to_vec(),
@@ -295,7 +299,12 @@ impl Weights {
             row[..POSE_FEATURES].copy_from_slice(&self.enc.pose(c));
             if let Some(f) = field {
                 let g = self.enc.geodesic(f.sample(c.x, c.y), rs, c.theta);
-                row[POSE_FEATURES..].copy_from_slice(&g);
+                if let Some(slot) = row.get_mut(POSE_FEATURES..POSE_FEATURES + g.len()) {
+                    slot.copy_from_slice(&g);
+                }
+            }
+            if let (Some(checker), Some(last)) = (&self.checker, row.last_mut()) {
+                *last = FeatureEncoding::blocked(&self.rs, checker, c, goal);
             }
         }
         let nk = k * w;

@@ -28,8 +28,8 @@ pub use data::{FirstWorkspaces, MemorySource, SampleSource, WorkspaceSamples};
 pub use encoder::{HofHead, PointNetEncoder};
 pub use error::NetError;
 pub use features::{
-    CostScale, DETOUR_CAP, FEATURE_ENCODING, FeatureEncoding, GEODESIC_ENCODING, GEODESIC_FEATURES,
-    PAIR_FEATURES, POSE_FEATURES, encoding_name,
+    BLOCKED_ENCODING, CostScale, DETOUR_CAP, FEATURE_ENCODING, FeatureEncoding, GEODESIC_ENCODING,
+    GEODESIC_FEATURES, PAIR_FEATURES, POSE_FEATURES, encoding_name,
 };
 pub use function::C2gFunction;
 pub use metrics::{

@@ -339,7 +339,10 @@ impl Model {
             world::HolonomicGrid::new
         };
         let make_grids = || -> Result<Vec<_>, NetError> {
-            workspaces.par_iter().map(|ws| cfg.inputs.grid_with(ws, build)).collect()
+            workspaces
+                .par_iter()
+                .map(|ws| Ok((cfg.inputs.grid_with(ws, build)?, cfg.inputs.checker(ws, rho)?)))
+                .collect()
         };
         let (theta, grids) = rayon::join(make_theta, make_grids);
         let (theta, grids) = (theta?, grids?);
@@ -349,9 +352,9 @@ impl Model {
             .iter()
             .zip(grids)
             .zip(theta.chunks_exact(p.max(1)))
-            .map(|((ws, grid), th)| {
+            .map(|((ws, (grid, checker)), th)| {
                 let enc = FeatureEncoding::new(&ws.bounds, self.card.cost_scale);
-                let mut f = C2gFunction::new(th, lay, enc, cfg.head, rs, grid);
+                let mut f = C2gFunction::new(th, lay, enc, cfg.head, rs, grid, checker);
                 if baseline {
                     // The default goal's distance field at once, as `new` once computed it.
                     let goal = f.goal();

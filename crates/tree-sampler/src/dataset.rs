@@ -9,7 +9,10 @@ use world::{CollisionChecker, Workspace};
 
 use crate::TreeError;
 use crate::grow::{Neighbours, rs_length};
-use crate::samples::{Forest, SamplerCounts, Triplet, adaptive_pick, shuffle};
+use crate::samples::{
+    BranchRef, Forest, SamplerCounts, Triplet, adaptive_pick, adaptive_pick_indices, shuffle,
+};
+use crate::shorten::Shorten;
 use crate::two_phase::{TwoPhaseTree, build_trees_with};
 
 /// Random stream of the adaptive dataset's draws.
@@ -97,6 +100,13 @@ pub struct GenConfig {
     /// Default 0 (off, the paper's trees).
     #[serde(skip_serializing_if = "is_zero")]
     pub branch_shortcut_levels: usize,
+    /// Beyond the paper: a drawn same-branch pair whose cost is above its RS length (its RS
+    /// curve collides) gets the length of its tree branch shortened by RS shortcuts between
+    /// poses along it ([`Shorten`]), when that is shorter. The pairs are drawn, and the
+    /// adaptive weights computed, on the tree costs as before; only the picked pairs' costs
+    /// fall. Default none (off, the paper's costs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shorten: Option<Shorten>,
 }
 
 /// Keeps a default-off field out of serialised profiles, so that their fingerprints (and
@@ -137,6 +147,7 @@ impl Default for GenConfig {
             histogram_bins: (10..=30).map(|i| f64::from(i) / 10.0).collect(),
             shortcut: false,
             branch_shortcut_levels: 0,
+            shorten: None,
         }
     }
 }
@@ -180,6 +191,9 @@ impl GenConfig {
         fraction("frontier_bias", self.frontier_bias)?;
         positive("max_extension_rho", self.max_extension_rho)?;
         self.neighbours.validate()?;
+        if let Some(s) = &self.shorten {
+            s.validate()?;
+        }
         fraction("reroot_below", self.reroot_below)?;
         at_least_one("pairs", self.pairs)?;
         positive("alpha", self.alpha)?;
@@ -257,23 +271,25 @@ pub struct WorkspaceSamples {
     pub stats: GenStats,
 }
 
-/// Draws up to `n` same-branch triplets.
+/// Draws up to `n` same-branch triplets, each with the branch it came from.
 fn draw_same(
     forest: &mut Forest<'_>,
     rs: &ReedsShepp,
     shortcut: Option<&CollisionChecker>,
     n: usize,
     rng: &mut ChaCha8Rng,
-) -> Result<Vec<Triplet>, TreeError> {
+) -> Result<(Vec<Triplet>, Vec<BranchRef>), TreeError> {
+    let mut from = Vec::with_capacity(n);
     let mut out = Vec::with_capacity(n);
     let mut attempts = 0;
     while out.len() < n && attempts < SAME_ATTEMPTS_PER_PAIR * n {
         attempts += 1;
-        if let Some(t) = forest.same_branch(rs, shortcut, rng)? {
+        if let Some((t, f)) = forest.same_branch(rs, shortcut, rng)? {
             out.push(t);
+            from.push(f);
         }
     }
-    Ok(out)
+    Ok((out, from))
 }
 
 /// Draws up to `n` cross-vertex triplets.
@@ -324,7 +340,7 @@ fn dataset(
     let got_cross = draw.n_cross.min(cross_pool.len());
     let n_same = cfg.pairs - got_cross;
     let shortcut = cfg.shortcut.then_some(checker);
-    let same_pool = draw_same(forest, rs, shortcut, pool_size(n_same), rng)?;
+    let (same_pool, same_from) = draw_same(forest, rs, shortcut, pool_size(n_same), rng)?;
     if same_pool.len() < n_same {
         return Err(TreeError::NoPairs {
             vertices: forest.vertices(),
@@ -332,7 +348,16 @@ fn dataset(
             found: same_pool.len(),
         });
     }
-    let mut out = adaptive_pick(&same_pool, n_same, &cfg.histogram_bins, draw.flatten, rng);
+    let picked = adaptive_pick_indices(&same_pool, n_same, &cfg.histogram_bins, draw.flatten, rng);
+    let mut out = Vec::with_capacity(cfg.pairs);
+    for i in picked {
+        let (Some(&t), Some(&from)) = (same_pool.get(i), same_from.get(i)) else { continue };
+        let mut t = t;
+        if let Some(sh) = &cfg.shorten {
+            forest.shorten(rs, checker, sh, &mut t, from)?;
+        }
+        out.push(t);
+    }
     out.extend(adaptive_pick(&cross_pool, got_cross, &cfg.histogram_bins, draw.flatten, rng));
     shuffle(&mut out, rng);
     Ok((out, draw.n_cross - got_cross))

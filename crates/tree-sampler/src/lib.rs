@@ -13,6 +13,7 @@ mod index;
 mod planner;
 mod report;
 mod samples;
+mod shorten;
 mod tree;
 mod two_phase;
 
@@ -25,5 +26,6 @@ pub use planner::{
 };
 pub use report::{AnytimeSummary, SeedFigures, median_of};
 pub use samples::{SampleKind, SamplerCounts, Triplet};
+pub use shorten::Shorten;
 pub use tree::Tree;
 pub use two_phase::{TwoPhaseTree, build_trees};

@@ -12,6 +12,7 @@ use crate::TreeError;
 use crate::grow::rs_path;
 use crate::histogram::slot;
 use crate::index::PoseIndex;
+use crate::shorten::{Shorten, shorten_branch};
 use crate::two_phase::TwoPhaseTree;
 
 /// How a triplet was obtained. The discriminant is what datasets store.
@@ -95,6 +96,23 @@ pub struct SamplerCounts {
     /// vertices is collision-free (only with [`GenConfig::shortcut`](crate::GenConfig::shortcut)).
     #[serde(default)]
     pub costs_shortcut: u64,
+    /// Same-branch costs lowered by shortcuts along the branch (only with
+    /// [`GenConfig::shorten`](crate::GenConfig::shorten)).
+    #[serde(default, skip_serializing_if = "is_zero_u64")]
+    pub costs_shortened: u64,
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's `skip_serializing_if` passes a reference
+fn is_zero_u64(v: &u64) -> bool {
+    *v == 0
+}
+
+/// Where a same-branch pair came from: the tree, and the ancestor and descendant vertex.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BranchRef {
+    tree: usize,
+    ancestor: usize,
+    descendant: usize,
 }
 
 /// Rejection draws allowed when picking a cross-vertex partner in the α·ρ disc.
@@ -217,7 +235,7 @@ impl<'a> Forest<'a> {
         rs: &ReedsShepp,
         shortcut: Option<&CollisionChecker>,
         rng: &mut impl Rng,
-    ) -> Result<Option<Triplet>, TreeError> {
+    ) -> Result<Option<(Triplet, BranchRef)>, TreeError> {
         let total = self.branch_pairs();
         if total == 0 {
             return Ok(None);
@@ -249,7 +267,37 @@ impl<'a> Forest<'a> {
         if let Some(checker) = shortcut {
             cost = self.shortcut(rs, checker, &s, &t, cost)?;
         }
-        Ok(Some(Triplet { s, t, cost, kind: SampleKind::SameBranch }))
+        let from = BranchRef { tree: ti, ancestor: a, descendant: v };
+        Ok(Some((Triplet { s, t, cost, kind: SampleKind::SameBranch }, from)))
+    }
+
+    /// Lowers `triplet`'s cost to the shortest chain that shortcuts along its branch find
+    /// ([`crate::shorten`]), when that beats it; pairs already at their RS length are left
+    /// as they are.
+    pub(crate) fn shorten(
+        &mut self,
+        rs: &ReedsShepp,
+        checker: &CollisionChecker,
+        cfg: &Shorten,
+        triplet: &mut Triplet,
+        from: BranchRef,
+    ) -> Result<(), TreeError> {
+        if triplet.cost <= rs.distance(&triplet.s, &triplet.t)? * (1.0 + SHORTCUT_SLACK) {
+            return Ok(());
+        }
+        let Some(tree) = self.trees.get(from.tree) else { return Ok(()) };
+        let tree = &tree.tree;
+        let branch = tree.branch(from.descendant);
+        let Some(k) = branch.iter().position(|&u| u == from.ancestor) else { return Ok(()) };
+        let chain: Vec<Pose> = branch.iter().skip(k).filter_map(|&u| tree.pose(u)).collect();
+        if let Some(len) = shorten_branch(rs, checker, cfg, &chain, triplet.cost)? {
+            // A chain of exact RS curves is never shorter than the RS length, but rounding
+            // could leave it a hair below; settle it as the tree costs are.
+            let (s, t) = (triplet.s, triplet.t);
+            triplet.cost = self.settle(rs, &s, &t, len)?;
+            self.counts.costs_shortened += 1;
+        }
+        Ok(())
     }
 
     /// One cross-vertex attempt: a uniform vertex, a uniform other vertex within Euclidean
@@ -300,11 +348,25 @@ pub(crate) fn adaptive_pick(
     flatten: f64,
     rng: &mut impl Rng,
 ) -> Vec<Triplet> {
+    adaptive_pick_indices(pool, n, edges, flatten, rng)
+        .into_iter()
+        .filter_map(|i| pool.get(i).copied())
+        .collect()
+}
+
+/// [`adaptive_pick`]'s choice as indices into `pool`, increasing.
+pub(crate) fn adaptive_pick_indices(
+    pool: &[Triplet],
+    n: usize,
+    edges: &[f64],
+    flatten: f64,
+    rng: &mut impl Rng,
+) -> Vec<usize> {
     if n == 0 {
         return Vec::new();
     }
     if pool.len() <= n {
-        return pool.to_vec();
+        return (0..pool.len()).collect();
     }
     let slots: Vec<usize> = pool.iter().map(|t| slot(edges, t.ratio())).collect();
     let mut counts = vec![0u64; edges.len() + 1];
@@ -327,7 +389,7 @@ pub(crate) fn adaptive_pick(
     keys.select_nth_unstable_by(n - 1, |a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let mut chosen: Vec<usize> = keys.iter().take(n).map(|&(_, i)| i).collect();
     chosen.sort_unstable();
-    chosen.into_iter().filter_map(|i| pool.get(i).copied()).collect()
+    chosen
 }
 
 /// Shuffles triplets in place (deterministic in the rng).

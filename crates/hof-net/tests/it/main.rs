@@ -462,15 +462,16 @@ fn walled_samples(pairs: usize, cloud: &[[f32; 2]]) -> (world::Workspace, Worksp
 
 #[test]
 fn geodesic_inputs_are_the_same_in_training_and_in_the_generated_function() {
-    for head in [HeadKind::Plain, HeadKind::LowerBound] {
-        let cfg = ModelConfig {
-            width: 16,
-            inputs: Inputs::Geodesic { resolution: 0.25 },
-            ..tiny_model(head)
-        };
-        assert_eq!(cfg.pair_features(), 13);
+    let cases = [
+        (HeadKind::Plain, Inputs::Geodesic { resolution: 0.25 }, 13, GEODESIC_ENCODING),
+        (HeadKind::LowerBound, Inputs::Geodesic { resolution: 0.25 }, 13, GEODESIC_ENCODING),
+        (HeadKind::LowerBound, Inputs::GeodesicBlocked { resolution: 0.25 }, 14, BLOCKED_ENCODING),
+    ];
+    for (head, inputs, features, encoding) in cases {
+        let cfg = ModelConfig { width: 16, inputs, ..tiny_model(head) };
+        assert_eq!(cfg.pair_features(), features);
         let m = Model::init(&cfg, 3).unwrap();
-        assert_eq!(m.card().feature_encoding, GEODESIC_ENCODING);
+        assert_eq!(m.card().feature_encoding, encoding);
         // The cloud Model::function draws, so that both paths see the same workspace code.
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.cloud_seed);
         let (ws, mut samples) = walled_samples(200, &[]);
@@ -486,6 +487,19 @@ fn geodesic_inputs_are_the_same_in_training_and_in_the_generated_function() {
             *c = out[0];
         }
         assert!(f.distance_field().is_some_and(world::DistanceField::reachable));
+        // The wall blocks the RS curves of some pairs and not of others, so the flag
+        // takes both values.
+        let rs = ReedsShepp::new(1.0).unwrap();
+        let checker = world::CollisionChecker::new(&ws, 1.0).unwrap();
+        let blocked = samples
+            .pairs
+            .iter()
+            .filter(|p| {
+                let (s, t) = (Pose::new(p[0], p[1], p[2]), Pose::new(p[3], p[4], p[5]));
+                FeatureEncoding::blocked(&rs, &checker, &s, &t) > 0.5
+            })
+            .count();
+        assert!(blocked > 10 && blocked < 190, "{blocked} of 200 blocked");
         let src = MemorySource { name: "walled".into(), groups: vec![vec![samples]] };
         let r = evaluate(&m, &src, 200, 1, Truth::Dataset).unwrap();
         // (An untrained plain head may predict costs ≤ 0, which have no relative error.)

@@ -395,6 +395,54 @@ fn shortcut_lowers_same_branch_costs_to_free_rs_curves_only() {
 }
 
 #[test]
+fn shortening_lowers_only_detour_costs_and_keeps_them_above_rs() {
+    let ws = cluttered(4);
+    let rho = 1.0;
+    let rs = ReedsShepp::new(rho).unwrap();
+    let checker = CollisionChecker::new(&ws, rho).unwrap();
+    let base = GenConfig { shortcut: true, ..small_gen() };
+    let shorten = Some(tree_sampler::Shorten { spacing_rho: 0.5, rounds: 2, max_waypoints: 32 });
+    let cfg = GenConfig { shorten, ..base.clone() };
+    let plain = generate_samples(&base, &ws, rho, 9).unwrap();
+    let short = generate_samples(&cfg, &ws, rho, 9).unwrap();
+    assert_eq!(plain.stats.sampler.costs_shortened, 0);
+    // The draws and the picks use the tree costs either way: the pairs line up.
+    let (mut lowered, mut detours, mut gain) = (0, 0, 0.0);
+    for (a, b) in
+        plain.adaptive.iter().zip(&short.adaptive).chain(plain.uniform.iter().zip(&short.uniform))
+    {
+        assert_eq!((a.s, a.t, a.kind), (b.s, b.t, b.kind));
+        check_triplet(&rs, &checker, b).unwrap();
+        let d = rs_len(&rs, &b.s, &b.t);
+        assert!(b.cost <= a.cost, "{a:?} → {b:?}");
+        if a.cost <= d * (1.0 + 1e-9) {
+            // Exact costs stay as they are.
+            assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+        } else if a.cost > 1.1 * d {
+            detours += 1;
+            gain += b.cost / a.cost;
+        }
+        lowered += usize::from(b.cost < a.cost);
+    }
+    assert_eq!(lowered as u64, short.stats.sampler.costs_shortened);
+    // Most detour labels come down, by several per cent on average.
+    assert!(
+        detours > 50 && gain / f64::from(detours) < 0.97,
+        "{detours} pairs, mean {}",
+        gain / f64::from(detours)
+    );
+    // Off by default; a bad setting is refused by name.
+    assert_eq!(GenConfig::default().shorten, None);
+    let bad = GenConfig {
+        shorten: Some(tree_sampler::Shorten { spacing_rho: 0.0, rounds: 2, max_waypoints: 32 }),
+        ..base
+    };
+    assert!(
+        matches!(bad.validate(), Err(TreeError::InvalidConfig { field, .. }) if field == "shorten.spacing_rho")
+    );
+}
+
+#[test]
 fn a_tree_that_covers_too_little_is_grown_again_from_another_root() {
     let ws = cluttered(2);
     let once = GenConfig { reroot_tries: 0, ..small_gen() };
