@@ -38,13 +38,28 @@ fn sample_kind_names() -> Vec<String> {
 }
 
 /// SHA-256 of the profile sections that determine the data (seed, ρ, workspaces, dataset,
-/// sampler), so that editing a profile's other sections keeps generated data valid.
+/// sampler), so that editing a profile's other sections keeps generated data valid. A site's
+/// bays and entrance enter as the values in force (the profile's or its base file's). A
+/// site whose base names a map adds the SHA-256 of the base as stored inline (its JSON),
+/// so that a new map image, or another setting for its unknown cells, makes new data; a
+/// site drawn with obstacles only keeps the key it always had.
 ///
 /// # Errors
 /// [`RunError::Serialise`] if a section does not serialise.
 pub fn data_fingerprint(p: &Profile) -> Result<String> {
     let key = (p.seed, p.rho, &p.workspaces, &p.dataset, &p.sampler);
-    let text = ron::to_string(&key).map_err(|source| RunError::Serialise {
+    let mapped_base = p
+        .workspaces
+        .site
+        .as_ref()
+        .filter(|s| !s.base_maps().is_empty())
+        .and_then(|s| s.base())
+        .map(|b| sha256_hex(b.to_json_pretty().as_bytes()));
+    let text = match mapped_base {
+        None => ron::to_string(&key),
+        Some(base) => ron::to_string(&(key, base)),
+    }
+    .map_err(|source| RunError::Serialise {
         what: "the profile's data sections".into(),
         source: Box::new(source),
     })?;

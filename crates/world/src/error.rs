@@ -84,6 +84,31 @@ pub enum WorldError {
         /// The limit.
         max_cells: u64,
     },
+    /// A map whose blocked cells merge into more rectangles than a site may store inline
+    /// ([`crate::MAX_SITE_RECTANGLES`]).
+    #[error(
+        "map `{}` merges into {rectangles} rectangles; a site stores them inline in every workspace of its dataset and allows at most {max}: coarsen the map (a larger `resolution`), crop it to the site, or draw the site as polygons",
+        path.display()
+    )]
+    TooManyRectangles {
+        /// The map's YAML file.
+        path: PathBuf,
+        /// How many rectangles its blocked cells merge into.
+        rectangles: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// An error in a site's base file (a [`crate::SiteConfig`]'s `file`), with the setting
+    /// that names the file and the file's path.
+    #[error("`{field}` = `{}`: {source}", path.display())]
+    SiteFile {
+        /// The setting that names the file, e.g. `site.file`.
+        field: String,
+        /// The file, as resolved.
+        path: PathBuf,
+        /// What went wrong reading it.
+        source: Box<WorldError>,
+    },
     /// A box given neither as `min`/`max` nor as `center`/`size`, or as both.
     #[error(
         "`{field}`: {problem}; a box is either `min` and `max`, or `center` and `size` (with an optional `angle`)"

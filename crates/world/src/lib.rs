@@ -26,7 +26,7 @@ pub use map::{
 };
 pub use obstacle::Obstacle;
 pub use result::{FailureKind, PlanResult};
-pub use site::{Bay, BayRow, SiteConfig, SiteDraw};
+pub use site::{Bay, BayRow, MAX_SITE_RECTANGLES, SiteConfig, SiteDraw};
 pub use workspace::{Problem, Workspace};
 
 /// The `rand` that `Workspace::point_cloud` and `CollisionChecker::sample_free` take a

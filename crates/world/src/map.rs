@@ -283,7 +283,15 @@ impl OccupancyGrid {
             p if p.is_absolute() => p.to_owned(),
             p => yaml.parent().unwrap_or(Path::new("")).join(p),
         };
-        let grid = OccupancyGrid::from_image(&image_path, &meta)?;
+        // A missing or unreadable image names the YAML's `image` key as well as the file.
+        let grid = OccupancyGrid::from_image(&image_path, &meta).map_err(|e| match e {
+            WorldError::Io { path, source } => WorldError::Map {
+                path: yaml.to_owned(),
+                field: "image".into(),
+                reason: format!("cannot read `{}`: {source}", path.display()),
+            },
+            e => e,
+        })?;
         Ok((grid, meta))
     }
 

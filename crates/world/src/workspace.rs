@@ -4,6 +4,7 @@ use glam::DVec2;
 use rand::Rng;
 use rs_curves::Pose;
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 use std::path::Path;
 
 use crate::bounds::Bounds;
@@ -11,6 +12,7 @@ use crate::error::{WorldError, join};
 use crate::footprint::Footprint;
 use crate::map::UnknownCells;
 use crate::obstacle::{Obstacle, ObstacleRaw, load_map};
+use crate::site::BayRow;
 
 /// The space a car moves in: bounds, obstacles, and the car's footprint.
 ///
@@ -104,6 +106,40 @@ impl Workspace {
         }
     }
 
+    /// The workspace with every map obstacle replaced, in its place, by the axis-aligned
+    /// boxes ([`Obstacle::Aabb`]) that the map's blocked cells were merged into (the same
+    /// rectangles the collision checker tests the map as); bounds, the other obstacles and
+    /// the robot are kept. The result names no file, so it serialises self-contained, and
+    /// its point cloud samples the same boundary as the map's (see
+    /// [`Workspace::point_cloud`]). A workspace without a map comes back unchanged.
+    ///
+    /// # Errors
+    /// [`WorldError::TooManyRectangles`] when the maps give more than `max_rectangles`
+    /// rectangles in all.
+    pub fn inline_maps(&self, max_rectangles: usize) -> Result<Workspace, WorldError> {
+        let mut total = 0usize;
+        let mut obstacles = Vec::with_capacity(self.obstacles.len());
+        for o in &self.obstacles {
+            let Obstacle::Grid(map) = o else {
+                obstacles.push(o.clone());
+                continue;
+            };
+            total = total.saturating_add(map.rectangle_count());
+            if total > max_rectangles {
+                let path = map.resolved_path().or(map.file().map(Path::new));
+                return Err(WorldError::TooManyRectangles {
+                    path: path.unwrap_or(Path::new("")).to_owned(),
+                    rectangles: total,
+                    max: max_rectangles,
+                });
+            }
+            obstacles.extend(
+                map.rectangles().map(|(a, b)| Obstacle::Aabb { min: [a.x, a.y], max: [b.x, b.y] }),
+            );
+        }
+        Ok(Workspace { obstacles, ..self.clone() })
+    }
+
     /// Pretty JSON in the problem schema's `workspace` form.
     #[must_use]
     pub fn to_json_pretty(&self) -> String {
@@ -119,6 +155,14 @@ impl Workspace {
 
     /// `n` points on the obstacles' boundaries, uniform in arc length over all obstacles
     /// together, normalised by the bounds to `[0, 1]²` (the network's input).
+    ///
+    /// Where two axis-aligned boxes ([`Obstacle::Aabb`]) touch face to face, the shared
+    /// stretch lies inside their union and is not sampled, and where two of them have an edge
+    /// on the same line facing the same way, the common stretch counts once (for the earlier
+    /// box): boxes that tile a region, such as a map's merged cells
+    /// ([`Workspace::inline_maps`]), give the region's outer boundary, as the map does.
+    /// Boxes that overlap otherwise keep their whole outlines, and an untouched box its four
+    /// edges as before.
     ///
     /// Conventions: boundary points that fall outside the bounds are clamped onto them; a
     /// workspace with no obstacles (or none of positive perimeter) returns `n` points spread
@@ -158,13 +202,13 @@ impl Workspace {
 }
 
 /// One piece of an obstacle boundary.
-enum Piece {
+pub(crate) enum Piece {
     Line(DVec2, DVec2),
     Circle(DVec2, f64),
 }
 
 impl Piece {
-    fn length(&self) -> f64 {
+    pub(crate) fn length(&self) -> f64 {
         match self {
             Piece::Line(a, b) => a.distance(*b),
             Piece::Circle(_, r) => std::f64::consts::TAU * r,
@@ -185,10 +229,14 @@ impl Piece {
     }
 }
 
-fn boundary_pieces(obstacles: &[Obstacle]) -> Vec<Piece> {
+pub(crate) fn boundary_pieces(obstacles: &[Obstacle]) -> Vec<Piece> {
     let mut out = Vec::new();
-    for o in obstacles {
+    let faces = Faces::new(obstacles);
+    for (k, o) in obstacles.iter().enumerate() {
         match o {
+            Obstacle::Aabb { min, max } if faces.touched(k) => {
+                faces.exposed(k, *min, *max, &mut out)
+            }
             Obstacle::Circle { center, radius } if *radius > 0.0 => {
                 out.push(Piece::Circle(DVec2::from(*center), *radius))
             }
@@ -207,6 +255,128 @@ fn boundary_pieces(obstacles: &[Obstacle]) -> Vec<Piece> {
     }
     out.retain(|p| p.length().is_finite() && p.length() > 0.0);
     out
+}
+
+/// The edges of the axis-aligned boxes, grouped by the line they lie on (horizontal or
+/// vertical, and its exact coordinate) and by the side they face, each group sorted by its
+/// lower end, to find where boxes touch.
+struct Faces {
+    lines: HashMap<(bool, u64), [FaceList; 2]>,
+    /// Per obstacle: whether another box has an edge on one of its edges' lines.
+    touched: Vec<bool>,
+}
+
+/// Edges on one line facing one way: `(lo, hi, obstacle)` sorted by `lo`, with the running
+/// maximum of `hi` (non-decreasing, so a binary search finds the first that reaches past a
+/// point).
+#[derive(Default)]
+struct FaceList {
+    edges: Vec<(f64, f64, usize)>,
+    reach: Vec<f64>,
+}
+
+/// The four edges of an axis-aligned box in outline order (bottom, right, top, left): the
+/// line (horizontal?, coordinate), the side it faces (1 for up or right), its extent along
+/// the line, and whether the outline runs along it in decreasing order.
+fn box_edges(min: [f64; 2], max: [f64; 2]) -> [((bool, f64), usize, [f64; 2], bool); 4] {
+    [
+        ((true, min[1]), 0, [min[0], max[0]], false),
+        ((false, max[0]), 1, [min[1], max[1]], false),
+        ((true, max[1]), 1, [min[0], max[0]], true),
+        ((false, min[0]), 0, [min[1], max[1]], true),
+    ]
+}
+
+/// The key of a line: `-0.0` and `0.0` are the same line.
+fn line_key(horizontal: bool, c: f64) -> (bool, u64) {
+    (horizontal, (c + 0.0).to_bits())
+}
+
+impl Faces {
+    fn new(obstacles: &[Obstacle]) -> Faces {
+        let mut lines: HashMap<(bool, u64), [FaceList; 2]> = HashMap::new();
+        let mut touched = vec![false; obstacles.len()];
+        let boxes = obstacles.iter().filter(|o| matches!(o, Obstacle::Aabb { .. })).count();
+        if boxes < 2 {
+            return Faces { lines, touched };
+        }
+        for (k, o) in obstacles.iter().enumerate() {
+            if let Obstacle::Aabb { min, max } = o {
+                for ((h, c), side, [lo, hi], _) in box_edges(*min, *max) {
+                    lines.entry(line_key(h, c)).or_default()[side].edges.push((lo, hi, k));
+                }
+            }
+        }
+        for pair in lines.values_mut() {
+            let shared = pair[0].edges.len() + pair[1].edges.len() > 1;
+            for list in pair.iter_mut() {
+                list.edges.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
+                let mut m = f64::NEG_INFINITY;
+                list.reach = list
+                    .edges
+                    .iter()
+                    .map(|e| {
+                        m = m.max(e.1);
+                        m
+                    })
+                    .collect();
+                if shared {
+                    for e in &list.edges {
+                        touched[e.2] = true;
+                    }
+                }
+            }
+        }
+        Faces { lines, touched }
+    }
+
+    fn touched(&self, k: usize) -> bool {
+        self.touched.get(k).copied().unwrap_or(false)
+    }
+
+    /// The stretches of box `k`'s outline that no other box covers face to face (and that
+    /// no earlier box shares facing the same way), as pieces in outline order.
+    fn exposed(&self, k: usize, min: [f64; 2], max: [f64; 2], out: &mut Vec<Piece>) {
+        let mut cover: Vec<[f64; 2]> = Vec::new();
+        for ((h, c), side, [lo, hi], reversed) in box_edges(min, max) {
+            cover.clear();
+            if let Some(pair) = self.lines.get(&line_key(h, c)) {
+                for (s, list) in pair.iter().enumerate() {
+                    let from = list.reach.partition_point(|r| *r <= lo);
+                    for &(a, b, j) in list.edges.get(from..).unwrap_or_default() {
+                        if a >= hi {
+                            break;
+                        }
+                        let counts = if s == side { j < k } else { j != k };
+                        if counts && b > lo {
+                            cover.push([a.max(lo), b.min(hi)]);
+                        }
+                    }
+                }
+            }
+            cover.sort_by(|a, b| a[0].total_cmp(&b[0]));
+            // The gaps of [lo, hi] between the covered stretches, in increasing order.
+            let mut free = Vec::new();
+            let mut at = lo;
+            for [a, b] in &cover {
+                if *a > at {
+                    free.push([at, *a]);
+                }
+                at = at.max(*b);
+            }
+            if at < hi {
+                free.push([at, hi]);
+            }
+            if reversed {
+                free.reverse();
+            }
+            let point = |t: f64| if h { DVec2::new(t, c) } else { DVec2::new(c, t) };
+            for [a, b] in free {
+                let (a, b) = if reversed { (b, a) } else { (a, b) };
+                out.push(Piece::Line(point(a), point(b)));
+            }
+        }
+    }
 }
 
 /// The serialised form of a workspace, before validation.
@@ -301,6 +471,52 @@ impl WorkspaceRaw {
         self.robot.validate(&join(field, "robot"))?;
         Ok(Workspace { name: self.name, bounds, obstacles, robot: self.robot })
     }
+}
+
+/// A site's base file: a workspace (as [`WorkspaceRaw`]) that may also carry the site's bays
+/// and its entrance.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SiteFileRaw {
+    name: String,
+    #[serde(default, deserialize_with = "plain_some")]
+    bounds: Option<[f64; 4]>,
+    #[serde(default, deserialize_with = "plain_some")]
+    map: Option<MapRef>,
+    #[serde(default)]
+    obstacles: Vec<ObstacleRaw>,
+    #[serde(default)]
+    robot: Footprint,
+    #[serde(default)]
+    bays: Vec<BayRow>,
+    #[serde(default, deserialize_with = "plain_some")]
+    entrance: Option<[f64; 3]>,
+}
+
+/// A site's base file, read: the workspace (its maps still maps) and the bays and entrance
+/// it gives (none when it gives none).
+#[derive(Debug)]
+pub(crate) struct SiteFile {
+    pub(crate) workspace: Workspace,
+    pub(crate) bays: Vec<BayRow>,
+    pub(crate) entrance: Option<[f64; 3]>,
+}
+
+/// Reads a site's base file: a workspace file (RON when the extension is `.ron`, JSON
+/// otherwise) with two more optional keys, `bays` and `entrance`; a map's relative path is
+/// relative to the file's folder.
+pub(crate) fn load_site_file(path: &Path) -> Result<SiteFile, WorldError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| WorldError::Io { path: path.to_owned(), source })?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let raw: SiteFileRaw = if is_ron(path) {
+        ron::from_str(&text).map_err(|e| parse_error("RON", e))?
+    } else {
+        serde_json::from_str(&text).map_err(|e| parse_error("JSON", e))?
+    };
+    let SiteFileRaw { name, bounds, map, obstacles, robot, bays, entrance } = raw;
+    let workspace = WorkspaceRaw { name, bounds, map, obstacles, robot }.resolve("", Some(dir))?;
+    Ok(SiteFile { workspace, bays, entrance })
 }
 
 impl TryFrom<WorkspaceRaw> for Workspace {
@@ -464,5 +680,126 @@ impl From<Problem> for ProblemRaw {
             goal: [p.goal.x, p.goal.y, p.goal.theta],
             rho: p.rho,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use rand::SeedableRng;
+    use std::collections::BTreeMap;
+
+    /// Unit lattice edges `(horizontal, ix, iy)` covered by the pieces, with multiplicity.
+    fn lattice_edges(
+        pieces: &[Piece],
+        origin: [f64; 2],
+        res: f64,
+    ) -> BTreeMap<(bool, i64, i64), u32> {
+        let mut out = BTreeMap::new();
+        let idx = |v: f64, o: f64| ((v - o) / res).round() as i64;
+        for p in pieces {
+            let Piece::Line(a, b) = p else { panic!("a map gives only segments") };
+            let (ax, ay, bx, by) = (
+                idx(a.x, origin[0]),
+                idx(a.y, origin[1]),
+                idx(b.x, origin[0]),
+                idx(b.y, origin[1]),
+            );
+            assert!(ax == bx || ay == by, "{a} {b} is not axis-aligned");
+            let horizontal = ay == by;
+            let (lo, hi) =
+                if horizontal { (ax.min(bx), ax.max(bx)) } else { (ay.min(by), ay.max(by)) };
+            for t in lo..hi {
+                let key = if horizontal { (true, t, ay) } else { (false, ax, t) };
+                *out.entry(key).or_default() += 1;
+            }
+        }
+        out
+    }
+
+    fn example_map(map: &str) -> Workspace {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/examples");
+        Workspace::from_json_str_in(&format!(r#"{{"name": "lot", "map": {map}}}"#), &dir).unwrap()
+    }
+
+    #[test]
+    fn inline_boxes_give_the_maps_boundary_exactly() {
+        for map in
+            [r#""parking_lot.yaml""#, r#""lot.yaml""#, r#"{"file": "lot.yaml", "unknown": "free"}"#]
+        {
+            let mapped = example_map(map);
+            let grid = mapped.map().unwrap().clone();
+            let inline = mapped.inline_maps(usize::MAX).unwrap();
+            assert!(inline.map().is_none());
+            assert_eq!(inline.bounds, mapped.bounds);
+            assert_eq!(inline.obstacles.len(), grid.rectangle_count(), "{map}");
+            assert!(inline.obstacles.iter().all(|o| matches!(o, Obstacle::Aabb { .. })));
+            let (origin, res) = (grid.grid().origin(), grid.grid().resolution());
+            let from_map = lattice_edges(&boundary_pieces(&mapped.obstacles), origin, res);
+            let from_boxes = lattice_edges(&boundary_pieces(&inline.obstacles), origin, res);
+            // The same unit edges, each once: the same boundary, so the same distribution
+            // of cloud points (uniform in arc length).
+            assert!(from_map.values().all(|&n| n == 1), "{map}");
+            assert_eq!(from_boxes, from_map, "{map}");
+            // Without the face-to-face rule the boxes' outlines would also sample the cuts
+            // between merged rectangles, inside the blocked region (700.6 m against the
+            // boundary's 690.2 m for the parking lot, which is drawn in rectangles).
+            let outlines: f64 = inline.obstacles.iter().map(Obstacle::perimeter).sum();
+            let boundary: f64 = boundary_pieces(&inline.obstacles).iter().map(Piece::length).sum();
+            assert!(outlines > boundary + 5.0, "{map}: {outlines} vs {boundary}");
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+            let b = inline.bounds;
+            for p in inline.point_cloud(2000, &mut rng) {
+                let x = (b.xmin + f64::from(p[0]) * b.width() - origin[0]) / res;
+                let y = (b.ymin + f64::from(p[1]) * b.height() - origin[1]) / res;
+                let near = |v: f64| (v - v.round()).abs() < 1e-3;
+                assert!(near(x) || near(y), "{map}: {p:?} is on no lattice line");
+            }
+        }
+    }
+
+    #[test]
+    fn face_to_face_boxes_drop_only_the_shared_stretch() {
+        let b = |min: [f64; 2], max: [f64; 2]| Obstacle::Aabb { min, max };
+        let length =
+            |obs: &[Obstacle]| -> f64 { boundary_pieces(obs).iter().map(Piece::length).sum() };
+        // Two unit squares side by side: a 2 × 1 outline.
+        assert!(
+            (length(&[b([0.0, 0.0], [1.0, 1.0]), b([1.0, 0.0], [2.0, 1.0])]) - 6.0).abs() < 1e-12
+        );
+        // Offset by half: the shared stretch is 0.5 long.
+        assert!(
+            (length(&[b([0.0, 0.0], [1.0, 1.0]), b([1.0, 0.5], [2.0, 1.5])]) - 7.0).abs() < 1e-12
+        );
+        // The same box twice counts once; a box on another's edge line without touching it,
+        // and overlapping boxes, keep their whole outlines.
+        assert!(
+            (length(&[b([0.0, 0.0], [1.0, 1.0]), b([0.0, 0.0], [1.0, 1.0])]) - 4.0).abs() < 1e-12
+        );
+        assert!(
+            (length(&[b([0.0, 0.0], [1.0, 1.0]), b([3.0, 0.0], [4.0, 2.0])]) - 10.0).abs() < 1e-12
+        );
+        assert!(
+            (length(&[b([0.0, 0.0], [2.0, 2.0]), b([1.0, 1.0], [3.0, 3.0])]) - 16.0).abs() < 1e-12
+        );
+        // Untouched boxes keep their pieces exactly (the clouds of existing data).
+        let obs = [b([0.0, 0.0], [1.0, 1.0]), b([3.0, 0.0], [4.0, 2.0])];
+        let ws = Workspace { obstacles: obs.to_vec(), ..Workspace::open("w", Bounds::default()) };
+        let pieces: Vec<(DVec2, DVec2)> = boundary_pieces(&ws.obstacles)
+            .into_iter()
+            .map(|p| match p {
+                Piece::Line(a, b) => (a, b),
+                Piece::Circle(..) => panic!(),
+            })
+            .collect();
+        let outline: Vec<(DVec2, DVec2)> = obs
+            .iter()
+            .flat_map(|o| {
+                let v = o.vertices_unchecked().unwrap();
+                (0..4).map(move |i| (v[i], v[(i + 1) % 4])).collect::<Vec<_>>()
+            })
+            .collect();
+        assert_eq!(pieces, outline);
     }
 }
