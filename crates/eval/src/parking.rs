@@ -233,6 +233,38 @@ mod tests {
         }
     }
 
+    /// The map-based site `docs/examples/parking_lot_site.json` (the example lot map, its
+    /// seven empty bays and its entrance in the file): its suite's problems are free, in its
+    /// bays, on workspaces that carry the map inline.
+    #[test]
+    fn a_map_based_site_gives_a_parking_suite() {
+        let text = "(name: \"lot\", bounds: (0.0, 40.0, 0.0, 30.0),
+          robot: (type: \"rectangle\", length: 4.5, width: 1.8, ref_to_center: 1.25),
+          site: Some((file: \"parking_lot_site.json\", parked: (0.0, 0.4))))";
+        let mut generator: GeneratorConfig = ron::from_str(text).unwrap();
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/examples");
+        generator.load_site(&dir).unwrap();
+        let ctx = SuiteContext {
+            generator: generator.clone(),
+            rho: 5.0,
+            excluded_seeds: BTreeSet::new(),
+        };
+        let suites = build_suites(&config(2), &ctx).unwrap();
+        let s = &suites[0];
+        assert_eq!(s.problems.len(), 6);
+        let site = generator.site.as_ref().unwrap();
+        assert_eq!(site.bays().len(), 7);
+        for sp in &s.problems {
+            let p = &sp.problem;
+            assert!(p.workspace.map().is_none(), "{}: the map is not inline", p.name);
+            let ck = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+            assert!(ck.pose_free(&p.start) && ck.pose_free(&p.goal), "{}", p.name);
+            if p.name.contains("entrance") {
+                assert_eq!(Some(p.start), site.entrance(), "{}", p.name);
+            }
+        }
+    }
+
     #[test]
     fn no_parking_suite_by_default_and_none_without_a_site() {
         assert!(EvalConfig::default().parking.is_off());

@@ -536,6 +536,40 @@ mod tests {
         assert!(err.contains("data_sha256"), "{err}");
     }
 
+    /// A profile in `dir` on the site file `site.json` there (the example yard map
+    /// `docs/examples/lot.yaml`, written with `map` as its map value).
+    fn lot_site_profile(dir: &Path, map: &str) -> Profile {
+        std::fs::create_dir_all(dir).unwrap();
+        std::fs::write(dir.join("site.json"), format!("{{\"name\": \"lot\", \"map\": {map}}}"))
+            .unwrap();
+        let tiny =
+            std::fs::read_to_string(crate::project_root().join("datasets/tiny.ron")).unwrap();
+        let text = tiny.replacen("name: \"tiny\"", "name: \"lot\"", 1).replacen(
+            "bounds: (0.0, 6.0, 0.0, 6.0),",
+            "bounds: (0.0, 20.0, 0.0, 12.0), site: Some((file: \"site.json\")),",
+            1,
+        );
+        let path = dir.join("lot.ron");
+        std::fs::write(&path, text).unwrap();
+        Profile::load(path.to_str().unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_mapped_sites_cells_are_in_its_fingerprint() {
+        let dir = tmp("mapped");
+        let lot = crate::project_root().join("docs/examples/lot.yaml");
+        let lot = format!("{:?}", lot.display().to_string());
+        let occupied = lot_site_profile(&dir.0, &lot);
+        let free = lot_site_profile(&dir.0, &format!("{{\"file\": {lot}, \"unknown\": \"free\"}}"));
+        // The same profile text, but the map's unknown corner is free in one of them.
+        assert_eq!(occupied.workspaces, free.workspaces);
+        assert_ne!(data_fingerprint(&occupied).unwrap(), data_fingerprint(&free).unwrap());
+        assert_eq!(
+            data_fingerprint(&occupied).unwrap(),
+            data_fingerprint(&occupied.clone()).unwrap()
+        );
+    }
+
     #[test]
     fn slices_merge_into_the_whole_run() {
         let (whole, sliced) = (tmp("whole"), tmp("sliced"));

@@ -306,7 +306,7 @@ mod tests {
 
     #[test]
     fn every_committed_profile_loads() {
-        for name in ["tiny", "quick", "standard", "paper", "parking"] {
+        for name in ["tiny", "quick", "standard", "paper", "parking", "parking_map"] {
             let p = Profile::load(name).unwrap();
             assert_eq!(p.name, name);
         }

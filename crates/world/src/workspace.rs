@@ -275,15 +275,26 @@ struct FaceList {
     reach: Vec<f64>,
 }
 
-/// The four edges of an axis-aligned box in outline order (bottom, right, top, left): the
-/// line (horizontal?, coordinate), the side it faces (1 for up or right), its extent along
-/// the line, and whether the outline runs along it in decreasing order.
-fn box_edges(min: [f64; 2], max: [f64; 2]) -> [((bool, f64), usize, [f64; 2], bool); 4] {
+/// One edge of an axis-aligned box: its line (horizontal or not, and the coordinate across
+/// it), the side it faces (1 for up or right), its extent along the line, and whether the
+/// outline runs along it in decreasing order.
+struct BoxEdge {
+    horizontal: bool,
+    at: f64,
+    side: usize,
+    span: [f64; 2],
+    reversed: bool,
+}
+
+/// The four edges of an axis-aligned box in outline order (bottom, right, top, left).
+fn box_edges(min: [f64; 2], max: [f64; 2]) -> [BoxEdge; 4] {
+    let edge =
+        |horizontal, at, side, span, reversed| BoxEdge { horizontal, at, side, span, reversed };
     [
-        ((true, min[1]), 0, [min[0], max[0]], false),
-        ((false, max[0]), 1, [min[1], max[1]], false),
-        ((true, max[1]), 1, [min[0], max[0]], true),
-        ((false, min[0]), 0, [min[1], max[1]], true),
+        edge(true, min[1], 0, [min[0], max[0]], false),
+        edge(false, max[0], 1, [min[1], max[1]], false),
+        edge(true, max[1], 1, [min[0], max[0]], true),
+        edge(false, min[0], 0, [min[1], max[1]], true),
     ]
 }
 
@@ -302,8 +313,11 @@ impl Faces {
         }
         for (k, o) in obstacles.iter().enumerate() {
             if let Obstacle::Aabb { min, max } = o {
-                for ((h, c), side, [lo, hi], _) in box_edges(*min, *max) {
-                    lines.entry(line_key(h, c)).or_default()[side].edges.push((lo, hi, k));
+                for e in box_edges(*min, *max) {
+                    let [lo, hi] = e.span;
+                    lines.entry(line_key(e.horizontal, e.at)).or_default()[e.side]
+                        .edges
+                        .push((lo, hi, k));
                 }
             }
         }
@@ -338,7 +352,8 @@ impl Faces {
     /// no earlier box shares facing the same way), as pieces in outline order.
     fn exposed(&self, k: usize, min: [f64; 2], max: [f64; 2], out: &mut Vec<Piece>) {
         let mut cover: Vec<[f64; 2]> = Vec::new();
-        for ((h, c), side, [lo, hi], reversed) in box_edges(min, max) {
+        for BoxEdge { horizontal: h, at: c, side, span: [lo, hi], reversed } in box_edges(min, max)
+        {
             cover.clear();
             if let Some(pair) = self.lines.get(&line_key(h, c)) {
                 for (s, list) in pair.iter().enumerate() {

@@ -292,7 +292,7 @@ fn unknown_cells_follow_the_maps_setting() {
 /// A `w` × `h` checkerboard map at 10 cm in `t` as `board.yaml`.
 fn checkerboard(t: &Temp, w: usize, h: usize) {
     let mut pgm = format!("P5\n{w} {h}\n255\n").into_bytes();
-    pgm.extend((0..w * h).map(|i| if (i % w + i / w) % 2 == 0 { 0u8 } else { 254 }));
+    pgm.extend((0..w * h).map(|i| if (i % w + i / w).is_multiple_of(2) { 0u8 } else { 254 }));
     std::fs::write(t.0.join("board.pgm"), pgm).unwrap();
     t.write(
         "board.yaml",
