@@ -38,13 +38,28 @@ fn sample_kind_names() -> Vec<String> {
 }
 
 /// SHA-256 of the profile sections that determine the data (seed, ρ, workspaces, dataset,
-/// sampler), so that editing a profile's other sections keeps generated data valid.
+/// sampler), so that editing a profile's other sections keeps generated data valid. A site's
+/// bays and entrance enter as the values in force (the profile's or its base file's). A
+/// site whose base names a map adds the SHA-256 of the base as stored inline (its JSON),
+/// so that a new map image, or another setting for its unknown cells, makes new data; a
+/// site drawn with obstacles only keeps the key it always had.
 ///
 /// # Errors
 /// [`RunError::Serialise`] if a section does not serialise.
 pub fn data_fingerprint(p: &Profile) -> Result<String> {
     let key = (p.seed, p.rho, &p.workspaces, &p.dataset, &p.sampler);
-    let text = ron::to_string(&key).map_err(|source| RunError::Serialise {
+    let mapped_base = p
+        .workspaces
+        .site
+        .as_ref()
+        .filter(|s| !s.base_maps().is_empty())
+        .and_then(|s| s.base())
+        .map(|b| sha256_hex(b.to_json_pretty().as_bytes()));
+    let text = match mapped_base {
+        None => ron::to_string(&key),
+        Some(base) => ron::to_string(&(key, base)),
+    }
+    .map_err(|source| RunError::Serialise {
         what: "the profile's data sections".into(),
         source: Box::new(source),
     })?;
@@ -519,6 +534,40 @@ mod tests {
         src.profile.sampler.pairs += 1;
         let err = crate::error_chain(&generate(&src, &opts, &|_, _| {}).unwrap_err());
         assert!(err.contains("data_sha256"), "{err}");
+    }
+
+    /// A profile in `dir` on the site file `site.json` there (the example yard map
+    /// `docs/examples/lot.yaml`, written with `map` as its map value).
+    fn lot_site_profile(dir: &Path, map: &str) -> Profile {
+        std::fs::create_dir_all(dir).unwrap();
+        std::fs::write(dir.join("site.json"), format!("{{\"name\": \"lot\", \"map\": {map}}}"))
+            .unwrap();
+        let tiny =
+            std::fs::read_to_string(crate::project_root().join("datasets/tiny.ron")).unwrap();
+        let text = tiny.replacen("name: \"tiny\"", "name: \"lot\"", 1).replacen(
+            "bounds: (0.0, 6.0, 0.0, 6.0),",
+            "bounds: (0.0, 20.0, 0.0, 12.0), site: Some((file: \"site.json\")),",
+            1,
+        );
+        let path = dir.join("lot.ron");
+        std::fs::write(&path, text).unwrap();
+        Profile::load(path.to_str().unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_mapped_sites_cells_are_in_its_fingerprint() {
+        let dir = tmp("mapped");
+        let lot = crate::project_root().join("docs/examples/lot.yaml");
+        let lot = format!("{:?}", lot.display().to_string());
+        let occupied = lot_site_profile(&dir.0, &lot);
+        let free = lot_site_profile(&dir.0, &format!("{{\"file\": {lot}, \"unknown\": \"free\"}}"));
+        // The same profile text, but the map's unknown corner is free in one of them.
+        assert_eq!(occupied.workspaces, free.workspaces);
+        assert_ne!(data_fingerprint(&occupied).unwrap(), data_fingerprint(&free).unwrap());
+        assert_eq!(
+            data_fingerprint(&occupied).unwrap(),
+            data_fingerprint(&occupied.clone()).unwrap()
+        );
     }
 
     #[test]
