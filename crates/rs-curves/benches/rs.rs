@@ -1,12 +1,14 @@
 //! Criterion benchmarks: Reeds-Shepp length-only distance, full shortest path, Dubins.
 //!
-//! Each iteration solves one pair, cycling through 4,096 random pairs in a ±10ρ box drawn
-//! from a fixed seed, so the reported time is the time per pair on one thread.
+//! In group `per_pair` each iteration solves one pair, cycling through 4,096 random pairs in a
+//! ±10ρ box drawn from a fixed seed, so the reported time is the time per pair on one thread.
+//! In group `batch` each iteration is one batched `distances` call over all 4,096 pairs;
+//! criterion reports its throughput in pairs per second (time per pair = 1 / throughput).
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rs_curves::{Dubins, Pose, ReedsShepp};
@@ -69,6 +71,16 @@ fn bench(c: &mut Criterion) {
             i = (i + 1) % PAIRS;
             let (a, z) = &ps[i];
             black_box(dubins.shortest_path(black_box(a), black_box(z)).unwrap())
+        })
+    });
+    g.finish();
+    let mut g = c.benchmark_group("batch");
+    g.throughput(Throughput::Elements(PAIRS as u64));
+    g.bench_function("reeds_shepp_distances_4096", |b| {
+        let mut out = vec![0.0; PAIRS];
+        b.iter(|| {
+            rs.distances(black_box(&ps), &mut out).unwrap();
+            black_box(&mut out);
         })
     });
     g.finish();

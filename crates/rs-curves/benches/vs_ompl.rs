@@ -1,12 +1,15 @@
-//! Side by side with OMPL: this crate's Reeds-Shepp `distance` and OMPL 1.5's
-//! `ReedsSheppStateSpace::distance` on the same seeded pairs, in one process, on one thread.
+//! Side by side with OMPL: this crate's Reeds-Shepp `distance` (one call per pair), its
+//! batched `distances` (one call for all pairs) and OMPL 1.5's
+//! `ReedsSheppStateSpace::distance` (a C++ loop over the pairs) on the same seeded pairs, in
+//! one process, on one thread.
 //!
 //! `cargo bench -p rs-curves --features ompl --bench vs_ompl` (needs OMPL 1.5: Debian's
 //! `libompl-dev`). The pairs are uniform in a 20 × 20 box (±10ρ) with uniform headings, ρ = 1.
-//! The two are timed in alternating rounds, so that load on a shared machine hits both alike;
-//! each round runs every pair at least once and for at least 0.2 s. Reported: the median over
-//! the rounds of this thread's CPU time per pair (from `/proc/thread-self/schedstat`; wall time
-//! where that is missing), and the median of the per-round ratios. OMPL's loop over the pairs
+//! The three are timed in alternating rounds, so that load on a shared machine hits them
+//! alike; each round runs every pair at least once and for at least 0.2 s. Reported: the
+//! median over the rounds of this thread's CPU time per pair (from
+//! `/proc/thread-self/schedstat`; wall time where that is missing), and the median of the
+//! per-round ratios OMPL / single and OMPL / batched. OMPL's loop over the pairs
 //! runs in C++ (`ompl/shim.cpp`), so no call crosses the language boundary per pair.
 //!
 //! Environment: `C2G_VS_OMPL_PAIRS` (default 4096), `C2G_VS_OMPL_ROUNDS` (default 9),
@@ -120,6 +123,9 @@ fn main() -> Result<(), Box<dyn Error>> {
         *d = rs.distance(a, b)?;
     }
     ompl.distances(&flat, &mut theirs);
+    let mut batched = vec![0.0; n];
+    rs.distances(&pairs, &mut batched)?;
+    let identical = ours.iter().zip(&batched).filter(|(o, b)| o.to_bits() == b.to_bits()).count();
     let tol = |d: f64| 1e-9 * (1.0 + d);
     let equal = ours.iter().zip(&theirs).filter(|(o, t)| (*o - *t).abs() <= tol(**o)).count();
     let ompl_longer = ours.iter().zip(&theirs).filter(|(o, t)| **t > **o + tol(**o)).count();
@@ -132,6 +138,11 @@ fn main() -> Result<(), Box<dyn Error>> {
         }
         black_box(&mut out);
     };
+    let mut out_batch = vec![0.0; n];
+    let mut batch_pass = || {
+        rs.distances(black_box(&pairs), &mut out_batch).unwrap();
+        black_box(&mut out_batch);
+    };
     let mut out_ompl = vec![0.0; n];
     let mut ompl_pass = || {
         ompl.distances(black_box(&flat), &mut out_ompl);
@@ -139,20 +150,30 @@ fn main() -> Result<(), Box<dyn Error>> {
     };
     // Warm-up, then alternating rounds.
     ours_pass();
+    batch_pass();
     ompl_pass();
-    let (mut t_ours, mut t_ompl, mut ratio, mut w_ours, mut w_ompl) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut t_ours, mut t_batch, mut t_ompl) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut w_ours, mut w_batch, mut w_ompl) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut ratio, mut ratio_batch) = (Vec::new(), Vec::new());
     for _ in 0..rounds {
         let (c1, w1) = time(n, &mut ours_pass);
+        let (c3, w3) = time(n, &mut batch_pass);
         let (c2, w2) = time(n, &mut ompl_pass);
         t_ours.push(c1);
+        t_batch.push(c3);
         t_ompl.push(c2);
         w_ours.push(w1);
+        w_batch.push(w3);
         w_ompl.push(w2);
         ratio.push(c2 / c1);
+        ratio_batch.push(c2 / c3);
     }
-    let (lo, hi) = ratio.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &r| (l.min(r), h.max(r)));
+    let range =
+        |r: &[f64]| r.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &r| (l.min(r), h.max(r)));
+    let (lo, hi) = range(&ratio);
+    let (blo, bhi) = range(&ratio_batch);
     println!("reeds-shepp distance, side by side with OMPL, one thread, one process");
+    println!("batched distances bit-identical to distance: {identical} of {n}");
     println!(
         "pairs: {n} uniform in a 20 x 20 box (±10ρ), uniform headings, rho = {rho}, seed = {seed}"
     );
@@ -167,13 +188,22 @@ fn main() -> Result<(), Box<dyn Error>> {
         median(&mut w_ours)
     );
     println!(
+        "  rs-curves ReedsShepp::distances:     {:9.1} ns/pair (wall {:9.1}) (batched, one call)",
+        median(&mut t_batch),
+        median(&mut w_batch)
+    );
+    println!(
         "  OMPL ReedsSheppStateSpace::distance: {:9.1} ns/pair (wall {:9.1})",
         median(&mut t_ompl),
         median(&mut w_ompl)
     );
     println!(
-        "  ratio OMPL / rs-curves: {:.1}x (median of per-round ratios; range {lo:.1}x to {hi:.1}x)",
+        "  ratio OMPL / rs-curves distance:  {:.1}x (median of per-round ratios; range {lo:.1}x to {hi:.1}x)",
         median(&mut ratio)
+    );
+    println!(
+        "  ratio OMPL / rs-curves distances: {:.1}x (median of per-round ratios; range {blo:.1}x to {bhi:.1}x)",
+        median(&mut ratio_batch)
     );
     Ok(())
 }

@@ -74,6 +74,33 @@ impl ReedsShepp {
         distance::<RsWords>(a, b, self.rho)
     }
 
+    /// [`ReedsShepp::distance`] of every pair, into `out` (which must be as long as
+    /// `pairs`): each length is bit-identical to `distance` of its pair. Where the CPU has
+    /// AVX2 (detected at run time) four pairs are solved at once in the lanes of its vectors;
+    /// elsewhere the pairs go through `distance` one by one.
+    ///
+    /// Every pair is computed even when some fail: a failed pair's slot gets NaN (a
+    /// successful length is never NaN), and the first failure is returned as
+    /// [`RsError::Pair`] with its index. Slices of different lengths are
+    /// [`RsError::LengthMismatch`], and then nothing is written.
+    ///
+    /// ```
+    /// use rs_curves::{Pose, ReedsShepp, RsError};
+    /// let rs = ReedsShepp::new(1.0)?;
+    /// let o = Pose::new(0.0, 0.0, 0.0);
+    /// let pairs = [(o, Pose::new(-2.0, 0.0, 0.0)), (o, Pose::new(3.0, 1.0, 1.0))];
+    /// let mut out = [0.0; 2];
+    /// rs.distances(&pairs, &mut out)?;
+    /// for ((a, b), d) in pairs.iter().zip(out) {
+    ///     assert_eq!(d.to_bits(), rs.distance(a, b)?.to_bits());
+    /// }
+    /// assert!(matches!(rs.distances(&pairs, &mut [0.0; 3]), Err(RsError::LengthMismatch { .. })));
+    /// # Ok::<(), rs_curves::RsError>(())
+    /// ```
+    pub fn distances(&self, pairs: &[(Pose, Pose)], out: &mut [f64]) -> Result<(), RsError> {
+        crate::batch::distances(self.rho, pairs, out)
+    }
+
     /// The shortest path from `a` to `b` (the first word found among equally short ones).
     pub fn shortest_path(&self, a: &Pose, b: &Pose) -> Result<RsPath, RsError> {
         shortest_path::<RsWords>(a, b, self.rho)
@@ -150,6 +177,11 @@ impl Words for DubinsWords {
     fn solve<S: Sink>(g: Goal, sink: &mut S) {
         solver::dubins(g, sink);
     }
+}
+
+/// The scalar Reeds-Shepp length query, for the batched one's fallback.
+pub(crate) fn rs_distance(a: &Pose, b: &Pose, rho: f64) -> Result<f64, RsError> {
+    distance::<RsWords>(a, b, rho)
 }
 
 fn distance<W: Words>(a: &Pose, b: &Pose, rho: f64) -> Result<f64, RsError> {

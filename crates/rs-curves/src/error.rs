@@ -47,6 +47,22 @@ pub enum RsError {
         /// The length that was given.
         length: f64,
     },
+    /// A batched query was given a different number of output slots than pairs.
+    #[error("{pairs} pairs but {out} output slots: the slices must be equally long")]
+    LengthMismatch {
+        /// Pairs given.
+        pairs: usize,
+        /// Output slots given.
+        out: usize,
+    },
+    /// One pair of a batched query failed (the first that did; the others were computed).
+    #[error("pair {index}: {source}")]
+    Pair {
+        /// Index of the pair in the batch.
+        index: usize,
+        /// Why it failed.
+        source: Box<RsError>,
+    },
     /// No word solved the query: a defect of this crate, never expected; please report the
     /// poses and radius.
     #[error("no Reeds-Shepp word reached the goal ({x}, {y}, {phi}) in units of rho (a bug)")]

@@ -1,6 +1,7 @@
 //! Exact, fast Reeds-Shepp and Dubins curves; the crate documentation is its README below.
 #![doc = include_str!("../README.md")]
 
+mod batch;
 mod curves;
 mod error;
 mod path;

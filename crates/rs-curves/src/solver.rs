@@ -32,7 +32,7 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, TAU};
 /// tolerance (or `10·DBL_EPSILON`) is what makes well-known implementations reject exact
 /// straight moves whose arcs come out at `-3e-15`, and rounding in the input poses can push
 /// the arcs of a very short straight move to `ε / length`, so the tolerance is generous.
-const EPS: f64 = 1e-7;
+pub(crate) const EPS: f64 = 1e-7;
 
 /// Segments shorter than this (units of ρ) are set to exactly zero, so that rounding noise
 /// does not show up as a tiny segment in the other gear. This moves the end of a path by at
@@ -42,7 +42,7 @@ pub(crate) const CLEAN: f64 = 1e-12;
 /// Relative tolerance of the geometric feasibility tests (two circles touch, a distance
 /// reaches 2 or 4). These must stay at rounding level: accepting circles that are `δ` apart
 /// as touching leaves a gap that the true optimum closes with `O(√δ)` of extra length.
-const FEAS: f64 = 1e-14;
+pub(crate) const FEAS: f64 = 1e-14;
 
 /// The most segments a Reeds-Shepp word has.
 pub(crate) const MAX_SEGMENTS: usize = 5;
@@ -69,12 +69,12 @@ fn wrap_pos(a: f64) -> f64 {
 }
 
 /// `tan(π/8)`: the octant boundary of the argument reduction in [`atan2`].
-const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
+pub(crate) const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
 
 /// Coefficients of `P(w)` in `atan(r) ≈ r + r·w·P(w)`, `w = r²`, `|r| ≤ tan(π/8)`, highest
 /// degree first: a Chebyshev fit of degree 10, absolute error below 3.2e-17 in `P` (so below
 /// 1e-17 relative in `atan`).
-const ATAN_P: [f64; 11] = [
+pub(crate) const ATAN_P: [f64; 11] = [
     -0.019_176_887_119_062_26,
     0.039_231_658_295_587_19,
     -0.050_854_497_379_402_6,
@@ -119,12 +119,12 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
 
 /// `π/2` split in two for an exact argument reduction: `PIO2_HI + PIO2_LO` is `π/2` to
 /// about 1e-33 (`PIO2_HI` is the f64 nearest `π/2`).
-const PIO2_HI: f64 = FRAC_PI_2;
-const PIO2_LO: f64 = 6.123_233_995_736_766e-17;
+pub(crate) const PIO2_HI: f64 = FRAC_PI_2;
+pub(crate) const PIO2_LO: f64 = 6.123_233_995_736_766e-17;
 
 /// `sin(r) / r` as a polynomial in `w = r²`, `|r| ≤ π/4`, highest degree first (Chebyshev
 /// fit, error below 4e-18).
-const SIN_P: [f64; 7] = [
+pub(crate) const SIN_P: [f64; 7] = [
     1.589_473_665_184_909_4e-10,
     -2.505_071_697_410_274_5e-8,
     2.755_731_337_640_013e-6,
@@ -136,7 +136,7 @@ const SIN_P: [f64; 7] = [
 
 /// `cos(r)` as a polynomial in `w = r²`, `|r| ≤ π/4`, highest degree first (Chebyshev fit,
 /// error below 3e-17).
-const COS_P: [f64; 8] = [
+pub(crate) const COS_P: [f64; 8] = [
     -1.135_337_963_829_757_5e-11,
     2.087_558_238_066_395_2e-9,
     -2.755_731_309_779_008_6e-7,

@@ -88,6 +88,37 @@ fn awkward_pair() -> impl Strategy<Value = (f64, Pose, Pose)> {
         })
 }
 
+/// A pair for the batched query, relative to radius `r`: uniform in the box, near each other
+/// (where `C|C|C` and `C C C C` words win), straight moves and arcs, awkward pairs, and now
+/// and then a pair that the query must reject (non-finite or out of range).
+fn batch_item(r: f64) -> impl Strategy<Value = (Pose, Pose)> {
+    let near = (pose(r), -4.0 * r..4.0 * r, -4.0 * r..4.0 * r, -PI..PI)
+        .prop_map(|(a, dx, dy, dt)| (a, Pose::new(a.x + dx, a.y + dy, a.theta + dt)));
+    let line = (pose(r), -10.0 * r..10.0 * r, prop_oneof![Just(0.0), -PI..PI])
+        .prop_map(move |(a, s, k)| (a, rs_curves::advance(&a, k / r, s)));
+    let bad = (pose(r), 0usize..7, prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(1e308)])
+        .prop_map(|(a, which, v)| {
+            let mut b = a;
+            match which {
+                0 => b.x = v,
+                1 => b.y = v,
+                2 => b.theta = v,
+                3 => b.theta = 1e300,
+                4 => b.theta = -7.5,
+                5 => b.theta = 1e-9 - PI,
+                _ => b.x = -v,
+            }
+            (a, b)
+        });
+    prop_oneof![
+        6 => (pose(r), pose(r)),
+        4 => near,
+        2 => line,
+        2 => awkward_pair().prop_map(|(_, a, b)| (a, b)),
+        1 => bad,
+    ]
+}
+
 /// One to five random segments; `forward` keeps every length positive.
 fn segments(rho: f64, forward: bool) -> impl Strategy<Value = Vec<Segment>> {
     let kind =
@@ -308,6 +339,46 @@ proptest! {
         prop_assert!(rs.shortest_path(&a, &b).is_err_and(is_pose_error));
         prop_assert!(rs.candidates(&a, &b).is_err_and(is_pose_error));
         prop_assert!(Dubins::new(r).unwrap().distance(&a, &b).is_err_and(is_pose_error));
+    }
+
+    #[test]
+    fn batched_distances_are_bit_identical_to_distance(
+        (r, pairs) in rho().prop_flat_map(|r| (Just(r), prop::collection::vec(batch_item(r), 0..40))),
+    ) {
+        let rs = ReedsShepp::new(r).unwrap();
+        let mut out = vec![0.0; pairs.len()];
+        let got = rs.distances(&pairs, &mut out);
+        let mut first_err = None;
+        for (i, ((a, b), d)) in pairs.iter().zip(&out).enumerate() {
+            match rs.distance(a, b) {
+                Ok(one) => prop_assert_eq!(d.to_bits(), one.to_bits(), "pair {}: {:?} {:?}", i, a, b),
+                Err(e) => {
+                    prop_assert!(d.is_nan(), "pair {} failed alone ({}) but gave {}", i, e, d);
+                    first_err.get_or_insert((i, e));
+                }
+            }
+        }
+        match (got, first_err) {
+            (Ok(()), None) => {}
+            (Err(RsError::Pair { index, source }), Some((i, e))) => {
+                prop_assert_eq!(index, i);
+                // By message: a NaN field makes the errors themselves unequal.
+                prop_assert_eq!(source.to_string(), e.to_string());
+            }
+            (got, want) => prop_assert!(false, "batch gave {:?}, pairs alone {:?}", got, want),
+        }
+    }
+
+    #[test]
+    fn batched_distances_reject_unequal_slices(n in 0usize..20, k in 1usize..20, swap: bool) {
+        let (n, m) = if swap { (n + k, n) } else { (n, n + k) };
+        let rs = ReedsShepp::new(1.0).unwrap();
+        let o = Pose::new(0.0, 0.0, 0.0);
+        let pairs = vec![(o, Pose::new(1.0, 2.0, 3.0)); n];
+        let mut out = vec![7.0; m];
+        let got = rs.distances(&pairs, &mut out);
+        prop_assert_eq!(got, Err(RsError::LengthMismatch { pairs: n, out: m }));
+        prop_assert!(out.iter().all(|&v| v == 7.0), "nothing is written");
     }
 
     #[test]

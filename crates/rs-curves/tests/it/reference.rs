@@ -153,3 +153,27 @@ fn every_reference_row_has_the_optimal_length_and_reaches_its_goal() {
     );
     assert!(failures.is_empty(), "{} rows fail:\n{}", failures.len(), failures.join("\n"));
 }
+
+/// The batched query on every reference row (the rows of each radius in one batch, in table
+/// order) gives bit-for-bit the lengths of the per-pair query.
+#[test]
+fn batched_distances_are_bit_identical_on_every_reference_row() {
+    let rows = load();
+    let mut radii: Vec<f64> = rows.iter().map(|r| r.rho).collect();
+    radii.sort_by(f64::total_cmp);
+    radii.dedup();
+    let mut compared = 0;
+    for rho in radii {
+        let rs = ReedsShepp::new(rho).unwrap();
+        let group: Vec<&Row> = rows.iter().filter(|r| r.rho.to_bits() == rho.to_bits()).collect();
+        let pairs: Vec<(Pose, Pose)> = group.iter().map(|r| (r.a, r.b)).collect();
+        let mut out = vec![0.0; pairs.len()];
+        rs.distances(&pairs, &mut out).unwrap();
+        for (r, d) in group.iter().zip(&out) {
+            let one = rs.distance(&r.a, &r.b).unwrap();
+            assert_eq!(d.to_bits(), one.to_bits(), "line {}: batched {d}, single {one}", r.line);
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, rows.len());
+}
