@@ -695,8 +695,8 @@ mod avx2 {
     /// first two with the first circles, the last two with the second.
     macro_rules! four {
         ($best:ident, $images:expr, $k:expr, |$g:ident, $c:ident, $b:ident| $call:expr) => {{
-            let [g0, g1, g2, g3] = &$images;
-            let [k0, k1] = &$k;
+            let [g0, g1, g2, g3] = $images;
+            let [k0, k1] = $k;
             for ($g, $c) in [(g0, k0), (g1, k0), (g2, k1), (g3, k1)] {
                 let $b = $best;
                 take(&mut $best, $call);
@@ -704,44 +704,98 @@ mod avx2 {
         }};
     }
 
-    /// The solver's `reeds_shepp` search for the length-only sink, four goals at once: the
-    /// shortest length of each lane in units of ρ (infinite where no word was found).
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn shortest(goal: Goal) -> V {
-        let neg_turn = wrap(sub(neg(goal.phi), splat(FRAC_PI_2)));
-        let g = goal.images(neg_turn);
-        let b = goal.backwards().images(neg_turn);
-        let kg = [Circles::new(&g[0]), Circles::new(&g[2])];
-        let kb = [kg[0].with_opposite(&kg[1]), kg[1].with_opposite(&kg[0])];
-        let mut best = splat(f64::INFINITY);
-        four!(best, g, kg, |g, k, bound| lsl(g, k, bound));
-        four!(best, g, kg, |g, k, bound| lsr(g, k, bound));
-        four!(best, g, kg, |g, k, bound| lrsr(g, k, bound));
-        four!(best, b, kb, |g, k, bound| lrsr(g, k, bound));
-        four!(best, g, kg, |g, k, bound| lrsl(g, k, bound));
-        four!(best, b, kb, |g, k, bound| lrsl(g, k, bound));
-        four!(best, g, kg, |g, k, bound| lrslr(g, k, bound));
-        // C|C|C needs a `same` distance within 4 (the scalar search skips it as a whole when
-        // both exceed 4 + 1e-9; the formula's own test rejects those lanes just as well).
-        let near = le(min(kg[0].same_norm, kg[1].same_norm), splat(4.0 + 1e-9));
-        if any(near) {
-            let one = splat(1.0);
-            let u0 = mul(splat(-2.0), asin(min(mul(splat(0.25), kg[0].same_norm), one)));
-            let u1 = mul(splat(-2.0), asin(min(mul(splat(0.25), kg[1].same_norm), one)));
-            // kb[i] has the `same` distances of kg[i], so the same arcs.
-            for (imgs, ks) in [(&g, &kg), (&b, &kb)] {
-                let [g0, g1, g2, g3] = imgs;
-                let [k0, k1] = ks;
-                for (g, k, u) in [(g0, k0, u0), (g1, k0, u0), (g2, k1, u1), (g3, k1, u1)] {
-                    let bound = best;
-                    take(&mut best, lrl(g, k, u, bound));
+    /// The images of four goals and their circles, shared by all the formulas.
+    struct Search {
+        g: [Goal; 4],
+        b: [Goal; 4],
+        kg: [Circles; 2],
+        kb: [Circles; 2],
+    }
+
+    impl Search {
+        #[inline]
+        #[target_feature(enable = "avx2")]
+        fn new(goal: Goal) -> Search {
+            let neg_turn = wrap(sub(neg(goal.phi), splat(FRAC_PI_2)));
+            let g = goal.images(neg_turn);
+            let b = goal.backwards().images(neg_turn);
+            let kg = [Circles::new(&g[0]), Circles::new(&g[2])];
+            let kb = [kg[0].with_opposite(&kg[1]), kg[1].with_opposite(&kg[0])];
+            Search { g, b, kg, kb }
+        }
+
+        /// The solver's `reeds_shepp` search for the length-only sink up to `C|C(π/2) S
+        /// C(π/2)|C`: the shortest length of each lane so far, in units of ρ (infinite where
+        /// no word was found yet).
+        #[inline]
+        #[target_feature(enable = "avx2")]
+        fn head(&self) -> V {
+            let Search { g, b, kg, kb } = self;
+            let mut best = splat(f64::INFINITY);
+            four!(best, g, kg, |g, k, bound| lsl(g, k, bound));
+            four!(best, g, kg, |g, k, bound| lsr(g, k, bound));
+            four!(best, g, kg, |g, k, bound| lrsr(g, k, bound));
+            four!(best, b, kb, |g, k, bound| lrsr(g, k, bound));
+            four!(best, g, kg, |g, k, bound| lrsl(g, k, bound));
+            four!(best, b, kb, |g, k, bound| lrsl(g, k, bound));
+            four!(best, g, kg, |g, k, bound| lrslr(g, k, bound));
+            best
+        }
+
+        /// The lanes where some formula of [`Search::tail`] can still take a candidate
+        /// below `best`: those that pass the first tests of `C|C|C`, `C Cu|Cu C` or
+        /// `C|Cu Cu|C` on some image. Elsewhere the tail changes nothing, so `best` is the
+        /// answer. (These are the formulas' own first tests, with the bound they would see
+        /// at the start of the tail or a larger one; the bound only falls as the tail goes.)
+        #[inline]
+        #[target_feature(enable = "avx2")]
+        fn tail_needed(&self, best: V) -> V {
+            let phi = abs(self.g[0].phi);
+            let m = sub(best, phi);
+            let mut need = _mm256_setzero_pd();
+            for k in &self.kg {
+                let u1 = k.same_norm;
+                let lrl = and_not(
+                    and_not(all(), gt(u1, splat(4.0 * (1.0 + FEAS)))),
+                    ge(mul(splat(0.5), u1), best),
+                );
+                let d = k.opp_d;
+                let up = and_not(all(), gt(d, splat(1e-9)));
+                let um = and(le(splat(-16.0 * FEAS), d), le(d, splat(16.0 * (1.0 + FEAS))));
+                let um = and_not(and_not(um, le(m, splat(0.0))), ge(mul(splat(0.5), d), mul(m, m)));
+                need = or(need, or(lrl, or(up, um)));
+            }
+            need
+        }
+
+        /// The rest of the solver's search from `best`: `C|C|C` (and read backwards), then
+        /// `C Cu|Cu C` and `C|Cu Cu|C`.
+        #[inline]
+        #[target_feature(enable = "avx2")]
+        fn tail(&self, mut best: V) -> V {
+            let Search { g, b, kg, kb } = self;
+            // C|C|C needs a `same` distance within 4 (the scalar search skips it as a whole
+            // when both exceed 4 + 1e-9; the formula's own test rejects those lanes just as
+            // well).
+            let near = le(min(kg[0].same_norm, kg[1].same_norm), splat(4.0 + 1e-9));
+            if any(near) {
+                let one = splat(1.0);
+                let u0 = mul(splat(-2.0), asin(min(mul(splat(0.25), kg[0].same_norm), one)));
+                let u1 = mul(splat(-2.0), asin(min(mul(splat(0.25), kg[1].same_norm), one)));
+                // kb[i] has the `same` distances of kg[i], so the same arcs.
+                for (imgs, ks) in [(g, kg), (b, kb)] {
+                    let [g0, g1, g2, g3] = imgs;
+                    let [k0, k1] = ks;
+                    for (g, k, u) in [(g0, k0, u0), (g1, k0, u0), (g2, k1, u1), (g3, k1, u1)] {
+                        let bound = best;
+                        take(&mut best, lrl(g, k, u, bound));
+                    }
                 }
             }
+            four!(best, g, kg, |g, k, bound| lrlr_up(g, k, bound));
+            four!(best, g, kg, |g, k, bound| lrlr_um(g, k, bound));
+            best
         }
-        four!(best, g, kg, |g, k, bound| lrlr_up(g, k, bound));
-        four!(best, g, kg, |g, k, bound| lrlr_um(g, k, bound));
-        best
     }
 
     /// The four pairs' normalised goals, as the scalar `normalise`, and the lanes it would
@@ -778,8 +832,20 @@ mod avx2 {
         if any(out) { per_lane(a, out, normalize_angle) } else { a }
     }
 
+    /// Pairs waiting for [`Search::tail`]: their indices and their lengths so far.
+    struct Pending {
+        index: [usize; 8],
+        best: [f64; 8],
+        len: usize,
+    }
+
     /// The lengths of `pairs` into `out` four at a time, the lanes the kernel cannot finish
     /// through the scalar query; returns how many pairs it did (a multiple of four).
+    ///
+    /// Most pairs are done after [`Search::head`]. The few whose tail formulas can still win
+    /// wait in a queue until four have gathered and then go through the tail together, so
+    /// that its expensive steps run on full vectors; each pair still sees every formula in
+    /// the scalar search's order, with its own running bound.
     #[target_feature(enable = "avx2")]
     pub(super) fn distances(
         rho: f64,
@@ -788,28 +854,84 @@ mod avx2 {
         first: &mut Option<RsError>,
     ) -> usize {
         let mut done = 0;
-        for (p, o) in pairs.chunks_exact(4).zip(out.chunks_exact_mut(4)) {
+        let mut pending = Pending { index: [0; 8], best: [0.0; 8], len: 0 };
+        while let (Some(p), Some(o)) = (pairs.get(done..done + 4), out.get_mut(done..done + 4)) {
             let (Ok(p), Ok(o)) = (<&[(Pose, Pose); 4]>::try_from(p), <&mut [f64; 4]>::try_from(o))
             else {
                 break;
             };
             let (goal, reject) = normalise(p, rho);
-            let best = shortest(goal);
-            let len = mul(best, splat(rho));
-            // The scalar query returns `best * rho` when `best` is finite.
-            let finite = lt(abs(best), splat(f64::INFINITY));
-            let redo = _mm256_movemask_pd(or(reject, and_not(all(), finite)));
-            *o = lanes(len);
-            if redo != 0 {
+            let search = Search::new(goal);
+            let best = search.head();
+            let wait = _mm256_movemask_pd(and_not(search.tail_needed(best), reject));
+            let redo = finish(best, reject, rho, o);
+            if (redo | wait) != 0 {
+                let best = lanes(best);
                 for (i, ((a, b), d)) in p.iter().zip(o.iter_mut()).enumerate() {
-                    if redo & (1 << i) != 0 {
+                    if wait & (1 << i) != 0 {
+                        if let (Some(j), Some(l)) =
+                            (pending.index.get_mut(pending.len), pending.best.get_mut(pending.len))
+                        {
+                            (*j, *l) = (done + i, best[i]);
+                            pending.len += 1;
+                        }
+                    } else if redo & (1 << i) != 0 {
                         *d = scalar_or_nan(rho, a, b, done + i, first);
                     }
+                }
+                if pending.len >= 4 {
+                    flush(rho, pairs, out, &mut pending, first);
                 }
             }
             done += 4;
         }
+        while pending.len > 0 {
+            flush(rho, pairs, out, &mut pending, first);
+        }
         done
+    }
+
+    /// `best · ρ` into `out`, as the scalar query returns it for a finite `best`; returns the
+    /// lanes that the scalar query must redo (rejected, or without a finite length).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn finish(best: V, reject: V, rho: f64, out: &mut [f64; 4]) -> i32 {
+        *out = lanes(mul(best, splat(rho)));
+        let finite = lt(abs(best), splat(f64::INFINITY));
+        _mm256_movemask_pd(or(reject, and_not(all(), finite)))
+    }
+
+    /// Runs the tail for the first (up to) four pending pairs and writes their lengths.
+    #[target_feature(enable = "avx2")]
+    fn flush(
+        rho: f64,
+        pairs: &[(Pose, Pose)],
+        out: &mut [f64],
+        pending: &mut Pending,
+        first: &mut Option<RsError>,
+    ) {
+        let n = pending.len.min(4);
+        // Short groups repeat their first pair; the copies are not written.
+        let at = |k: usize| if k < n { k } else { 0 };
+        let idx: [usize; 4] = std::array::from_fn(|k| pending.index.get(at(k)).copied().unwrap_or(0));
+        let best: [f64; 4] = std::array::from_fn(|k| pending.best.get(at(k)).copied().unwrap_or(0.0));
+        // The indices are those of pairs already seen, so always in range.
+        let origin = Pose { x: 0.0, y: 0.0, theta: 0.0 };
+        let p: [(Pose, Pose); 4] =
+            std::array::from_fn(|k| pairs.get(idx[k]).copied().unwrap_or((origin, origin)));
+        let (goal, reject) = normalise(&p, rho);
+        let best = Search::new(goal).tail(from(best));
+        let mut len = [0.0; 4];
+        let redo = finish(best, reject, rho, &mut len);
+        for (k, ((&i, (a, b)), l)) in idx.iter().zip(&p).zip(len).enumerate().take(n) {
+            let v = if redo & (1 << k) != 0 { scalar_or_nan(rho, a, b, i, first) } else { l };
+            if let Some(d) = out.get_mut(i) {
+                *d = v;
+            }
+        }
+        pending.index.copy_within(n.., 0);
+        pending.best.copy_within(n.., 0);
+        pending.len -= n;
     }
 
     #[cfg(test)]
