@@ -189,12 +189,6 @@ mod avx2 {
     fn ne(a: V, b: V) -> V {
         _mm256_cmp_pd::<_CMP_NEQ_UQ>(a, b)
     }
-    /// Whether `a` is NaN.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn nan(a: V) -> V {
-        _mm256_cmp_pd::<_CMP_UNORD_Q>(a, a)
-    }
     /// The four lanes as an array.
     #[inline]
     #[target_feature(enable = "avx2")]
@@ -244,8 +238,21 @@ mod avx2 {
         if any(far) { sel(far, per_lane(a, far, normalize_angle), r) } else { r }
     }
 
-    /// [`crate::solver::sin_cos`], lane by lane (the system's beyond ±4 and for NaN, as
-    /// there).
+    /// [`wrap`] for angles known to lie in `(-3π, 3π]` (where the scalar `wrap` never
+    /// calls `normalize_angle`), or NaN: for the finite goals the kernel keeps, sums of at
+    /// most two angles in `[-π, π]`, or one such plus a multiple of π/2.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn wrap_near(a: V) -> V {
+        let hi = gt(a, splat(PI));
+        let lo = le(a, splat(-PI));
+        sel(hi, sub(a, splat(TAU)), sel(lo, add(a, splat(TAU)), a))
+    }
+
+    /// [`crate::solver::sin_cos`], lane by lane, for `|x| ≤ 4` (beyond, and for NaN, the
+    /// scalar one calls the system's and this one gives garbage). The kernel only takes the
+    /// sines of wrapped angles, within ±π wherever the goal is finite; lanes with non-finite
+    /// input are redone by the scalar query.
     #[inline]
     #[target_feature(enable = "avx2")]
     fn sin_cos(x: V) -> (V, V) {
@@ -275,15 +282,7 @@ mod avx2 {
         let fc = _mm256_and_si256(_mm256_slli_epi64::<62>(_mm256_add_epi64(tb, one)), sign);
         let sin = _mm256_xor_pd(sin, _mm256_castsi256_pd(fs));
         let cos = _mm256_xor_pd(cos, _mm256_castsi256_pd(fc));
-        let far = or(nan(x), gt(abs(x), splat(4.0)));
-        if any(far) {
-            (
-                sel(far, per_lane(x, far, |v| v.sin_cos().0), sin),
-                sel(far, per_lane(x, far, |v| v.sin_cos().1), cos),
-            )
-        } else {
-            (sin, cos)
-        }
+        (sin, cos)
     }
 
     /// [`crate::solver::atan2`], lane by lane.
@@ -337,11 +336,11 @@ mod avx2 {
         #[inline]
         #[target_feature(enable = "avx2")]
         fn new(x: V, y: V, phi: V) -> Goal {
-            let phi = wrap(phi);
+            let phi = wrap_near(phi);
             let (s, c) = sin_cos(phi);
             let one = splat(1.0);
             let omc = sel(gt(c, splat(0.0)), div(mul(s, s), add(one, c)), sub(one, c));
-            Goal { x, y, phi, s, c, omc, turn: wrap(sub(phi, splat(FRAC_PI_2))) }
+            Goal { x, y, phi, s, c, omc, turn: wrap_near(sub(phi, splat(FRAC_PI_2))) }
         }
 
         /// `[g, flip, reflect, flip_reflect]`, with the flipped `turn` given.
@@ -441,15 +440,17 @@ mod avx2 {
 
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn lsl(g: &Goal, k: &Circles, bound: V) -> Sol {
+    fn lsl(g: &Goal, k: &Circles, gate: V, bound: V) -> Sol {
         let (xi, eta) = g.same();
         let u = k.same_norm;
         let phi = g.phi;
         let arcs = sel(lt(phi, splat(-2.0 * EPS)), add(phi, splat(TAU)), abs(phi));
-        let ok = and_not(all(), ge(add(u, arcs), bound));
+        let lb = add(u, arcs);
+        let ok = and_not(all(), ge(lb, gate));
         if !any(ok) {
             return (ok, u);
         }
+        let ok = and_not(ok, ge(lb, bound));
         let margin = mul(splat(EPS), u);
         let cross = sub(mul(xi, g.s), mul(eta, g.c));
         let nm = neg(margin);
@@ -465,53 +466,44 @@ mod avx2 {
         let t = atan2(eta, xi);
         let m_eps = splat(-EPS);
         let rest = and_not(rest, lt(t, m_eps));
-        let v = wrap(sub(phi, t));
+        let v = wrap_near(sub(phi, t));
         let rest = and_not(rest, lt(v, m_eps));
         (or(ok_c, rest), sel(clear, len_c, len_of(t, u, v, zero)))
     }
 
+    /// `C|C|C` up to its `atan2`, as [`lsr_pre`]; `lrl_u` is the circles'
+    /// `-2 asin(|same| / 4)`. Its two lower bounds are kept as `lb` and `lb2`.
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn lsr(g: &Goal, k: &Circles, bound: V) -> Sol {
-        let (xi, eta) = g.opposite();
-        let d = k.opp_d;
-        let ok = and_not(all(), lt(d, mul(splat(-FEAS), add(splat(8.0), d))));
-        let u = k.opp_sqrt_d;
-        let ok = and_not(ok, ge(add(u, abs(g.phi)), bound));
-        if !any(ok) {
-            return (ok, u);
-        }
-        let two = splat(2.0);
-        let st = add(mul(eta, u), mul(two, xi));
-        let ok = and_not(ok, lt(st, mul(splat(-EPS), add(mul(u, u), splat(4.0)))));
-        if !any(ok) {
-            return (ok, u);
-        }
-        let ct = sub(mul(xi, u), mul(two, eta));
-        let t = atan2(st, ct);
-        let m_eps = splat(-EPS);
-        let ok = and_not(ok, lt(t, m_eps));
-        let v = wrap(sub(t, g.phi));
-        let ok = and_not(ok, lt(v, m_eps));
-        (ok, len_of(t, u, v, splat(0.0)))
-    }
-
-    /// `C|C|C`; `lrl_u` is the circles' `-2 asin(|same| / 4)`.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn lrl(g: &Goal, k: &Circles, lrl_u: V, bound: V) -> Sol {
+    fn lrl_pre(g: &Goal, k: &Circles, lrl_u: V, gate: V) -> (LrlPre, V, V, V) {
         let (xi, eta) = g.same();
         let u1 = k.same_norm;
-        let ok = and_not(all(), gt(u1, splat(4.0 * (1.0 + FEAS))));
-        let ok = and_not(ok, ge(mul(splat(0.5), u1), bound));
+        let feas = and_not(all(), gt(u1, splat(4.0 * (1.0 + FEAS))));
+        let lb = mul(splat(0.5), u1);
         let u = lrl_u;
-        let ok = and_not(ok, ge(sub(abs(wrap(add(g.phi, u))), u), bound));
-        if !any(ok) {
-            return (ok, u);
-        }
-        let t = wrap(add(add(atan2(eta, xi), mul(splat(0.5), u)), splat(PI)));
+        let lb2 = sub(abs(wrap_near(add(g.phi, u))), u);
+        let need = and_not(and_not(feas, ge(lb, gate)), ge(lb2, gate));
+        (LrlPre { feas, lb, lb2, u, phi: g.phi }, need, eta, xi)
+    }
+
+    /// [`lrl_pre`]'s state.
+    #[derive(Clone, Copy)]
+    struct LrlPre {
+        feas: V,
+        lb: V,
+        lb2: V,
+        u: V,
+        phi: V,
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn lrl_post(p: &LrlPre, a: V, bound: V) -> Sol {
+        let ok = and_not(and_not(p.feas, ge(p.lb, bound)), ge(p.lb2, bound));
+        let u = p.u;
+        let t = wrap_near(add(add(a, mul(splat(0.5), u)), splat(PI)));
         let ok = and_not(ok, lt(t, splat(-EPS)));
-        let v = wrap(add(sub(g.phi, t), u));
+        let v = wrap(add(sub(p.phi, t), u));
         (ok, len_of(t, u, v, splat(0.0)))
     }
 
@@ -519,7 +511,7 @@ mod avx2 {
     #[inline]
     #[target_feature(enable = "avx2")]
     fn tau_omega(u: V, v: V, xi: V, eta: V, phi: V, active: V) -> (V, V) {
-        let delta = wrap(sub(u, v));
+        let delta = wrap_near(sub(u, v));
         let (su, cu) = sin_cos(u);
         let (sd, cd) = sin_cos(delta);
         let a = sub(su, sd);
@@ -527,14 +519,14 @@ mod avx2 {
         let t1 = atan2(sub(mul(eta, a), mul(xi, b)), add(mul(xi, a), mul(eta, b)));
         let cos_v = per_lane(v, active, f64::cos);
         let t2 = add(mul(splat(2.0), sub(sub(cd, cos_v), cu)), splat(3.0));
-        let tau = sel(lt(t2, splat(0.0)), wrap(add(t1, splat(PI))), wrap(t1));
+        let tau = sel(lt(t2, splat(0.0)), wrap_near(add(t1, splat(PI))), wrap_near(t1));
         let omega = wrap(sub(add(sub(tau, u), v), phi));
         (tau, omega)
     }
 
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn lrlr_up(g: &Goal, k: &Circles, bound: V) -> Sol {
+    fn lrlr_up(g: &Goal, k: &Circles, gate: V, bound: V) -> Sol {
         let (xi, eta) = g.opposite();
         let d = k.opp_d;
         let ok = and_not(all(), gt(d, splat(1e-9)));
@@ -544,18 +536,20 @@ mod avx2 {
         let r = sqrt(add(mul(xi, xi), mul(eta, eta)));
         let omc = div(neg(d), mul(splat(4.0), add(splat(2.0), r)));
         let ok = and_not(ok, lt(omc, splat(-FEAS)));
-        let ok = and_not(ok, ge(mul(splat(8.0), omc), mul(bound, bound)));
-        if !any(ok) {
-            return (ok, d);
+        let lb1 = mul(splat(8.0), omc);
+        if !any(and_not(ok, ge(lb1, mul(gate, gate)))) {
+            return (_mm256_setzero_pd(), d);
         }
+        let ok = and_not(ok, ge(lb1, mul(bound, bound)));
         let zero = splat(0.0);
         let two = splat(2.0);
         let u = mul(two, asin(min(sqrt(mul(splat(0.5), max(omc, zero))), splat(1.0))));
         let two_u = mul(two, u);
-        let ok = and_not(ok, ge(add(two_u, abs(wrap(add(g.phi, two_u)))), bound));
-        if !any(ok) {
-            return (ok, d);
+        let lb2 = add(two_u, abs(wrap(add(g.phi, two_u))));
+        if !any(and_not(ok, ge(lb2, gate))) {
+            return (_mm256_setzero_pd(), d);
         }
+        let ok = and_not(ok, ge(lb2, bound));
         let (t, v) = tau_omega(u, neg(u), xi, eta, g.phi, ok);
         let ok = and_not(and_not(ok, lt(t, splat(-EPS))), gt(v, splat(EPS)));
         (ok, len_of(t, u, v, u))
@@ -563,26 +557,29 @@ mod avx2 {
 
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn lrlr_um(g: &Goal, k: &Circles, bound: V) -> Sol {
+    fn lrlr_um(g: &Goal, k: &Circles, gate: V, bound: V) -> Sol {
         let (xi, eta) = g.opposite();
         let d = k.opp_d;
         let ok = and(le(splat(-16.0 * FEAS), d), le(d, splat(16.0 * (1.0 + FEAS))));
         let zero = splat(0.0);
-        let m = sub(bound, abs(g.phi));
-        let ok = and_not(and_not(ok, le(m, zero)), ge(mul(splat(0.5), d), mul(m, m)));
-        if !any(ok) {
-            return (ok, d);
+        let half_d = mul(splat(0.5), d);
+        let mg = sub(gate, abs(g.phi));
+        if !any(and_not(and_not(ok, le(mg, zero)), ge(half_d, mul(mg, mg)))) {
+            return (_mm256_setzero_pd(), d);
         }
+        let m = sub(bound, abs(g.phi));
+        let ok = and_not(and_not(ok, le(m, zero)), ge(half_d, mul(m, m)));
         // d.clamp(0, 16): `if d < 0 { 0 }`, then `if d > 16 { 16 }` (NaN stays NaN).
         let sixteen = splat(16.0);
         let dc = sel(lt(d, zero), zero, d);
         let dc = sel(gt(dc, sixteen), sixteen, dc);
         let u = mul(splat(-2.0), asin(sqrt(div(dc, splat(32.0)))));
         let ok = and_not(ok, lt(u, splat(-FRAC_PI_2 - EPS)));
-        let ok = and_not(ok, ge(add(mul(splat(-2.0), u), abs(g.phi)), bound));
-        if !any(ok) {
-            return (ok, d);
+        let lb = add(mul(splat(-2.0), u), abs(g.phi));
+        if !any(and_not(ok, ge(lb, gate))) {
+            return (_mm256_setzero_pd(), d);
         }
+        let ok = and_not(ok, ge(lb, bound));
         let (t, v) = tau_omega(u, u, xi, eta, g.phi, ok);
         let m_eps = splat(-EPS);
         let ok = and_not(and_not(ok, lt(t, m_eps)), lt(v, m_eps));
@@ -591,33 +588,7 @@ mod avx2 {
 
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn lrsl(g: &Goal, k: &Circles, bound: V) -> Sol {
-        let (xi, eta) = g.same();
-        let rho2 = k.same_norm2;
-        let ok = and_not(all(), lt(rho2, splat(4.0 * (1.0 - FEAS))));
-        let r = k.same_tangent;
-        let u = sub(splat(2.0), r);
-        let ok = and_not(ok, gt(u, splat(EPS)));
-        let ok = and_not(ok, ge(add(sub(splat(FRAC_PI_2), u), abs(g.turn)), bound));
-        if !any(ok) {
-            return (ok, u);
-        }
-        let two = splat(2.0);
-        let st = sub(mul(r, xi), mul(two, eta));
-        let ok = and_not(ok, lt(st, mul(splat(-EPS), rho2)));
-        if !any(ok) {
-            return (ok, u);
-        }
-        let t = atan2(st, sub(mul(splat(-2.0), xi), mul(r, eta)));
-        let ok = and_not(ok, lt(t, splat(-EPS)));
-        let v = wrap(sub(sub(g.phi, splat(FRAC_PI_2)), t));
-        let ok = and_not(ok, gt(v, splat(EPS)));
-        (ok, len_of(t, u, v, splat(FRAC_PI_2)))
-    }
-
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn lrsr(g: &Goal, k: &Circles, bound: V) -> Sol {
+    fn lrsr(g: &Goal, k: &Circles, gate: V, bound: V) -> Sol {
         let (xi, eta) = g.opposite();
         let d = k.opp_d;
         let ok = and_not(all(), lt(d, splat(-8.0 * FEAS)));
@@ -628,10 +599,12 @@ mod avx2 {
         let arcs = sel(lt(turn, splat(-2.0 * EPS)), add(turn, tau), abs(turn));
         let eps = splat(EPS);
         let h = splat(FRAC_PI_2);
-        let ok = and_not(and_not(ok, gt(u, eps)), ge(add(sub(h, u), arcs), bound));
-        if !any(ok) {
-            return (ok, u);
+        let lb = add(sub(h, u), arcs);
+        let ok = and_not(ok, gt(u, eps));
+        if !any(and_not(ok, ge(lb, gate))) {
+            return (_mm256_setzero_pd(), u);
         }
+        let ok = and_not(ok, ge(lb, bound));
         let margin = mul(eps, rho);
         let sin_v = sub(mul(xi, g.s), mul(eta, g.c));
         let ok = and_not(and_not(ok, lt(xi, neg(margin))), gt(sin_v, margin));
@@ -645,37 +618,158 @@ mod avx2 {
         }
         let t = atan2(xi, neg(eta));
         let rest = and_not(rest, lt(t, splat(-EPS)));
-        let v = wrap(sub(add(t, h), g.phi));
+        let v = wrap_near(sub(add(t, h), g.phi));
         let rest = and_not(rest, gt(v, eps));
         (or(ok_c, rest), sel(clear, len_c, len_of(t, u, v, h)))
     }
 
+    /// The bound-independent part of a formula whose one `atan2` gives its first free arc:
+    /// the lanes that are feasible so far, the lower bound on the length that the bound is
+    /// tested against, and what the rest of the formula needs.
+    #[derive(Clone, Copy)]
+    struct Pre {
+        feas: V,
+        lb: V,
+        u: V,
+        phi: V,
+    }
+
+    /// `L+ S+ R+` up to its `atan2`: the state, the lanes that need the angle (feasible and
+    /// below `gate`), and the angle's arguments `(y, x)`.
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn lrslr(g: &Goal, k: &Circles, bound: V) -> Sol {
+    fn lsr_pre(g: &Goal, k: &Circles, gate: V) -> (Pre, V, V, V) {
         let (xi, eta) = g.opposite();
         let d = k.opp_d;
-        let ok = and_not(all(), lt(d, splat(-8.0 * FEAS)));
+        let feas = and_not(all(), lt(d, mul(splat(-FEAS), add(splat(8.0), d))));
+        let u = k.opp_sqrt_d;
+        let lb = add(u, abs(g.phi));
+        let two = splat(2.0);
+        let st = add(mul(eta, u), mul(two, xi));
+        let feas = and_not(feas, lt(st, mul(splat(-EPS), add(mul(u, u), splat(4.0)))));
+        let ct = sub(mul(xi, u), mul(two, eta));
+        (Pre { feas, lb, u, phi: g.phi }, and_not(feas, ge(lb, gate)), st, ct)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn lsr_post(p: &Pre, t: V, bound: V) -> Sol {
+        let m_eps = splat(-EPS);
+        let ok = and_not(and_not(p.feas, ge(p.lb, bound)), lt(t, m_eps));
+        let v = wrap_near(sub(t, p.phi));
+        let ok = and_not(ok, lt(v, m_eps));
+        (ok, len_of(t, p.u, v, splat(0.0)))
+    }
+
+    /// `L+ R-(π/2) S- L-` up to its `atan2`, as [`lsr_pre`].
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn lrsl_pre(g: &Goal, k: &Circles, gate: V) -> (Pre, V, V, V) {
+        let (xi, eta) = g.same();
+        let rho2 = k.same_norm2;
+        let feas = and_not(all(), lt(rho2, splat(4.0 * (1.0 - FEAS))));
+        let r = k.same_tangent;
+        let u = sub(splat(2.0), r);
+        let feas = and_not(feas, gt(u, splat(EPS)));
+        let lb = add(sub(splat(FRAC_PI_2), u), abs(g.turn));
+        let st = sub(mul(r, xi), mul(splat(2.0), eta));
+        let feas = and_not(feas, lt(st, mul(splat(-EPS), rho2)));
+        let x = sub(mul(splat(-2.0), xi), mul(r, eta));
+        (Pre { feas, lb, u, phi: g.phi }, and_not(feas, ge(lb, gate)), st, x)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn lrsl_post(p: &Pre, t: V, bound: V) -> Sol {
+        let ok = and_not(and_not(p.feas, ge(p.lb, bound)), lt(t, splat(-EPS)));
+        let v = wrap_near(sub(sub(p.phi, splat(FRAC_PI_2)), t));
+        let ok = and_not(ok, gt(v, splat(EPS)));
+        (ok, len_of(t, p.u, v, splat(FRAC_PI_2)))
+    }
+
+    /// `L+ R-(π/2) S- L-(π/2) R+` up to its `atan2`, as [`lsr_pre`].
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn lrslr_pre(g: &Goal, k: &Circles, gate: V) -> (Pre, V, V, V) {
+        let (xi, eta) = g.opposite();
+        let d = k.opp_d;
+        let feas = and_not(all(), lt(d, splat(-8.0 * FEAS)));
         let four = splat(4.0);
         let u = sub(four, k.opp_sqrt_d);
-        let ok = and_not(ok, gt(u, splat(EPS)));
-        let ok = and_not(ok, ge(add(sub(splat(PI), u), abs(g.phi)), bound));
-        if !any(ok) {
-            return (ok, u);
-        }
-        let two = splat(2.0);
-        let ty = sub(mul(sub(four, u), xi), mul(two, eta));
+        let feas = and_not(feas, gt(u, splat(EPS)));
+        let lb = add(sub(splat(PI), u), abs(g.phi));
+        let ty = sub(mul(sub(four, u), xi), mul(splat(2.0), eta));
         let tx = add(mul(splat(-2.0), xi), mul(sub(u, four), eta));
-        let ok = and_not(ok, lt(ty, mul(splat(-EPS), add(abs(tx), abs(ty)))));
-        if !any(ok) {
-            return (ok, u);
-        }
-        let t = wrap(atan2(ty, tx));
+        let feas = and_not(feas, lt(ty, mul(splat(-EPS), add(abs(tx), abs(ty)))));
+        (Pre { feas, lb, u, phi: g.phi }, and_not(feas, ge(lb, gate)), ty, tx)
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn lrslr_post(p: &Pre, t: V, bound: V) -> Sol {
+        let t = wrap_near(t);
         let m_eps = splat(-EPS);
-        let ok = and_not(ok, lt(t, m_eps));
-        let v = wrap(sub(t, g.phi));
+        let ok = and_not(and_not(p.feas, ge(p.lb, bound)), lt(t, m_eps));
+        let v = wrap_near(sub(t, p.phi));
         let ok = and_not(ok, lt(v, m_eps));
-        (ok, len_of(t, u, v, splat(PI)))
+        (ok, len_of(t, p.u, v, splat(PI)))
+    }
+
+    /// `atan2(ys[i], xs[i])` in the lanes of `need[i]`, for four images at once: each round
+    /// takes, lane by lane, the first image that still needs its angle, so a lane needed by
+    /// only one image costs no call of its own. Other lanes hold angles of other images.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn atan2_packed(ys: [V; 4], xs: [V; 4], need: [V; 4]) -> [V; 4] {
+        let zero = _mm256_setzero_pd();
+        let mut rem = need;
+        let mut out = [zero; 4];
+        loop {
+            let mut taken = zero;
+            let (mut y, mut x) = (zero, zero);
+            let mut pick = [zero; 4];
+            for i in 0..4 {
+                let p = and_not(rem[i], taken);
+                pick[i] = p;
+                taken = or(taken, p);
+                y = sel(p, ys[i], y);
+                x = sel(p, xs[i], x);
+            }
+            if !any(taken) {
+                return out;
+            }
+            let t = atan2(y, x);
+            for i in 0..4 {
+                out[i] = sel(pick[i], t, out[i]);
+                rem[i] = and_not(rem[i], pick[i]);
+            }
+        }
+    }
+
+    /// A formula split at its `atan2` ([`lsr_pre`] and [`lsr_post`], and the like) on the
+    /// four images, the angles packed by [`atan2_packed`]. Which lanes need an angle is
+    /// decided with the bound at the start of the family, which is never below the bound each
+    /// image sees later; the post step then applies each image's own bound, in order.
+    macro_rules! four_packed {
+        ($best:ident, $images:expr, $k:expr, $pre:ident, $post:ident) => {{
+            let [g0, g1, g2, g3] = $images;
+            let [k0, k1] = $k;
+            let gate = $best;
+            let (p0, n0, y0, x0) = $pre(g0, k0, gate);
+            let (p1, n1, y1, x1) = $pre(g1, k0, gate);
+            let (p2, n2, y2, x2) = $pre(g2, k1, gate);
+            let (p3, n3, y3, x3) = $pre(g3, k1, gate);
+            let need = [n0, n1, n2, n3];
+            if any(or(or(n0, n1), or(n2, n3))) {
+                let ts = atan2_packed([y0, y1, y2, y3], [x0, x1, x2, x3], need);
+                for ((p, t), n) in [p0, p1, p2, p3].iter().zip(ts).zip(need) {
+                    if any(n) {
+                        let bound = $best;
+                        take(&mut $best, $post(p, t, bound));
+                    }
+                }
+            }
+        }};
     }
 
     #[inline]
@@ -694,9 +788,10 @@ mod avx2 {
     /// The solver's `four!` for the length-only sink: the formula on the four images, the
     /// first two with the first circles, the last two with the second.
     macro_rules! four {
-        ($best:ident, $images:expr, $k:expr, |$g:ident, $c:ident, $b:ident| $call:expr) => {{
+        ($best:ident, $images:expr, $k:expr, |$g:ident, $c:ident, $gate:ident, $b:ident| $call:expr) => {{
             let [g0, g1, g2, g3] = $images;
             let [k0, k1] = $k;
+            let $gate = $best;
             for ($g, $c) in [(g0, k0), (g1, k0), (g2, k1), (g3, k1)] {
                 let $b = $best;
                 take(&mut $best, $call);
@@ -716,7 +811,7 @@ mod avx2 {
         #[inline]
         #[target_feature(enable = "avx2")]
         fn new(goal: Goal) -> Search {
-            let neg_turn = wrap(sub(neg(goal.phi), splat(FRAC_PI_2)));
+            let neg_turn = wrap_near(sub(neg(goal.phi), splat(FRAC_PI_2)));
             let g = goal.images(neg_turn);
             let b = goal.backwards().images(neg_turn);
             let kg = [Circles::new(&g[0]), Circles::new(&g[2])];
@@ -732,13 +827,13 @@ mod avx2 {
         fn head(&self) -> V {
             let Search { g, b, kg, kb } = self;
             let mut best = splat(f64::INFINITY);
-            four!(best, g, kg, |g, k, bound| lsl(g, k, bound));
-            four!(best, g, kg, |g, k, bound| lsr(g, k, bound));
-            four!(best, g, kg, |g, k, bound| lrsr(g, k, bound));
-            four!(best, b, kb, |g, k, bound| lrsr(g, k, bound));
-            four!(best, g, kg, |g, k, bound| lrsl(g, k, bound));
-            four!(best, b, kb, |g, k, bound| lrsl(g, k, bound));
-            four!(best, g, kg, |g, k, bound| lrslr(g, k, bound));
+            four!(best, g, kg, |g, k, gate, bound| lsl(g, k, gate, bound));
+            four_packed!(best, g, kg, lsr_pre, lsr_post);
+            four!(best, g, kg, |g, k, gate, bound| lrsr(g, k, gate, bound));
+            four!(best, b, kb, |g, k, gate, bound| lrsr(g, k, gate, bound));
+            four_packed!(best, g, kg, lrsl_pre, lrsl_post);
+            four_packed!(best, b, kb, lrsl_pre, lrsl_post);
+            four_packed!(best, g, kg, lrslr_pre, lrslr_post);
             best
         }
 
@@ -786,14 +881,27 @@ mod avx2 {
                 for (imgs, ks) in [(g, kg), (b, kb)] {
                     let [g0, g1, g2, g3] = imgs;
                     let [k0, k1] = ks;
-                    for (g, k, u) in [(g0, k0, u0), (g1, k0, u0), (g2, k1, u1), (g3, k1, u1)] {
-                        let bound = best;
-                        take(&mut best, lrl(g, k, u, bound));
+                    let gate = best;
+                    let pre = [
+                        lrl_pre(g0, k0, u0, gate),
+                        lrl_pre(g1, k0, u0, gate),
+                        lrl_pre(g2, k1, u1, gate),
+                        lrl_pre(g3, k1, u1, gate),
+                    ];
+                    let need = pre.map(|p| p.1);
+                    if any(or(or(need[0], need[1]), or(need[2], need[3]))) {
+                        let ts = atan2_packed(pre.map(|p| p.2), pre.map(|p| p.3), need);
+                        for ((p, t), n) in pre.iter().zip(ts).zip(need) {
+                            if any(n) {
+                                let bound = best;
+                                take(&mut best, lrl_post(&p.0, t, bound));
+                            }
+                        }
                     }
                 }
             }
-            four!(best, g, kg, |g, k, bound| lrlr_up(g, k, bound));
-            four!(best, g, kg, |g, k, bound| lrlr_um(g, k, bound));
+            four!(best, g, kg, |g, k, gate, bound| lrlr_up(g, k, gate, bound));
+            four!(best, g, kg, |g, k, gate, bound| lrlr_um(g, k, gate, bound));
             best
         }
     }
@@ -913,8 +1021,10 @@ mod avx2 {
         let n = pending.len.min(4);
         // Short groups repeat their first pair; the copies are not written.
         let at = |k: usize| if k < n { k } else { 0 };
-        let idx: [usize; 4] = std::array::from_fn(|k| pending.index.get(at(k)).copied().unwrap_or(0));
-        let best: [f64; 4] = std::array::from_fn(|k| pending.best.get(at(k)).copied().unwrap_or(0.0));
+        let idx: [usize; 4] =
+            std::array::from_fn(|k| pending.index.get(at(k)).copied().unwrap_or(0));
+        let best: [f64; 4] =
+            std::array::from_fn(|k| pending.best.get(at(k)).copied().unwrap_or(0.0));
         // The indices are those of pairs already seen, so always in range.
         let origin = Pose { x: 0.0, y: 0.0, theta: 0.0 };
         let p: [(Pose, Pose); 4] =
@@ -962,9 +1072,11 @@ mod avx2 {
                     let w = wrap(mul(from(xs), splat(3.0)));
                     let (s, c, a, w) = (lanes(s), lanes(c), lanes(a), lanes(w));
                     for j in 0..4 {
-                        let (s1, c1) = sin_cos1(xs[j]);
-                        assert_eq!(s[j].to_bits(), s1.to_bits(), "sin {}", xs[j]);
-                        assert_eq!(c[j].to_bits(), c1.to_bits(), "cos {}", xs[j]);
+                        if xs[j].abs() <= 4.0 {
+                            let (s1, c1) = sin_cos1(xs[j]);
+                            assert_eq!(s[j].to_bits(), s1.to_bits(), "sin {}", xs[j]);
+                            assert_eq!(c[j].to_bits(), c1.to_bits(), "cos {}", xs[j]);
+                        }
                         let a1 = crate::solver::atan2(ys[j], xs[j]);
                         assert_eq!(a[j].to_bits(), a1.to_bits(), "atan2 {} {}", ys[j], xs[j]);
                         let w1 = crate::solver::wrap(xs[j] * 3.0);
