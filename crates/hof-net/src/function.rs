@@ -287,8 +287,15 @@ impl Weights {
         let (w, k, kc) = (self.w, configs.len(), self.kc);
         let need_rs = self.head == HeadKind::LowerBound || field.is_some();
         if need_rs {
-            for (d, c) in s.rsd.iter_mut().zip(configs) {
-                *d = self.rs.distance(c, goal).unwrap_or(f64::INFINITY);
+            // The batched query: bit-identical to `distance` per pose; a pose it cannot take
+            // comes back as NaN (a length never is) and costs infinity, as it always did.
+            let n = configs.len().min(s.rsd.len());
+            if let (Some(c), Some(d)) = (configs.get(..n), s.rsd.get_mut(..n))
+                && self.rs.distances_to(c, goal, d).is_err()
+            {
+                for d in d.iter_mut().filter(|d| d.is_nan()) {
+                    *d = f64::INFINITY;
+                }
             }
         }
         for ((row, c), &rs) in s.xs.chunks_exact_mut(kc).zip(configs).zip(&s.rsd) {

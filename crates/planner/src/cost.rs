@@ -157,8 +157,15 @@ impl CostToGo for RsCost {
         self.goal = *goal;
     }
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
-        for (q, c) in configs.iter().zip(out.iter_mut()) {
-            *c = self.rs.distance(q, &self.goal).unwrap_or(f64::INFINITY);
+        // The batched query: bit-identical to `distance` per configuration; one it cannot
+        // take comes back as NaN (a length never is) and costs infinity.
+        let n = configs.len().min(out.len());
+        if let (Some(q), Some(c)) = (configs.get(..n), out.get_mut(..n))
+            && self.rs.distances_to(q, &self.goal, c).is_err()
+        {
+            for c in c.iter_mut().filter(|c| c.is_nan()) {
+                *c = f64::INFINITY;
+            }
         }
     }
 }

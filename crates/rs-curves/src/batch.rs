@@ -34,6 +34,38 @@ pub(crate) fn distances(rho: f64, pairs: &[(Pose, Pose)], out: &mut [f64]) -> Re
     first.map_or(Ok(()), Err)
 }
 
+/// [`distances`] from each of `from` to `to`, through a small buffer of pairs.
+pub(crate) fn distances_to(
+    rho: f64,
+    from: &[Pose],
+    to: &Pose,
+    out: &mut [f64],
+) -> Result<(), RsError> {
+    if from.len() != out.len() {
+        return Err(RsError::LengthMismatch { pairs: from.len(), out: out.len() });
+    }
+    const CHUNK: usize = 64;
+    let mut buf = [(*to, *to); CHUNK];
+    let mut first: Option<RsError> = None;
+    for (k, (f, o)) in from.chunks(CHUNK).zip(out.chunks_mut(CHUNK)).enumerate() {
+        let pairs = &mut buf[..f.len()];
+        for (p, a) in pairs.iter_mut().zip(f) {
+            p.0 = *a;
+        }
+        if let Err(e) = distances(rho, pairs, o)
+            && first.is_none()
+        {
+            first = Some(match e {
+                RsError::Pair { index, source } => {
+                    RsError::Pair { index: index + k * CHUNK, source }
+                }
+                e => e,
+            });
+        }
+    }
+    first.map_or(Ok(()), Err)
+}
+
 /// One pair through the scalar query; NaN and the first error recorded on failure.
 #[inline]
 fn scalar_or_nan(rho: f64, a: &Pose, b: &Pose, index: usize, first: &mut Option<RsError>) -> f64 {

@@ -101,6 +101,26 @@ impl ReedsShepp {
         crate::batch::distances(self.rho, pairs, out)
     }
 
+    /// [`ReedsShepp::distances`] from each pose of `from` to the one pose `to` (many
+    /// configurations against one goal), without building the pairs: lengths bit-identical
+    /// to `distance(&from[i], to)`, the same errors.
+    ///
+    /// ```
+    /// use rs_curves::{Pose, ReedsShepp};
+    /// let rs = ReedsShepp::new(1.0)?;
+    /// let goal = Pose::new(5.0, 1.0, 0.5);
+    /// let from: Vec<Pose> = (0..10).map(|i| Pose::new(i as f64, 0.0, 0.1 * i as f64)).collect();
+    /// let mut out = vec![0.0; from.len()];
+    /// rs.distances_to(&from, &goal, &mut out)?;
+    /// for (a, d) in from.iter().zip(&out) {
+    ///     assert_eq!(d.to_bits(), rs.distance(a, &goal)?.to_bits());
+    /// }
+    /// # Ok::<(), rs_curves::RsError>(())
+    /// ```
+    pub fn distances_to(&self, from: &[Pose], to: &Pose, out: &mut [f64]) -> Result<(), RsError> {
+        crate::batch::distances_to(self.rho, from, to, out)
+    }
+
     /// The shortest path from `a` to `b` (the first word found among equally short ones).
     pub fn shortest_path(&self, a: &Pose, b: &Pose) -> Result<RsPath, RsError> {
         shortest_path::<RsWords>(a, b, self.rho)

@@ -549,3 +549,34 @@ fn config_checks_name_the_field() {
     assert_eq!(c, PlannerConfig { max_steps: 10, ..Default::default() });
     assert!(serde_json::from_str::<PlannerConfig>(r#"{"max_step": 10}"#).is_err());
 }
+
+/// `RsCost::costs` (the batched Reeds-Shepp query) gives bit-for-bit `distance` of each
+/// configuration, and infinity for one that `distance` rejects.
+#[test]
+fn rs_costs_are_bit_identical_to_distance() {
+    let mut rng = ChaCha8Rng::seed_from_u64(18);
+    for rho in [0.5, 1.0, 2.5] {
+        let goal = Pose::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0), 0.3);
+        let mut qs: Vec<Pose> = (0..203)
+            .map(|_| {
+                Pose::new(
+                    rng.random_range(-12.0..12.0),
+                    rng.random_range(-12.0..12.0),
+                    rng.random_range(-3.2..3.2),
+                )
+            })
+            .collect();
+        qs[7] = goal;
+        qs[101].x = f64::NAN;
+        let mut cost = RsCost::new(rho).unwrap();
+        cost.set_goal(&goal);
+        let mut out = vec![0.0; qs.len()];
+        cost.costs(&qs, &mut out);
+        let rs = ReedsShepp::new(rho).unwrap();
+        for (q, c) in qs.iter().zip(&out) {
+            let one = rs.distance(q, &goal).unwrap_or(f64::INFINITY);
+            assert_eq!(c.to_bits(), one.to_bits(), "{q:?}: {c} vs {one}");
+        }
+        assert_eq!(out[101], f64::INFINITY);
+    }
+}

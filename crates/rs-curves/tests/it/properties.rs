@@ -370,6 +370,41 @@ proptest! {
     }
 
     #[test]
+    fn distances_to_one_goal_are_bit_identical_to_distance(
+        (r, from, to) in rho().prop_flat_map(|r| {
+            (Just(r), prop::collection::vec(batch_item(r).prop_map(|p| p.0), 0..150), pose(r))
+        }),
+        bad in prop::option::weighted(0.1, 0usize..150),
+    ) {
+        let rs = ReedsShepp::new(r).unwrap();
+        let mut from = from;
+        if let Some(i) = bad
+            && let Some(p) = from.get_mut(i)
+        {
+            p.y = f64::NAN;
+        }
+        let mut out = vec![0.0; from.len()];
+        let got = rs.distances_to(&from, &to, &mut out);
+        let mut first_err = None;
+        for (i, (a, d)) in from.iter().zip(&out).enumerate() {
+            match rs.distance(a, &to) {
+                Ok(one) => prop_assert_eq!(d.to_bits(), one.to_bits(), "pose {}: {:?}", i, a),
+                Err(_) => {
+                    prop_assert!(d.is_nan());
+                    first_err.get_or_insert(i);
+                }
+            }
+        }
+        match (got, first_err) {
+            (Ok(()), None) => {}
+            (Err(RsError::Pair { index, .. }), Some(i)) => prop_assert_eq!(index, i),
+            (got, want) => prop_assert!(false, "batch gave {:?}, poses alone {:?}", got, want),
+        }
+        let longer = rs.distances_to(&from, &to, &mut vec![0.0; from.len() + 1]);
+        prop_assert!(matches!(longer, Err(RsError::LengthMismatch { .. })), "{:?}", longer);
+    }
+
+    #[test]
     fn batched_distances_reject_unequal_slices(n in 0usize..20, k in 1usize..20, swap: bool) {
         let (n, m) = if swap { (n + k, n) } else { (n, n + k) };
         let rs = ReedsShepp::new(1.0).unwrap();
