@@ -7,13 +7,18 @@
 //! square roots are correctly rounded in both, no multiply-add is fused (the kernel enables
 //! AVX2 only, not FMA, and Rust never contracts on its own), and the running bound of each
 //! lane prunes exactly the candidates that the scalar search prunes for that pair, so every
-//! lane's length is bit-identical to [`crate::ReedsShepp::distance`] of its pair. What is
-//! lost is only the skipping of work: a formula's expensive steps are skipped when all four
-//! lanes are already pruned.
+//! lane's length is bit-identical to [`crate::ReedsShepp::distance`] of its pair.
 //!
-//! The few steps that the scalar search hands to the system library (`sin_cos` beyond ±4 or
-//! of NaN, the `cos` of the `C C C C` formulas, the wrap of angles beyond ±3π) are done lane
-//! by lane with the same library calls. Pairs that the scalar query rejects (non-finite or
+//! Only the skipping of work differs. Values never depend on the bound, only masks do, so
+//! the kernel may compute a value the scalar search would have skipped: it decides a
+//! family's skips with the bound at the start of the family (a superset of the lanes that
+//! each image, with its own later bound, needs), packs the `atan2` of a family's four images
+//! lane by lane into as few calls as it can, and runs the last, rarely useful formulas
+//! (`C|C|C`, `C C C C`) only for a queue of the pairs whose bound they can still beat.
+//!
+//! The few steps that the scalar search hands to the system library (the `cos` of the
+//! `C C C C` formulas, `normalize_angle` of headings or angles beyond ±3π) are done lane by
+//! lane with the same library calls. Pairs that the scalar query rejects (non-finite or
 //! out-of-range poses), and any lane without a finite length, are recomputed by the scalar
 //! query, which then also supplies the error.
 
@@ -72,7 +77,8 @@ fn scalar_or_nan(rho: f64, a: &Pose, b: &Pose, index: usize, first: &mut Option<
     match rs_distance(a, b, rho) {
         Ok(d) => d,
         Err(e) => {
-            if first.is_none() {
+            // Pairs waiting for the tail finish late: keep the failure of the lowest index.
+            if !matches!(first, Some(RsError::Pair { index: j, .. }) if *j < index) {
                 *first = Some(RsError::Pair { index, source: Box::new(e) });
             }
             f64::NAN
@@ -1009,11 +1015,15 @@ mod avx2 {
                 let best = lanes(best);
                 for (i, ((a, b), d)) in p.iter().zip(o.iter_mut()).enumerate() {
                     if wait & (1 << i) != 0 {
+                        // At most 3 wait after a flush, so there is always room for 4 more;
+                        // were there not, the scalar query would still give the answer.
                         if let (Some(j), Some(l)) =
                             (pending.index.get_mut(pending.len), pending.best.get_mut(pending.len))
                         {
                             (*j, *l) = (done + i, best[i]);
                             pending.len += 1;
+                        } else {
+                            *d = scalar_or_nan(rho, a, b, done + i, first);
                         }
                     } else if redo & (1 << i) != 0 {
                         *d = scalar_or_nan(rho, a, b, done + i, first);
