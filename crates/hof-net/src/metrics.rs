@@ -269,14 +269,15 @@ pub(crate) fn load_validation(
                 value: format!("{} ({e})", ws.rho),
                 reason: "rs-curves refuses this turning radius",
             })?;
-            let rs_len: Vec<f64> = rows
+            let rs_pairs: Vec<(Pose, Pose)> = rows
                 .iter()
                 .filter_map(|&r| ws.pairs.get(r))
-                .map(|p| {
-                    rs.distance(&Pose::new(p[0], p[1], p[2]), &Pose::new(p[3], p[4], p[5]))
-                        .unwrap_or(f64::NAN)
-                })
+                .map(|p| (Pose::new(p[0], p[1], p[2]), Pose::new(p[3], p[4], p[5])))
                 .collect();
+            // The batched query, bit-identical to `distance` per pair; a pair it cannot take
+            // is NaN, as it always was here, so its error needs no handling of its own.
+            let mut rs_len = vec![0.0; rs_pairs.len()];
+            let _ = rs.distances(&rs_pairs, &mut rs_len);
             let truth: Vec<f64> = if rs_truth {
                 rs_len.clone()
             } else {

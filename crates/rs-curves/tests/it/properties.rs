@@ -119,6 +119,18 @@ fn batch_item(r: f64) -> impl Strategy<Value = (Pose, Pose)> {
     ]
 }
 
+/// Any f64 now and then (NaN, infinities, subnormals, huge values), else small or
+/// moderate ones, so that most pairs are valid and some are extreme.
+fn wild() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        2 => any::<f64>(),
+        1 => prop_oneof![Just(1e100), Just(-1e100), Just(3e99), Just(1e300), Just(5e-324), Just(-0.0)],
+        1 => -1e-9..1e-9,
+        4 => -20.0..20.0,
+        1 => -1e6..1e6,
+    ]
+}
+
 /// One to five random segments; `forward` keeps every length positive.
 fn segments(rho: f64, forward: bool) -> impl Strategy<Value = Vec<Segment>> {
     let kind =
@@ -366,6 +378,26 @@ proptest! {
                 prop_assert_eq!(source.to_string(), e.to_string());
             }
             (got, want) => prop_assert!(false, "batch gave {:?}, pairs alone {:?}", got, want),
+        }
+    }
+
+    #[test]
+    fn batched_distances_are_bit_identical_on_wild_input(
+        r in prop_oneof![Just(1e-300), Just(1e-9), Just(1.0), Just(1e9), Just(1e300), rho()],
+        raw in prop::collection::vec(prop::array::uniform6(wild()), 0..24),
+    ) {
+        let rs = ReedsShepp::new(r).unwrap();
+        let pairs: Vec<(Pose, Pose)> = raw
+            .iter()
+            .map(|v| (Pose { x: v[0], y: v[1], theta: v[2] }, Pose { x: v[3], y: v[4], theta: v[5] }))
+            .collect();
+        let mut out = vec![0.0; pairs.len()];
+        let _ = rs.distances(&pairs, &mut out);
+        for ((a, b), d) in pairs.iter().zip(&out) {
+            match rs.distance(a, b) {
+                Ok(one) => prop_assert_eq!(d.to_bits(), one.to_bits(), "{:?} {:?}", a, b),
+                Err(_) => prop_assert!(d.is_nan()),
+            }
         }
     }
 
