@@ -3,7 +3,8 @@
 //! Asserted for every input: no panic; a non-finite pose or a radius that is not finite and
 //! positive (or so extreme that its reciprocal or a few turns overflow) is an `Err`; for finite input with ρ > 0 the answer is a finite, non-negative
 //! length (or the documented out-of-range error), the same from both queries and from the
-//! reversed query, never shorter than the straight line, and the path ends at the goal.
+//! reversed query, never shorter than the straight line, and the path ends at the goal; the
+//! batched `distances` agrees with `distance` bit for bit.
 #![no_main]
 
 use c2g_fuzz::Bytes;
@@ -36,6 +37,17 @@ fn check(a: &Pose, b: &Pose, rho: f64) {
         }
     };
     assert!(valid, "invalid rho {rho} accepted");
+    // The batched query (four pairs: one vector where the CPU has AVX2) gives each pair's
+    // `distance` bit for bit, NaN where `distance` fails.
+    let pairs = [(*a, *b), (*b, *a), (*a, *a), (*b, *b)];
+    let mut out = [0.0; 4];
+    let _ = rs.distances(&pairs, &mut out);
+    for ((p, q), got) in pairs.iter().zip(out) {
+        match rs.distance(p, q) {
+            Ok(one) => assert_eq!(got.to_bits(), one.to_bits(), "{p:?} -> {q:?} rho {rho}"),
+            Err(e) => assert!(got.is_nan(), "{p:?} -> {q:?} rho {rho}: {e} but batched {got}"),
+        }
+    }
     let d = rs.distance(a, b);
     let p = rs.shortest_path(a, b);
     if !(finite(a) && finite(b)) {
