@@ -85,15 +85,7 @@ impl Workspace {
     /// Reads a workspace file: RON when the extension is `.ron`, JSON otherwise; a map's
     /// relative path is relative to the file's folder.
     pub fn load(path: impl AsRef<Path>) -> Result<Workspace, WorldError> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| WorldError::Io { path: path.to_owned(), source })?;
-        let dir = path.parent().unwrap_or(Path::new(""));
-        let raw: WorkspaceRaw = if is_ron(path) {
-            ron::from_str(&text).map_err(|e| parse_error("RON", e))?
-        } else {
-            serde_json::from_str(&text).map_err(|e| parse_error("JSON", e))?
-        };
+        let (raw, dir): (WorkspaceRaw, _) = read_file(path.as_ref())?;
         raw.resolve("", Some(dir))
     }
 
@@ -455,8 +447,18 @@ where
     }
 }
 
-fn is_ron(path: &Path) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ron"))
+/// Reads and parses a file, RON when its extension is `.ron` and JSON otherwise; returns
+/// the value and the file's folder (what relative paths inside it are relative to).
+fn read_file<T: serde::de::DeserializeOwned>(path: &Path) -> Result<(T, &Path), WorldError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| WorldError::Io { path: path.to_owned(), source })?;
+    let is_ron = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("ron"));
+    let value = if is_ron {
+        ron::from_str(&text).map_err(|e| parse_error("RON", e))?
+    } else {
+        serde_json::from_str(&text).map_err(|e| parse_error("JSON", e))?
+    };
+    Ok((value, path.parent().unwrap_or(Path::new(""))))
 }
 
 impl WorkspaceRaw {
@@ -521,14 +523,7 @@ pub(crate) struct SiteFile {
 /// otherwise) with two more optional keys, `bays` and `entrance`; a map's relative path is
 /// relative to the file's folder.
 pub(crate) fn load_site_file(path: &Path) -> Result<SiteFile, WorldError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| WorldError::Io { path: path.to_owned(), source })?;
-    let dir = path.parent().unwrap_or(Path::new(""));
-    let raw: SiteFileRaw = if is_ron(path) {
-        ron::from_str(&text).map_err(|e| parse_error("RON", e))?
-    } else {
-        serde_json::from_str(&text).map_err(|e| parse_error("JSON", e))?
-    };
+    let (raw, dir): (SiteFileRaw, _) = read_file(path)?;
     let SiteFileRaw { name, bounds, map, obstacles, robot, bays, entrance } = raw;
     let workspace = WorkspaceRaw { name, bounds, map, obstacles, robot }.resolve("", Some(dir))?;
     Ok(SiteFile { workspace, bays, entrance })
@@ -620,15 +615,7 @@ impl Problem {
     /// Reads a problem file: RON when the extension is `.ron`, JSON otherwise. A map's
     /// relative path is relative to the file's folder.
     pub fn load(path: impl AsRef<Path>) -> Result<Problem, WorldError> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| WorldError::Io { path: path.to_owned(), source })?;
-        let dir = path.parent().unwrap_or(Path::new(""));
-        let raw: ProblemRaw = if is_ron(path) {
-            ron::from_str(&text).map_err(|e| parse_error("RON", e))?
-        } else {
-            serde_json::from_str(&text).map_err(|e| parse_error("JSON", e))?
-        };
+        let (raw, dir): (ProblemRaw, _) = read_file(path.as_ref())?;
         raw.resolve(Some(dir))
     }
 
