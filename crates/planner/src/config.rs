@@ -91,6 +91,15 @@ pub struct PlannerConfig {
     /// [`PlannerConfig::coarse_to_fine`]). An invalid input fails at once, without a
     /// fallback. Default none.
     pub fallback: Option<Box<PlannerConfig>>,
+    /// Cut a planned trajectory's detours short (beyond the paper, as a path smoother
+    /// would): the shortest chain from start to goal whose pieces are arcs as driven or
+    /// collision-free Reeds-Shepp curves between the poses where arcs meet, with at most
+    /// this many collision checks per pose (the cheapest candidate curves first). A greedy
+    /// descent that loops or zig-zags along a wall comes out as the curves it circled
+    /// round; a trajectory with nothing to cut costs a few RS lengths per pose. 0 keeps
+    /// the trajectory as planned (the paper's planner). Applied once, by the configuration
+    /// that planned the trajectory; at most 64. Default 4.
+    pub shortcut_checks: usize,
 }
 
 /// How many fallbacks a `PlannerConfig` may chain.
@@ -118,6 +127,7 @@ impl Default for PlannerConfig {
             search_weight: 1.5,
             search_first: false,
             fallback: None,
+            shortcut_checks: 4,
         }
     }
 }
@@ -243,6 +253,9 @@ impl PlannerConfig {
         }
         if self.search_expansions > MAX_SEARCH_EXPANSIONS {
             return Err(bad("search_expansions", self.search_expansions, "must be <= 1000000"));
+        }
+        if self.shortcut_checks > 64 {
+            return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 64"));
         }
         if !(self.search_weight.is_finite() && self.search_weight >= 1.0) {
             return Err(bad("search_weight", self.search_weight, "must be finite and >= 1"));

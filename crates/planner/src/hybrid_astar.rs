@@ -76,6 +76,12 @@ pub struct HybridAStarConfig {
     /// Spacing of the trajectory's dense samples, in units of ρ; finite and > 0.
     /// Default 0.05.
     pub sample_step_rho: f64,
+    /// Reeds-Shepp shortcuts over the found trajectory, as the c2g planner's
+    /// [`PlannerConfig::shortcut_checks`](crate::PlannerConfig::shortcut_checks) (a path
+    /// smoother; the planners compare on the same footing): at most this many collision
+    /// checks per pose where arcs meet, 0 keeping the trajectory as searched; at most 64.
+    /// Default 4.
+    pub shortcut_checks: usize,
 }
 
 impl Default for HybridAStarConfig {
@@ -97,6 +103,7 @@ impl Default for HybridAStarConfig {
             max_expansions: 200_000,
             time_limit_s: 5.0,
             sample_step_rho: 0.05,
+            shortcut_checks: 4,
         }
     }
 }
@@ -106,6 +113,9 @@ impl HybridAStarConfig {
     pub fn validate(&self) -> Result<(), PlanError> {
         fn bad(field: &'static str, value: impl ToString, reason: &'static str) -> PlanError {
             PlanError::InvalidConfig { field, value: value.to_string(), reason }
+        }
+        if self.shortcut_checks > 64 {
+            return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 64"));
         }
         let c = self.curvature_levels;
         if c < 3 || c.is_multiple_of(2) || c > 101 {
@@ -297,7 +307,10 @@ impl HybridAStar {
     ) -> Result<Trajectory, PlanError> {
         let t0 = Instant::now();
         self.stats = HybridStats::default();
-        let outcome = self.search(checker, heuristic, start, goal, t0);
+        let step = self.config.sample_step_rho * self.rho;
+        let outcome = self
+            .search(checker, heuristic, start, goal, t0)
+            .and_then(|t| t.shortcut(&self.rs, checker, self.config.shortcut_checks, step));
         self.stats.nodes = self.nodes.len();
         self.stats.total_s = t0.elapsed().as_secs_f64();
         let mut t = outcome?;

@@ -162,7 +162,10 @@ impl Planner {
         start: &Pose,
         goal: &Pose,
     ) -> (Result<Trajectory, PlanError>, u64, usize) {
-        let outcome = self.plan_inner(checker, cost, start, goal);
+        let outcome = self.plan_inner(checker, cost, start, goal).and_then(|t| {
+            let step = self.config.sample_step_rho * self.rho;
+            t.shortcut(&self.rs, checker, self.config.shortcut_checks, step)
+        });
         let evaluations = self.evaluations;
         match (outcome, self.fallback.as_deref_mut()) {
             (Err(e), Some(next)) if e.is_planning_failure() => {
@@ -214,11 +217,18 @@ impl Planner {
                 Finish::AtStart,
             ));
         }
+        // A collision-free RS curve from the start is the shortest path there is: try it
+        // before the cost-to-go prepares the goal (for a network, its distance field and
+        // its half of the first layer), which that plan would not use.
+        let finish_first = self.config.expand_every > 0;
+        if finish_first && let Some(t) = self.finished(checker, &start, &goal, &start, 0, false) {
+            return Ok(t);
+        }
         cost.set_goal(&goal);
         if self.config.search_expansions > 0 && self.config.search_first {
             return self.search(checker, cost, &start, &goal, None);
         }
-        match self.greedy(checker, cost, &start, &goal) {
+        match self.greedy(checker, cost, &start, &goal, finish_first) {
             Err(e) if self.config.search_expansions > 0 && search::takes_over(&e) => {
                 self.search(checker, cost, &start, &goal, Some(e))
             }
@@ -226,13 +236,15 @@ impl Planner {
         }
     }
 
-    /// The paper's greedy descent from `start`, once the goal is set on `cost`.
+    /// The paper's greedy descent from `start`, once the goal is set on `cost`;
+    /// `finish_tried` says that the exact finish from `start` was tried and collides.
     fn greedy<C: CostToGo + ?Sized>(
         &mut self,
         checker: &CollisionChecker,
         cost: &mut C,
         start: &Pose,
         goal: &Pose,
+        finish_tried: bool,
     ) -> Result<Trajectory, PlanError> {
         let (start, goal) = (*start, *goal);
         let mut current = start;
@@ -245,8 +257,9 @@ impl Planner {
             let position_error = current.distance(&goal);
             let heading = heading_error(current.theta, goal.theta);
             let near = position_error < stop_position && heading < self.config.stop_heading_rad;
-            let expand =
-                self.config.expand_every > 0 && step.is_multiple_of(self.config.expand_every);
+            let expand = self.config.expand_every > 0
+                && step.is_multiple_of(self.config.expand_every)
+                && !(step == 0 && finish_tried);
             let stop = near || current_cost < stop_cost || expand || step == self.config.max_steps;
             if stop && let Some(t) = self.finished(checker, &start, &goal, &current, step, near) {
                 return Ok(t);

@@ -1,9 +1,9 @@
 //! `Trajectory`: what the planner drove, as constant-curvature arcs and dense samples, with
 //! its length, gear switches and timing; JSON export and conversion to world's `PlanResult`.
 
-use rs_curves::{Gear, Pose, RsPath, advance, normalize_angle};
+use rs_curves::{Gear, Pose, ReedsShepp, RsPath, advance, normalize_angle};
 use serde::{Deserialize, Serialize};
-use world::{PlanResult, Problem};
+use world::{CollisionChecker, PlanResult, Problem};
 
 use crate::PlanError;
 
@@ -108,6 +108,12 @@ pub struct Trajectory {
     /// before fallbacks existed, and read as 0 there.
     #[serde(default)]
     pub fallbacks: usize,
+    /// Length that Reeds-Shepp shortcuts took out of the trajectory as planned, m
+    /// ([`PlannerConfig::shortcut_checks`](crate::PlannerConfig::shortcut_checks)); 0 where
+    /// none was found or shortcuts are off. Absent in JSON written before shortcuts
+    /// existed, and read as 0 there.
+    #[serde(default)]
+    pub shortcut_gain: f64,
     /// How the goal was reached.
     pub finish: Finish,
     /// Wall-clock planning time, s.
@@ -140,9 +146,65 @@ impl Trajectory {
             cost_evaluations: 0,
             search_expansions: 0,
             fallbacks: 0,
+            shortcut_gain: 0.0,
             finish,
             planning_time_s: 0.0,
         }
+    }
+
+    /// The trajectory with its detours cut short: the shortest chain from the start to the
+    /// end of the last arc whose pieces are either arcs as driven or collision-free
+    /// Reeds-Shepp curves between the poses where arcs meet (world's
+    /// [`shortest_chain`](world::shortest_chain), with at most `checks` collision checks per
+    /// pose). Steps, finish and counters stay as they were; `shortcut_gain` adds the length
+    /// taken out. Unchanged where no shortcut is shorter.
+    pub(crate) fn shortcut(
+        self,
+        rs: &ReedsShepp,
+        checker: &CollisionChecker,
+        checks: usize,
+        sample_step: f64,
+    ) -> Result<Trajectory, PlanError> {
+        if self.arcs.len() < 2 || checks == 0 {
+            return Ok(self);
+        }
+        let mut poses = Vec::with_capacity(self.arcs.len() + 1);
+        let mut at = Vec::with_capacity(self.arcs.len() + 1);
+        let mut s = 0.0;
+        for a in &self.arcs {
+            poses.push(a.start);
+            at.push(s);
+            s += a.length.abs();
+        }
+        poses.push(self.end());
+        at.push(s);
+        let pieces = world::shortest_chain(rs, checker, &poses, &at, checks)?;
+        if pieces.iter().all(|p| p.curve.is_none()) {
+            return Ok(self);
+        }
+        let sizes = pieces.iter().map(|p| p.curve.map_or(1, |c| c.segments().len()));
+        let mut arcs = Vec::with_capacity(sizes.sum());
+        for piece in &pieces {
+            match (&piece.curve, poses.get(piece.from)) {
+                (Some(curve), Some(from)) => rs_arcs(from, curve, &mut arcs),
+                _ => arcs.extend(self.arcs.get(piece.from).copied()),
+            }
+        }
+        let mut out = Trajectory::from_arcs(
+            self.start,
+            self.goal,
+            self.rho,
+            arcs,
+            sample_step,
+            self.steps,
+            self.finish.clone(),
+        );
+        out.shortcut_gain = self.shortcut_gain + (self.length - out.length).max(0.0);
+        out.cost_evaluations = self.cost_evaluations;
+        out.search_expansions = self.search_expansions;
+        out.fallbacks = self.fallbacks;
+        out.planning_time_s = self.planning_time_s;
+        Ok(out)
     }
 
     /// Total length, the sum of |arc lengths|, m (as [`RsPath::length`]).

@@ -63,7 +63,7 @@ const SAMPLES_PER_SPACING: usize = 4;
 /// Collision checks a waypoint may spend on its cheapest candidate shortcuts.
 const CHECKS_PER_WAYPOINT: usize = 6;
 
-/// Relative gain a shortcut must make over the path it replaces.
+/// Relative gain a shortened branch must make over its tree cost.
 const GAIN: f64 = 1e-9;
 
 /// A path as dense poses with the exact arc length driven up to each.
@@ -157,60 +157,15 @@ fn round(
     way.push(n - 1);
     let pose = |w: usize| dense.poses.get(w).copied().unwrap_or(Pose::new(0.0, 0.0, 0.0));
     let at = |w: usize| dense.at.get(w).copied().unwrap_or(0.0);
+    let way_poses: Vec<Pose> = way.iter().map(|&w| pose(w)).collect();
+    let way_at: Vec<f64> = way.iter().map(|&w| at(w)).collect();
+    let pieces = world::shortest_chain(rs, checker, &way_poses, &way_at, CHECKS_PER_WAYPOINT)?;
 
-    // best[j]: shortest chain from the first waypoint to waypoint j; how[j]: the waypoint
-    // it comes from and, for a shortcut, its curve.
-    let m = way.len();
-    let mut best = vec![0.0f64; m];
-    let mut how: Vec<(usize, Option<RsPath>)> = vec![(0, None); m];
-    let mut candidates: Vec<(f64, usize)> = Vec::with_capacity(m);
-    for j in 1..m {
-        let (Some(&wj), Some(&wp)) = (way.get(j), way.get(j - 1)) else { continue };
-        let fallback = best.get(j - 1).copied().unwrap_or(f64::INFINITY) + (at(wj) - at(wp));
-        let target = pose(wj);
-        candidates.clear();
-        for i in 0..j.saturating_sub(1) {
-            let (Some(&wi), Some(&bi)) = (way.get(i), best.get(i)) else { continue };
-            let from = pose(wi);
-            // The Euclidean distance bounds the RS length from below: most waypoints are
-            // ruled out without solving a word.
-            if bi + from.distance(&target) >= fallback * (1.0 - GAIN) {
-                continue;
-            }
-            let via = bi + rs.distance(&from, &target)?;
-            if via < fallback * (1.0 - GAIN) {
-                candidates.push((via, i));
-            }
-        }
-        candidates.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let mut chosen = (fallback, (j - 1, None));
-        for &(_, i) in candidates.iter().take(CHECKS_PER_WAYPOINT) {
-            let (Some(&wi), Some(&bi)) = (way.get(i), best.get(i)) else { continue };
-            let from = pose(wi);
-            let path = rs.shortest_path(&from, &target)?;
-            if checker.path_free(&from, &path) {
-                chosen = (bi + path.length(), (i, Some(path)));
-                break;
-            }
-        }
-        if let (Some(b), Some(h)) = (best.get_mut(j), how.get_mut(j)) {
-            *b = chosen.0;
-            *h = chosen.1;
-        }
-    }
-
-    // Walk the choices back from the last waypoint, then rebuild the dense path forwards.
-    let mut steps = Vec::new();
-    let mut j = m - 1;
-    while j > 0 {
-        let Some((i, path)) = how.get(j) else { break };
-        steps.push((*i, j, *path));
-        j = *i;
-    }
+    // Rebuild the dense path forwards along the chain.
     let mut out = Dense { poses: vec![pose(0)], at: vec![0.0] };
-    for (i, j, path) in steps.into_iter().rev() {
-        let (Some(&wi), Some(&wj)) = (way.get(i), way.get(j)) else { continue };
-        match path {
+    for piece in pieces {
+        let (Some(&wi), Some(&wj)) = (way.get(piece.from), way.get(piece.to)) else { continue };
+        match piece.curve {
             Some(p) => out.push_curve(&pose(wi), &p, step, pose(wj)),
             None => {
                 let base = out.length() - at(wi);

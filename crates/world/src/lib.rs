@@ -12,6 +12,7 @@ mod map;
 mod obstacle;
 mod polygon;
 mod result;
+mod shortcut;
 mod site;
 mod workspace;
 
@@ -26,6 +27,7 @@ pub use map::{
 };
 pub use obstacle::Obstacle;
 pub use result::{FailureKind, PlanResult};
+pub use shortcut::{Piece, shortest_chain};
 pub use site::{Bay, BayRow, MAX_SITE_RECTANGLES, SiteConfig, SiteDraw};
 pub use workspace::{Problem, Workspace};
 

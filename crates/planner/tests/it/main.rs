@@ -52,6 +52,7 @@ mod counting {
 /// The best-first search fallback: five-obstacle problems, exhaustion, determinism.
 mod robustness;
 mod search;
+mod shortcut;
 
 /// Hybrid A* and the classical heuristic.
 mod hybrid;
@@ -213,13 +214,13 @@ fn stepping_allocates_nothing() {
         planner.step(&checker, &mut floored, &q).unwrap();
     }
     assert_eq!(counting::allocations() - before, 0, "allocations in 40 steps");
-    // A whole plan allocates a fixed handful of times (the trajectory's vectors), not
-    // once per step.
+    // A whole plan allocates a fixed handful of times (the trajectory's vectors, and the
+    // shortcut pass's tables and its new trajectory), not once per step.
     let before = counting::allocations();
     let t = planner.plan(&checker, &mut rs, &p.start, &p.goal).unwrap();
     let allocations = counting::allocations() - before;
     assert!(t.steps >= 20, "a long enough plan: {} steps", t.steps);
-    assert!(allocations <= 8, "{allocations} allocations in a plan of {} steps", t.steps);
+    assert!(allocations <= 16, "{allocations} allocations in a plan of {} steps", t.steps);
 }
 
 #[test]

@@ -197,8 +197,11 @@ fn search_off_by_default_keeps_the_greedy_trajectories() {
         ("five-009", 0xc05d_4497_204c_1dd5, 0x4029_efa9_5903_f0a5, 41, 1199),
         ("five-015", 0x4411_f51d_d2b7_0a63, 0x4027_d0ad_3830_5804, 22, 632),
     ];
-    let mut planner = Planner::new(PlannerConfig::default(), p.rho).unwrap();
-    let mut searching = Planner::new(with_search(5000), p.rho).unwrap();
+    // The drive itself, so without the shortcut pass that follows it.
+    let unshortened = PlannerConfig { shortcut_checks: 0, ..PlannerConfig::default() };
+    let mut planner = Planner::new(unshortened.clone(), p.rho).unwrap();
+    let searching = PlannerConfig { shortcut_checks: 0, ..with_search(5000) };
+    let mut searching = Planner::new(searching, p.rho).unwrap();
     let mut cost = RsCost::new(p.rho).unwrap();
     for (name, d, len, steps, evals) in golden {
         let (s, g) = if name == "boxes5" { (p.start, p.goal) } else { five(name) };
@@ -214,7 +217,7 @@ fn search_off_by_default_keeps_the_greedy_trajectories() {
         assert_eq!(strip_time(u), strip_time(t), "{name}");
     }
     // Without expansion too (the `-noexp` variant of the evaluation).
-    let noexp = PlannerConfig { expand_every: 0, ..PlannerConfig::default() };
+    let noexp = PlannerConfig { expand_every: 0, ..unshortened };
     let t = Planner::new(noexp, p.rho).unwrap().plan(&checker, &mut cost, &p.start, &p.goal);
     let t = t.unwrap();
     assert_eq!((digest(&t), t.steps), (0xf02c_4387_76af_f0ce, 85));
@@ -315,10 +318,10 @@ fn search_is_deterministic() {
     let before = counting::allocations();
     let again = strip_time(reused.plan(&checker, &mut cost, &s, &g).unwrap());
     // With its buffers grown by the same search before, a search allocates only the
-    // trajectory's vectors, not once per expansion.
+    // trajectory's vectors and the shortcut pass's, not once per expansion.
     let allocations = counting::allocations() - before;
     assert!(
-        allocations <= 8,
+        allocations <= 16,
         "{allocations} allocations in {} expansions",
         again.search_expansions
     );
