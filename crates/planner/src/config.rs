@@ -98,7 +98,7 @@ pub struct PlannerConfig {
     /// descent that loops or zig-zags along a wall comes out as the curves it circled
     /// round; a trajectory with nothing to cut costs a few RS lengths per pose. 0 keeps
     /// the trajectory as planned (the paper's planner). Applied once, by the configuration
-    /// that planned the trajectory; at most 64. Default 4.
+    /// that planned the trajectory; at most 1,024. Default 64.
     pub shortcut_checks: usize,
 }
 
@@ -127,7 +127,7 @@ impl Default for PlannerConfig {
             search_weight: 1.5,
             search_first: false,
             fallback: None,
-            shortcut_checks: 4,
+            shortcut_checks: 64,
         }
     }
 }
@@ -254,8 +254,8 @@ impl PlannerConfig {
         if self.search_expansions > MAX_SEARCH_EXPANSIONS {
             return Err(bad("search_expansions", self.search_expansions, "must be <= 1000000"));
         }
-        if self.shortcut_checks > 64 {
-            return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 64"));
+        if self.shortcut_checks > 1024 {
+            return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 1024"));
         }
         if !(self.search_weight.is_finite() && self.search_weight >= 1.0) {
             return Err(bad("search_weight", self.search_weight, "must be finite and >= 1"));

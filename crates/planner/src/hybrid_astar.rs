@@ -79,8 +79,8 @@ pub struct HybridAStarConfig {
     /// Reeds-Shepp shortcuts over the found trajectory, as the c2g planner's
     /// [`PlannerConfig::shortcut_checks`](crate::PlannerConfig::shortcut_checks) (a path
     /// smoother; the planners compare on the same footing): at most this many collision
-    /// checks per pose where arcs meet, 0 keeping the trajectory as searched; at most 64.
-    /// Default 4.
+    /// checks per pose where arcs meet, 0 keeping the trajectory as searched; at most 1,024.
+    /// Default 64.
     pub shortcut_checks: usize,
 }
 
@@ -103,7 +103,7 @@ impl Default for HybridAStarConfig {
             max_expansions: 200_000,
             time_limit_s: 5.0,
             sample_step_rho: 0.05,
-            shortcut_checks: 4,
+            shortcut_checks: 64,
         }
     }
 }
@@ -114,8 +114,8 @@ impl HybridAStarConfig {
         fn bad(field: &'static str, value: impl ToString, reason: &'static str) -> PlanError {
             PlanError::InvalidConfig { field, value: value.to_string(), reason }
         }
-        if self.shortcut_checks > 64 {
-            return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 64"));
+        if self.shortcut_checks > 1024 {
+            return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 1024"));
         }
         let c = self.curvature_levels;
         if c < 3 || c.is_multiple_of(2) || c > 101 {

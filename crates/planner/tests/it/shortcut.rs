@@ -49,9 +49,9 @@ fn shortcuts_shorten_detours_and_keep_trajectories_valid() {
     assert!((a.length() - b.length() - b.shortcut_gain).abs() < 1e-9);
 
     // Out of range: a clear error naming the field.
-    let bad = PlannerConfig { shortcut_checks: 65, ..PlannerConfig::default() };
+    let bad = PlannerConfig { shortcut_checks: 1025, ..PlannerConfig::default() };
     let e = Planner::new(bad, p.rho).unwrap_err();
     assert!(e.to_string().contains("shortcut_checks"), "{e}");
-    let bad = HybridAStarConfig { shortcut_checks: 65, ..HybridAStarConfig::default() };
+    let bad = HybridAStarConfig { shortcut_checks: 1025, ..HybridAStarConfig::default() };
     assert!(HybridAStar::new(bad, p.rho).unwrap_err().to_string().contains("shortcut_checks"));
 }

@@ -1,0 +1,71 @@
+//! Where `Model::function`'s time goes for one workspace: the point cloud, the holonomic
+//! grid, the collision checker, and the whole call, each as the median of many runs.
+//! `cargo run --release -p hof-net --example function_parts -- WIDTH [GeodesicBlocked|Geodesic]`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::time::Instant;
+
+use hof_net::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn median(mut f: impl FnMut(), runs: usize) -> f64 {
+    f();
+    let mut t: Vec<f64> = (0..runs)
+        .map(|_| {
+            let t0 = Instant::now();
+            f();
+            t0.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[runs / 2]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let w: usize = args.first().map_or(128, |a| a.parse().unwrap());
+    let blocked = args.get(1).is_none_or(|a| a == "GeodesicBlocked");
+    let p: world::Problem = serde_json::from_str(world::BOXES5_JSON).unwrap();
+    let ws = &p.workspace;
+    let (point_layers, global_layers) = if w == 128 {
+        (vec![64, 64, 128], vec![128, 128])
+    } else {
+        (vec![128, 128, 256], vec![256, 256, 256])
+    };
+    let inputs = if blocked {
+        Inputs::GeodesicBlocked { resolution: 0.25 }
+    } else {
+        Inputs::Geodesic { resolution: 0.25 }
+    };
+    let cfg = ModelConfig {
+        width: w,
+        point_layers,
+        global_layers,
+        points_per_cloud: 512,
+        head: HeadKind::LowerBound,
+        inputs,
+        ..ModelConfig::default()
+    };
+    let model = Model::init(&cfg, 7).unwrap();
+    let runs = 200;
+    let cloud = median(
+        || {
+            let mut rng = ChaCha8Rng::seed_from_u64(cfg.cloud_seed);
+            std::hint::black_box(ws.point_cloud(512, &mut rng));
+        },
+        runs,
+    );
+    let grid = median(|| drop(std::hint::black_box(world::HolonomicGrid::new(ws, 0.25))), runs);
+    let checker = median(|| drop(std::hint::black_box(world::CollisionChecker::new(ws, 1.0))), runs);
+    let whole = median(|| drop(std::hint::black_box(model.function(ws, 1.0).unwrap())), runs);
+    let threads = rayon::current_num_threads();
+    println!(
+        "W {w} {inputs:?}, {threads} threads, medians of {runs}: cloud {:.3} ms, grid {:.3} ms, \
+         checker {:.3} ms, Model::function {:.3} ms",
+        cloud * 1e3,
+        grid * 1e3,
+        checker * 1e3,
+        whole * 1e3
+    );
+}
