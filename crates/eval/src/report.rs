@@ -594,7 +594,11 @@ pub fn write_report(
          0.5ρ, closed cells of 0.25ρ × 5°, heuristic max(RS, holonomic distance on a 0.1ρ \
          grid)); its times include the per-workspace grid and the per-goal Dijkstra, which \
          the c2g rows' times do not include for the network (see the generation times under \
-         each table).\n"
+         each table). Every c2g and Hybrid A* trajectory then goes through the planners' \
+         shortcut pass (beyond the paper): the shortest chain of its own arcs and \
+         collision-free RS curves between the poses where they meet (`shortcut_checks` \
+         candidate curves a pose, 64 by default; a variant with `shortcut_checks: 0` keeps the \
+         trajectory as driven, as the paper's planner does).\n"
     );
     for v in &out.config.variants {
         let cost = match v.cost {
@@ -617,9 +621,10 @@ pub fn write_report(
         } else {
             String::new()
         };
+        let driven = if v.planner.shortcut_checks == 0 { ", as driven (no shortcuts)" } else { "" };
         let _ = writeln!(
             md,
-            "- `{}` (the profile's `eval.variants`): follows {cost}{search}.",
+            "- `{}` (the profile's `eval.variants`): follows {cost}{search}{driven}.",
             v.label
         );
     }

@@ -521,11 +521,18 @@ mod tests {
     #[test]
     fn search_options_name_the_run_and_a_network_needs_its_model() {
         let p = boxes5();
-        let greedy = solve(&p, &SolveOptions::new(Solver::C2g(C2gCost::Rs)), None).unwrap();
-        let options = SolveOptions { search: 3000, ..SolveOptions::new(Solver::C2g(C2gCost::Rs)) };
+        // As driven (no shortcut pass), the RS oracle's greedy descent detours far more
+        // than the search over the same controls.
+        let mut driven = SolveOptions::new(Solver::C2g(C2gCost::Rs));
+        driven.planner.shortcut_checks = 0;
+        let greedy = solve(&p, &driven, None).unwrap();
+        let options = SolveOptions { search: 3000, ..driven };
         let search = solve(&p, &options, None).unwrap();
         assert_eq!(search.result.planner, "c2g_rs+search");
         assert!(search.result.length.unwrap() < 0.8 * greedy.result.length.unwrap());
+        // The default shortcut pass takes most of that detour out of the greedy path.
+        let shortened = solve(&p, &SolveOptions::new(Solver::C2g(C2gCost::Rs)), None).unwrap();
+        assert!(shortened.result.length.unwrap() < 0.9 * greedy.result.length.unwrap());
         let SolveDetail::C2g { network, outcome } = &search.detail else { panic!() };
         assert!(network.is_none() && outcome.as_ref().unwrap().search_expansions > 0);
         let e = solve(&p, &SolveOptions::new(Solver::C2g(C2gCost::Floored)), None).unwrap_err();

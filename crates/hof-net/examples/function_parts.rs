@@ -57,7 +57,8 @@ fn main() {
         runs,
     );
     let grid = median(|| drop(std::hint::black_box(world::HolonomicGrid::new(ws, 0.25))), runs);
-    let checker = median(|| drop(std::hint::black_box(world::CollisionChecker::new(ws, 1.0))), runs);
+    let checker =
+        median(|| drop(std::hint::black_box(world::CollisionChecker::new(ws, 1.0))), runs);
     let whole = median(|| drop(std::hint::black_box(model.function(ws, 1.0).unwrap())), runs);
     let threads = rayon::current_num_threads();
     println!(

@@ -40,22 +40,21 @@ fn sample_kind_names() -> Vec<String> {
 /// SHA-256 of the profile sections that determine the data (seed, ρ, workspaces, dataset,
 /// sampler), so that editing a profile's other sections keeps generated data valid. A site's
 /// bays and entrance enter as the values in force (the profile's or its base file's). A
-/// site whose base names a map adds the SHA-256 of the base as stored inline (its JSON),
-/// so that a new map image, or another setting for its unknown cells, makes new data; a
-/// site drawn with obstacles only keeps the key it always had.
+/// site adds the SHA-256 of its base workspace as loaded (its JSON, a map stored inline),
+/// so that an edited base file, a new map image, or another setting for its unknown cells
+/// makes new data: the profile names the base by its path only.
 ///
 /// # Errors
 /// [`RunError::Serialise`] if a section does not serialise.
 pub fn data_fingerprint(p: &Profile) -> Result<String> {
     let key = (p.seed, p.rho, &p.workspaces, &p.dataset, &p.sampler);
-    let mapped_base = p
+    let base = p
         .workspaces
         .site
         .as_ref()
-        .filter(|s| !s.base_maps().is_empty())
         .and_then(|s| s.base())
         .map(|b| sha256_hex(b.to_json_pretty().as_bytes()));
-    let text = match mapped_base {
+    let text = match base {
         None => ron::to_string(&key),
         Some(base) => ron::to_string(&(key, base)),
     }
@@ -539,9 +538,13 @@ mod tests {
     /// A profile in `dir` on the site file `site.json` there (the example yard map
     /// `docs/examples/lot.yaml`, written with `map` as its map value).
     fn lot_site_profile(dir: &Path, map: &str) -> Profile {
+        site_profile(dir, &format!("{{\"name\": \"lot\", \"map\": {map}}}"))
+    }
+
+    /// `tiny` on a 20 m × 12 m site whose base file `site.json` in `dir` holds `site`.
+    fn site_profile(dir: &Path, site: &str) -> Profile {
         std::fs::create_dir_all(dir).unwrap();
-        std::fs::write(dir.join("site.json"), format!("{{\"name\": \"lot\", \"map\": {map}}}"))
-            .unwrap();
+        std::fs::write(dir.join("site.json"), site).unwrap();
         let tiny =
             std::fs::read_to_string(crate::project_root().join("datasets/tiny.ron")).unwrap();
         let text = tiny.replacen("name: \"tiny\"", "name: \"lot\"", 1).replacen(
@@ -568,6 +571,21 @@ mod tests {
             data_fingerprint(&occupied).unwrap(),
             data_fingerprint(&occupied.clone()).unwrap()
         );
+    }
+
+    #[test]
+    fn an_edited_site_file_is_in_its_fingerprint() {
+        let dir = tmp("edited-site");
+        let site = |x: f64| {
+            let box_ = format!("{{\"type\": \"box\", \"min\": [{x}, 4.0], \"max\": [9.0, 6.0]}}");
+            format!("{{\"name\": \"lot\", \"bounds\": [0, 20, 0, 12], \"obstacles\": [{box_}]}}")
+        };
+        let load = |x: f64| site_profile(&dir.0, &site(x));
+        let (a, b) = (load(7.0), load(7.5));
+        // The same profile text; only the base file's box moved.
+        assert_eq!(a.workspaces, b.workspaces);
+        assert_ne!(data_fingerprint(&a).unwrap(), data_fingerprint(&b).unwrap());
+        assert_eq!(data_fingerprint(&a).unwrap(), data_fingerprint(&load(7.0)).unwrap());
     }
 
     #[test]

@@ -4,10 +4,16 @@
 
 #[test]
 fn plan_command_searches_on_request() {
-    // `cargo xtask plan --planner c2g --cost rs` on boxes5: the greedy descent reaches the
-    // goal along the walls; `--search N` plans with the best-first search instead and
-    // prints a shorter, successful result; a search without budget is refused by clap.
+    // `cargo xtask plan --planner c2g --cost rs` on boxes5: the greedy descent as driven
+    // (`shortcut_checks: 0` from `--config`) reaches the goal along the walls; `--search N`
+    // plans with the best-first search instead and prints a shorter, successful result; a
+    // search without budget is refused by clap. With the default shortcut pass the greedy
+    // path comes out about as short as the search's.
     let file = crate::root().join("crates/world/data/boxes5.json");
+    let dir = crate::TempDir::new("plan-search");
+    let driven = dir.path().join("driven.ron");
+    std::fs::write(&driven, "(shortcut_checks: 0)").unwrap();
+    let driven = driven.to_str().unwrap();
     let run = |extra: &[&str]| {
         let mut c = crate::xtask(1);
         c.args(["plan", "--planner", "c2g", "--cost", "rs", "--problem"]).arg(&file).args(extra);
@@ -16,11 +22,13 @@ fn plan_command_searches_on_request() {
         assert_eq!(v["success"], true, "{out}");
         (v["planner"].as_str().unwrap().to_string(), v["length"].as_f64().unwrap())
     };
-    let (greedy_name, greedy) = run(&[]);
-    let (search_name, search) = run(&["--search", "3000"]);
-    let (_, fallback) = run(&["--search", "3000", "--search-fallback"]);
+    let (greedy_name, greedy) = run(&["--config", driven]);
+    let (search_name, search) = run(&["--search", "3000", "--config", driven]);
+    let (_, fallback) = run(&["--search", "3000", "--search-fallback", "--config", driven]);
     assert_eq!((greedy_name.as_str(), search_name.as_str()), ("c2g_rs", "c2g_rs+search"));
     assert!(search < 0.8 * greedy, "search {search} vs greedy {greedy}");
+    let (_, shortened) = run(&[]);
+    assert!(shortened < 1.01 * search, "shortened {shortened} vs search {search}");
     // The greedy descent succeeds here, so the fallback never runs.
     assert_eq!(fallback.to_bits(), greedy.to_bits());
     let mut c = crate::xtask(1);
