@@ -1,5 +1,7 @@
-//! Where `Model::function`'s time goes for one workspace: the point cloud, the holonomic
-//! grid, the collision checker, and the whole call, each as the median of many runs.
+//! Where `Model::function`'s time goes for one workspace (the point cloud, the holonomic
+//! grid, the collision checker, the whole call) and what a new goal costs (its distance
+//! field by the bucket queue and by the binary heap it replaced), each as the median of
+//! many runs on boxes5.
 //! `cargo run --release -p hof-net --example function_parts -- WIDTH [GeodesicBlocked|Geodesic]`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -60,6 +62,42 @@ fn main() {
     let checker =
         median(|| drop(std::hint::black_box(world::CollisionChecker::new(ws, 1.0))), runs);
     let whole = median(|| drop(std::hint::black_box(model.function(ws, 1.0).unwrap())), runs);
+    let mut f = model.function(ws, 1.0).unwrap();
+    let goals = [p.goal, p.start];
+    let mut k = 0;
+    let mut out = [0.0];
+    let goal = median(
+        || {
+            k += 1;
+            f.set_goal(&goals[k % 2]);
+            f.costs(std::slice::from_ref(&p.start), &mut out);
+        },
+        runs,
+    );
+    let grid_only = world::HolonomicGrid::new(ws, 0.25).unwrap();
+    let mut field = grid_only.empty_field();
+    let dijkstra = median(
+        || {
+            k += 1;
+            let g = goals[k % 2];
+            grid_only.field_into([g.x, g.y], &mut field);
+        },
+        runs,
+    );
+    let heap = median(
+        || {
+            k += 1;
+            let g = goals[k % 2];
+            grid_only.field_with_heap([g.x, g.y], &mut field);
+        },
+        runs,
+    );
+    println!(
+        "set_goal + one cost {:.3} ms, of which the distance field {:.3} ms (binary heap: {:.3} ms)",
+        goal * 1e3,
+        dijkstra * 1e3,
+        heap * 1e3
+    );
     let threads = rayon::current_num_threads();
     println!(
         "W {w} {inputs:?}, {threads} threads, medians of {runs}: cloud {:.3} ms, grid {:.3} ms, \

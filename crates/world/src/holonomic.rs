@@ -49,7 +49,7 @@ pub const MAX_HOLONOMIC_NODES: usize = 1 << 24;
 /// A workspace's free space as a grid graph for the footprint's inscribed disc.
 ///
 /// Build it once per workspace with [`HolonomicGrid::new`]; then [`HolonomicGrid::field`]
-/// runs one Dijkstra from a goal (a few hundred microseconds on a 40 × 40 grid).
+/// runs one Dijkstra from a goal (a few tens of microseconds on a 40 × 40 grid).
 #[derive(Debug, Clone)]
 pub struct HolonomicGrid {
     bounds: Bounds,
@@ -299,7 +299,75 @@ impl HolonomicGrid {
         f
     }
 
+    /// Dijkstra from `source` with a bucket queue (Dial's): buckets half the shortest edge
+    /// wide, so that no node of a bucket can lower another node of the same bucket, and
+    /// those of a bucket may be settled in any order. Each relaxation computes the same sum
+    /// `d + length` as a binary-heap Dijkstra, and each node ends at the least of its
+    /// neighbours' sums, so the field is the heap's bit for bit
+    /// ([`HolonomicGrid::field_with_heap`]), in a few times less time.
     fn dijkstra(&self, source: usize, out: &mut DistanceField) {
+        let Some(v) = out.values.get_mut(source) else { return };
+        *v = 0.0;
+        out.source = Some(source);
+        let shortest = self.lengths.iter().copied().fold(f64::INFINITY, f64::min);
+        let longest = self.lengths.iter().copied().fold(0.0, f64::max);
+        let inv_width = 2.0 / shortest;
+        // A relaxation lands at most `longest / width + 1` buckets after the current one; a
+        // power of two of buckets makes the ring index a mask.
+        let span = ((longest * inv_width).ceil() as usize + 2).next_power_of_two();
+        let mask = span - 1;
+        let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); span];
+        let bucket_of = |d: f64| (d * inv_width) as usize;
+        let Ok(first) = u32::try_from(source) else { return };
+        buckets[0].push(first);
+        let (mut pending, mut current) = (1usize, 0usize);
+        let mut bucket = Vec::new();
+        // An edge's bit is set only where its far node is inside the grid, so the
+        // neighbour along stencil entry k is at a fixed index offset.
+        let nx = self.nx as isize;
+        let offsets: [isize; 16] = std::array::from_fn(|k| {
+            let (dx, dy) = STENCIL[k];
+            dx as isize + dy as isize * nx
+        });
+        while pending > 0 {
+            let slot = current & mask;
+            std::mem::swap(&mut bucket, &mut buckets[slot]);
+            pending -= bucket.len();
+            for &a in &bucket {
+                let a = a as usize;
+                let d = out.values[a];
+                // An entry left behind by a later improvement: the node is in an earlier
+                // bucket now, and settled there.
+                if bucket_of(d) != current {
+                    continue;
+                }
+                let mut e = self.edges[a];
+                while e != 0 {
+                    let k = e.trailing_zeros() as usize;
+                    e &= e - 1;
+                    let b = a.wrapping_add_signed(offsets[k]);
+                    let nd = d + self.lengths[k];
+                    let Some(vb) = out.values.get_mut(b) else { continue };
+                    if nd < *vb {
+                        *vb = nd;
+                        // Nodes number below 2^24 (`MAX_HOLONOMIC_NODES`).
+                        buckets[bucket_of(nd) & mask].push(b as u32);
+                        pending += 1;
+                    }
+                }
+            }
+            bucket.clear();
+            current += 1;
+        }
+    }
+
+    /// [`HolonomicGrid::field_into`] with the binary-heap Dijkstra it ran before the
+    /// bucket queue: the same field, bit for bit; kept for side-by-side benches and the
+    /// test that says so.
+    #[doc(hidden)]
+    pub fn field_with_heap(&self, goal: [f64; 2], out: &mut DistanceField) {
+        out.reset(self);
+        let Some(source) = self.nearest_node(goal[0], goal[1]) else { return };
         let Some(v) = out.values.get_mut(source) else { return };
         *v = 0.0;
         out.source = Some(source);
@@ -443,6 +511,7 @@ impl DistanceField {
 mod tests {
     use super::*;
     use crate::Obstacle;
+    use rand::{Rng, SeedableRng};
 
     fn room(obstacles: Vec<Obstacle>) -> Workspace {
         let mut ws = Workspace::open("t", Bounds { xmin: 0.0, xmax: 10.0, ymin: 0.0, ymax: 10.0 });
@@ -473,6 +542,38 @@ mod tests {
             }
         }
         assert!(seen_blocked);
+    }
+
+    #[test]
+    fn the_bucket_queue_gives_the_heaps_field_bit_for_bit() {
+        let mut config = crate::GeneratorConfig::cluttered();
+        config.count = [6, 14];
+        let mut rng = crate::ChaCha8Rng::seed_from_u64(3);
+        let mut unreached = 0;
+        for seed in 0..8u64 {
+            let mut ws = config.generate(seed).unwrap();
+            if seed % 2 == 1 {
+                ws.robot = Footprint::Disc { radius: 0.3 };
+            }
+            // Square cells, and cells of different width and height (10 / 27 by 10 / 40).
+            for res in [0.25, 0.37] {
+                let grid = HolonomicGrid::new(&ws, res).unwrap();
+                let (mut a, mut b) = (grid.empty_field(), grid.empty_field());
+                for _ in 0..6 {
+                    let goal = [rng.random_range(0.0..10.0), rng.random_range(0.0..10.0)];
+                    grid.field_into(goal, &mut a);
+                    grid.field_with_heap(goal, &mut b);
+                    let bits = |f: &DistanceField| {
+                        f.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+                    };
+                    assert_eq!(bits(&a), bits(&b), "seed {seed}, resolution {res}, goal {goal:?}");
+                    assert_eq!(a.source, b.source);
+                    unreached += a.values.iter().filter(|v| v.is_infinite()).count();
+                }
+            }
+        }
+        // Blocked and sealed-off nodes stay at +∞ in both.
+        assert!(unreached > 0);
     }
 
     #[test]
