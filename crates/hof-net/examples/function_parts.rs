@@ -76,22 +76,20 @@ fn main() {
     );
     let grid_only = world::HolonomicGrid::new(ws, 0.25).unwrap();
     let mut field = grid_only.empty_field();
-    let dijkstra = median(
-        || {
-            k += 1;
-            let g = goals[k % 2];
-            grid_only.field_into([g.x, g.y], &mut field);
-        },
-        runs,
-    );
-    let heap = median(
-        || {
-            k += 1;
-            let g = goals[k % 2];
-            grid_only.field_with_heap([g.x, g.y], &mut field);
-        },
-        runs,
-    );
+    // The two goals in turn, so that no field is computed twice for the same goal.
+    type FieldFn = fn(&world::HolonomicGrid, [f64; 2], &mut world::DistanceField);
+    let mut time_field = |fill: FieldFn| {
+        median(
+            || {
+                k += 1;
+                let g = goals[k % 2];
+                fill(&grid_only, [g.x, g.y], &mut field);
+            },
+            runs,
+        )
+    };
+    let dijkstra = time_field(world::HolonomicGrid::field_into);
+    let heap = time_field(world::HolonomicGrid::field_with_heap);
     println!(
         "set_goal + one cost {:.3} ms, of which the distance field {:.3} ms (binary heap: {:.3} ms)",
         goal * 1e3,

@@ -220,15 +220,16 @@ impl Planner {
         // A collision-free RS curve from the start is the shortest path there is: try it
         // before the cost-to-go prepares the goal (for a network, its distance field and
         // its half of the first layer), which that plan would not use.
-        let finish_first = self.config.expand_every > 0;
-        if finish_first && let Some(t) = self.finished(checker, &start, &goal, &start, 0, false) {
+        if self.config.expand_every > 0
+            && let Some(t) = self.finished(checker, &start, &goal, &start, 0, false)
+        {
             return Ok(t);
         }
         cost.set_goal(&goal);
         if self.config.search_expansions > 0 && self.config.search_first {
             return self.search(checker, cost, &start, &goal, None);
         }
-        match self.greedy(checker, cost, &start, &goal, finish_first) {
+        match self.greedy(checker, cost, &start, &goal) {
             Err(e) if self.config.search_expansions > 0 && search::takes_over(&e) => {
                 self.search(checker, cost, &start, &goal, Some(e))
             }
@@ -236,15 +237,13 @@ impl Planner {
         }
     }
 
-    /// The paper's greedy descent from `start`, once the goal is set on `cost`;
-    /// `finish_tried` says that the exact finish from `start` was tried and collides.
+    /// The paper's greedy descent from `start`, once the goal is set on `cost`.
     fn greedy<C: CostToGo + ?Sized>(
         &mut self,
         checker: &CollisionChecker,
         cost: &mut C,
         start: &Pose,
         goal: &Pose,
-        finish_tried: bool,
     ) -> Result<Trajectory, PlanError> {
         let (start, goal) = (*start, *goal);
         let mut current = start;
@@ -257,9 +256,7 @@ impl Planner {
             let position_error = current.distance(&goal);
             let heading = heading_error(current.theta, goal.theta);
             let near = position_error < stop_position && heading < self.config.stop_heading_rad;
-            let expand = self.config.expand_every > 0
-                && step.is_multiple_of(self.config.expand_every)
-                && !(step == 0 && finish_tried);
+            let expand = self.expands_at(step);
             let stop = near || current_cost < stop_cost || expand || step == self.config.max_steps;
             if stop && let Some(t) = self.finished(checker, &start, &goal, &current, step, near) {
                 return Ok(t);
@@ -431,6 +428,14 @@ impl Planner {
             return None;
         };
         Some(Trajectory::from_arcs(*start, *goal, self.rho, arcs, sample_step, steps, finish))
+    }
+
+    /// Whether the analytic expansion tries the exact finish after `steps` steps (of the
+    /// descent, or at that depth of the search): every `expand_every`-th, except at the
+    /// start, where `plan_inner` has tried it before the goal was set.
+    fn expands_at(&self, steps: usize) -> bool {
+        let every = self.config.expand_every;
+        steps > 0 && every > 0 && steps.is_multiple_of(every)
     }
 
     fn cost_of<C: CostToGo + ?Sized>(&mut self, cost: &mut C, q: &Pose) -> f64 {

@@ -549,18 +549,27 @@ mod tests {
         let mut config = crate::GeneratorConfig::cluttered();
         config.count = [6, 14];
         let mut rng = crate::ChaCha8Rng::seed_from_u64(3);
-        let mut unreached = 0;
+        let (mut unreached, mut squashed) = (0, false);
         for seed in 0..8u64 {
+            // Half the workspaces 10 m × 7 m, so that at 0.37 m the cells are 10 / 28 m wide
+            // and 7 / 19 m high: edge lengths of three kinds of unequal sides.
+            if seed == 4 {
+                config.bounds = Bounds { xmin: 0.0, xmax: 10.0, ymin: 0.0, ymax: 7.0 };
+            }
             let mut ws = config.generate(seed).unwrap();
             if seed % 2 == 1 {
                 ws.robot = Footprint::Disc { radius: 0.3 };
             }
-            // Square cells, and cells of different width and height (10 / 27 by 10 / 40).
             for res in [0.25, 0.37] {
                 let grid = HolonomicGrid::new(&ws, res).unwrap();
+                squashed |= grid.hx != grid.hy;
                 let (mut a, mut b) = (grid.empty_field(), grid.empty_field());
                 for _ in 0..6 {
-                    let goal = [rng.random_range(0.0..10.0), rng.random_range(0.0..10.0)];
+                    let area = ws.bounds;
+                    let goal = [
+                        rng.random_range(area.xmin..area.xmax),
+                        rng.random_range(area.ymin..area.ymax),
+                    ];
                     grid.field_into(goal, &mut a);
                     grid.field_with_heap(goal, &mut b);
                     let bits = |f: &DistanceField| {
@@ -572,8 +581,8 @@ mod tests {
                 }
             }
         }
-        // Blocked and sealed-off nodes stay at +∞ in both.
-        assert!(unreached > 0);
+        // Blocked and sealed-off nodes stay at +∞ in both, and some cells were not square.
+        assert!(unreached > 0 && squashed);
     }
 
     #[test]

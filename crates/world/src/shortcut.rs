@@ -54,8 +54,8 @@ pub fn shortest_chain(
     let mut best = vec![0.0f64; m];
     let mut how: Vec<(usize, Option<RsPath>)> = vec![(0, None); m];
     let mut candidates: Vec<(f64, usize)> = Vec::with_capacity(m);
+    let along = |k: usize| at.get(k).copied().unwrap_or(0.0);
     for (j, target) in poses.iter().enumerate().skip(1) {
-        let along = |k: usize| at.get(k).copied().unwrap_or(0.0);
         let fallback =
             best.get(j - 1).copied().unwrap_or(f64::INFINITY) + (along(j) - along(j - 1));
         candidates.clear();

@@ -72,9 +72,7 @@ impl Planner {
             let position_error = node.pose.distance(goal);
             let heading = heading_error(node.pose.theta, goal.theta);
             let near = position_error < stop_position && heading < self.config.stop_heading_rad;
-            let expand =
-                self.config.expand_every > 0 && node.depth.is_multiple_of(self.config.expand_every);
-            if near || node.h < stop_cost || expand {
+            if near || node.h < stop_cost || self.expands_at(node.depth) {
                 chain(&self.search.nodes, index, &mut self.arcs);
                 if let Some(mut t) =
                     self.finished(checker, start, goal, &node.pose, node.depth, near)
