@@ -85,6 +85,10 @@ pub struct GenConfig {
     /// Edges of the ratio (cost / Euclidean distance) bins used by the adaptive weights and
     /// the histograms. Default 1.0, 1.1, …, 3.0 (values ≥ 3 fall in one overflow bin).
     pub histogram_bins: Vec<f64>,
+    /// Which ratio the adaptive weights flatten (the histograms stay on cost / Euclidean).
+    /// Default [`RatioBasis::Euclidean`], the paper's.
+    #[serde(skip_serializing_if = "RatioBasis::is_euclidean")]
+    pub weigh_by: RatioBasis,
     /// Beyond the paper: a same-branch pair whose direct RS curve is collision-free gets
     /// its RS length as cost instead of the difference of tree costs. That length is the
     /// true cost-to-go (nothing is shorter than RS), while the tree's branch is only an
@@ -107,6 +111,25 @@ pub struct GenConfig {
     /// fall. Default none (off, the paper's costs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shorten: Option<Shorten>,
+}
+
+/// The ratio whose histogram the adaptive dataset flattens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum RatioBasis {
+    /// `cost / Euclidean distance` (the paper's): turning-dominated short pairs and
+    /// detours both score high.
+    #[default]
+    Euclidean,
+    /// `cost / RS(s, t)` (beyond the paper): 1 wherever the obstacles do not lengthen the
+    /// pair, so flattening it moves the picks toward the pairs the obstacles make detour.
+    /// Costs one RS length per pooled pair.
+    ReedsShepp,
+}
+
+impl RatioBasis {
+    fn is_euclidean(&self) -> bool {
+        *self == RatioBasis::Euclidean
+    }
 }
 
 /// Keeps a default-off field out of serialised profiles, so that their fingerprints (and
@@ -145,6 +168,7 @@ impl Default for GenConfig {
             pool_factor: 4.0,
             flatten: 1.0,
             histogram_bins: (10..=30).map(|i| f64::from(i) / 10.0).collect(),
+            weigh_by: RatioBasis::Euclidean,
             shortcut: false,
             branch_shortcut_levels: 0,
             shorten: None,
@@ -348,7 +372,12 @@ fn dataset(
             found: same_pool.len(),
         });
     }
-    let picked = adaptive_pick_indices(&same_pool, n_same, &cfg.histogram_bins, draw.flatten, rng);
+    let ratio = |t: &Triplet| match cfg.weigh_by {
+        RatioBasis::Euclidean => t.ratio(),
+        RatioBasis::ReedsShepp => t.rs_ratio(rs),
+    };
+    let picked =
+        adaptive_pick_indices(&same_pool, n_same, &cfg.histogram_bins, draw.flatten, ratio, rng);
     let mut out = Vec::with_capacity(cfg.pairs);
     for i in picked {
         let (Some(&t), Some(&from)) = (same_pool.get(i), same_from.get(i)) else { continue };
@@ -358,7 +387,14 @@ fn dataset(
         }
         out.push(t);
     }
-    out.extend(adaptive_pick(&cross_pool, got_cross, &cfg.histogram_bins, draw.flatten, rng));
+    out.extend(adaptive_pick(
+        &cross_pool,
+        got_cross,
+        &cfg.histogram_bins,
+        draw.flatten,
+        ratio,
+        rng,
+    ));
     shuffle(&mut out, rng);
     Ok((out, draw.n_cross - got_cross))
 }

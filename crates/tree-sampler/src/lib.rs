@@ -17,7 +17,9 @@ mod shorten;
 mod tree;
 mod two_phase;
 
-pub use dataset::{GenConfig, GenStats, WorkspaceSamples, check_triplet, generate_samples};
+pub use dataset::{
+    GenConfig, GenStats, RatioBasis, WorkspaceSamples, check_triplet, generate_samples,
+};
 pub use error::TreeError;
 pub use grow::Neighbours;
 pub use histogram::{Histogram, ratio_histogram};

@@ -79,6 +79,19 @@ impl Triplet {
         let r = self.cost / e;
         if (1.0 - 1e-9..1.0).contains(&r) { 1.0 } else { r }
     }
+
+    /// `cost / RS(s, t)`: 1 where the obstacles do not lengthen the pair (up to the tree's
+    /// slack), above where they make it detour; infinite where the RS length is 0 or
+    /// cannot be computed, as [`Triplet::ratio`] for a zero distance.
+    pub fn rs_ratio(&self, rs: &ReedsShepp) -> f64 {
+        match rs.distance(&self.s, &self.t) {
+            Ok(d) if d > 0.0 => {
+                let r = self.cost / d;
+                if (1.0 - 1e-9..1.0).contains(&r) { 1.0 } else { r }
+            }
+            _ => f64::INFINITY,
+        }
+    }
 }
 
 /// Counters of the samplers, for the generation statistics.
@@ -339,16 +352,17 @@ impl<'a> Forest<'a> {
 }
 
 /// Picks `n` of `pool` without replacement, each with weight `count(bin)^-flatten` where
-/// `count(bin)` is how many pool members share its ratio bin (Efraimidis-Spirakis keys).
-/// `flatten = 0` is a uniform pick; `flatten = 1` aims at a flat ratio histogram.
+/// `count(bin)` is how many pool members share the bin of their `ratio` (Efraimidis-Spirakis
+/// keys). `flatten = 0` is a uniform pick; `flatten = 1` aims at a flat ratio histogram.
 pub(crate) fn adaptive_pick(
     pool: &[Triplet],
     n: usize,
     edges: &[f64],
     flatten: f64,
+    ratio: impl Fn(&Triplet) -> f64,
     rng: &mut impl Rng,
 ) -> Vec<Triplet> {
-    adaptive_pick_indices(pool, n, edges, flatten, rng)
+    adaptive_pick_indices(pool, n, edges, flatten, ratio, rng)
         .into_iter()
         .filter_map(|i| pool.get(i).copied())
         .collect()
@@ -360,6 +374,7 @@ pub(crate) fn adaptive_pick_indices(
     n: usize,
     edges: &[f64],
     flatten: f64,
+    ratio: impl Fn(&Triplet) -> f64,
     rng: &mut impl Rng,
 ) -> Vec<usize> {
     if n == 0 {
@@ -368,7 +383,12 @@ pub(crate) fn adaptive_pick_indices(
     if pool.len() <= n {
         return (0..pool.len()).collect();
     }
-    let slots: Vec<usize> = pool.iter().map(|t| slot(edges, t.ratio())).collect();
+    // A uniform pick needs no ratios (and computes none: the RS basis costs a length each).
+    let slots: Vec<usize> = if flatten == 0.0 {
+        vec![0; pool.len()]
+    } else {
+        pool.iter().map(|t| slot(edges, ratio(t))).collect()
+    };
     let mut counts = vec![0u64; edges.len() + 1];
     for &s in &slots {
         if let Some(c) = counts.get_mut(s) {

@@ -4,7 +4,7 @@
 
 use rs_curves::{Pose, ReedsShepp};
 use tree_sampler::{
-    Budget, GenConfig, Neighbours, Rrt, RrtConfig, RrtStar, RrtStarConfig, SampleKind, TreeError,
+    Budget, GenConfig, Neighbours, RatioBasis, Rrt, RrtConfig, RrtStar, RrtStarConfig, SampleKind, TreeError,
     build_trees, check_triplet, generate_samples, ratio_histogram,
 };
 use world::{CollisionChecker, GeneratorConfig, Problem, Workspace};
@@ -392,6 +392,33 @@ fn shortcut_lowers_same_branch_costs_to_free_rs_curves_only() {
     assert!(lowered > 0 && lowered as u64 <= cut.stats.sampler.costs_shortcut);
     // Some pairs keep their tree cost: their RS curve hits an obstacle.
     assert!(cut.uniform.iter().any(|t| t.cost > rs_len(&rs, &t.s, &t.t) + 1e-6));
+}
+
+#[test]
+fn weighing_by_the_rs_ratio_picks_more_detours_and_leaves_the_uniform_set_alone() {
+    let ws = cluttered(4);
+    let rho = 1.0;
+    let rs = ReedsShepp::new(rho).unwrap();
+    // As the profiles draw them: same-branch pairs with a free RS curve cost its length.
+    let base = GenConfig { shortcut: true, ..small_gen() };
+    let euclid = generate_samples(&base, &ws, rho, 9).unwrap();
+    let by_rs = GenConfig { weigh_by: RatioBasis::ReedsShepp, ..base.clone() };
+    let detour = generate_samples(&by_rs, &ws, rho, 9).unwrap();
+    // The uniform draw never looks at a ratio: the same pairs, bit for bit.
+    assert_eq!(euclid.uniform, detour.uniform);
+    let share = |ts: &[tree_sampler::Triplet], above: f64| {
+        ts.iter().filter(|t| t.rs_ratio(&rs) >= above).count() as f64 / ts.len() as f64
+    };
+    for above in [1.1, 1.3] {
+        let (e, d) = (share(&euclid.adaptive, above), share(&detour.adaptive, above));
+        assert!(d > 1.3 * e, "cost / RS >= {above}: {d} by RS against {e} by Euclid");
+    }
+    // It is a lower bound's ratio: never below 1 on a valid triplet.
+    assert!(detour.adaptive.iter().all(|t| t.rs_ratio(&rs) >= 1.0));
+    // The default keeps it out of a serialised config, so old fingerprints stay.
+    let json = serde_json::to_string(&base).unwrap();
+    assert!(!json.contains("weigh_by"), "{json}");
+    assert!(serde_json::to_string(&by_rs).unwrap().contains(r#""weigh_by":"ReedsShepp""#));
 }
 
 #[test]
