@@ -4,8 +4,8 @@
 
 use rs_curves::{Pose, ReedsShepp};
 use tree_sampler::{
-    Budget, GenConfig, Neighbours, RatioBasis, Rrt, RrtConfig, RrtStar, RrtStarConfig, SampleKind, TreeError,
-    build_trees, check_triplet, generate_samples, ratio_histogram,
+    Budget, GenConfig, Neighbours, RatioBasis, Rrt, RrtConfig, RrtStar, RrtStarConfig, SampleKind,
+    TreeError, build_trees, check_triplet, generate_samples, ratio_histogram,
 };
 use world::{CollisionChecker, GeneratorConfig, Problem, Workspace};
 
