@@ -306,9 +306,13 @@ mod tests {
 
     #[test]
     fn every_committed_profile_loads() {
+        let names = available();
         for name in ["tiny", "quick", "standard", "paper", "parking", "parking_map"] {
-            let p = Profile::load(name).unwrap();
-            assert_eq!(p.name, name);
+            assert!(names.contains(&name.to_string()), "{name} missing from {names:?}");
+        }
+        for name in &names {
+            let p = Profile::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(&p.name, name);
         }
         assert_eq!(Profile::parse(QUICK, "embedded").unwrap(), Profile::load("quick").unwrap());
     }
