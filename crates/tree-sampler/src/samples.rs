@@ -76,8 +76,7 @@ impl Triplet {
         if e <= 0.0 {
             return f64::INFINITY;
         }
-        let r = self.cost / e;
-        if (1.0 - 1e-9..1.0).contains(&r) { 1.0 } else { r }
+        snap_to_one(self.cost / e)
     }
 
     /// `cost / RS(s, t)`: 1 where the obstacles do not lengthen the pair (up to the tree's
@@ -85,13 +84,15 @@ impl Triplet {
     /// cannot be computed, as [`Triplet::ratio`] for a zero distance.
     pub fn rs_ratio(&self, rs: &ReedsShepp) -> f64 {
         match rs.distance(&self.s, &self.t) {
-            Ok(d) if d > 0.0 => {
-                let r = self.cost / d;
-                if (1.0 - 1e-9..1.0).contains(&r) { 1.0 } else { r }
-            }
+            Ok(d) if d > 0.0 => snap_to_one(self.cost / d),
             _ => f64::INFINITY,
         }
     }
+}
+
+/// A cost ratio to a lower bound, with rounding's hair below 1 taken up to 1.
+fn snap_to_one(r: f64) -> f64 {
+    if (1.0 - 1e-9..1.0).contains(&r) { 1.0 } else { r }
 }
 
 /// Counters of the samplers, for the generation statistics.
