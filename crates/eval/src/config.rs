@@ -68,6 +68,12 @@ pub struct EvalConfig {
     pub cluttered_workspaces: usize,
     /// Start/goal pairs per cluttered workspace. Default 2.
     pub problems_per_workspace: usize,
+    /// The generator the cluttered suite draws its workspaces from, where it should not be
+    /// the training one: a profile that trains on other obstacles (longer walls, say) can
+    /// keep the suite of the profile it is compared with. Its bounds and robot must be the
+    /// profile's. Default `None`, the training generator, and then not serialised.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cluttered_from: Option<world::GeneratorConfig>,
     /// Problems of each hard kind (reversed heading close by, parallel beside). Default 8.
     pub hard_problems: usize,
     /// The parking suite on the profile's site (bay to bay, entrance to bay); default off,
@@ -140,6 +146,7 @@ impl Default for EvalConfig {
             five_obstacle_problems: 16,
             cluttered_workspaces: 8,
             problems_per_workspace: 2,
+            cluttered_from: None,
             hard_problems: 8,
             parking: ParkingSuite::default(),
             min_separation_rho: 2.0,
@@ -221,6 +228,9 @@ impl EvalConfig {
                 self.search_expansions.to_string(),
                 "must lie in 1..=1000000 (with search_variant or coarse_variant; <= 1000000 without)",
             );
+        }
+        if let Some(g) = &self.cluttered_from {
+            g.validate().map_err(|e| EvalError::upstream("eval.cluttered_from", e))?;
         }
         if self.cluttered_workspaces > 0 && self.problems_per_workspace == 0 {
             return bad(

@@ -30,8 +30,8 @@ pub struct EvalRun {
     pub use_models: bool,
 }
 
-/// What the suites need from the profile: its workspace generator and ρ, and every
-/// generator seed its training and validation workspaces may have used.
+/// What the suites need from the profile: its workspace generator (or `eval.cluttered_from`)
+/// and ρ, and every generator seed its training and validation workspaces may have used.
 #[must_use]
 pub fn suite_context(p: &Profile) -> SuiteContext {
     let n = p.dataset.num_workspaces + p.dataset.validation_workspaces;
@@ -39,7 +39,13 @@ pub fn suite_context(p: &Profile) -> SuiteContext {
         .flat_map(|i| (0..EXCLUDED_ATTEMPTS).map(move |a| (i, a)))
         .map(|(i, a)| p.seed_for(Stream::Workspace, i, a))
         .collect();
-    SuiteContext { generator: p.workspaces.clone(), rho: p.rho, excluded_seeds }
+    // `cluttered_from` differs from `workspaces` only in obstacle settings (the profile's
+    // validation checks that), so the other suites see the same bounds and robot either way.
+    let generator = match &p.eval.cluttered_from {
+        Some(g) => world::GeneratorConfig { site: p.workspaces.site.clone(), ..g.clone() },
+        None => p.workspaces.clone(),
+    };
+    SuiteContext { generator, rho: p.rho, excluded_seeds }
 }
 
 /// Loads every model folder under `models_dir` (one with a `model.ron`), adaptive ones

@@ -212,6 +212,18 @@ impl Profile {
         self.train.validate().map_err(|e| section("train", e.into()))?;
         self.eval.validate().map_err(|e| section("eval", e.into()))?;
         self.planner.validate().map_err(|e| section("planner", e.into()))?;
+        if let Some(g) = &self.eval.cluttered_from {
+            let same = g.bounds == self.workspaces.bounds
+                && g.robot == self.workspaces.robot
+                && g.site.is_none();
+            if !same {
+                return Err(field(
+                    "eval.cluttered_from",
+                    format!("bounds {:?}, robot {:?}", g.bounds, g.robot),
+                    "must have the bounds and robot of `workspaces` and no site of its own",
+                ));
+            }
+        }
         let d = &self.dataset;
         if d.num_workspaces == 0 {
             return Err(field(
@@ -338,6 +350,31 @@ mod tests {
         check_rejected("points_per_cloud: 64", "points_per_cloud: 0", "points_per_cloud");
         check_rejected("seed: ", "colour: 3, seed: ", "colour");
         check_rejected("pairs: 200", "pairs: 200, pears: 3", "pears");
+        check_rejected(
+            "cluttered_workspaces: 2,",
+            "cluttered_workspaces: 2, cluttered_from: Some((bounds: (0.0, 9.0, 0.0, 6.0))),",
+            "cluttered_from",
+        );
+    }
+
+    #[test]
+    fn the_cluttered_suite_can_draw_from_its_own_generator() {
+        let text = std::fs::read_to_string(project_root().join("datasets/tiny.ron")).unwrap();
+        let other = "cluttered_workspaces: 2, cluttered_from: Some((name: \"walls\", \
+            bounds: (0.0, 6.0, 0.0, 6.0), count: (4, 4), size: (0.5, 0.6), gap: 0.2)),";
+        let edited = text.replacen("cluttered_workspaces: 2,", other, 1);
+        let (plain, walls) =
+            (Profile::parse(&text, "tiny").unwrap(), Profile::parse(&edited, "edited").unwrap());
+        let (a, b) = (crate::suite_context(&plain), crate::suite_context(&walls));
+        assert_eq!(a.generator, plain.workspaces);
+        assert_eq!((b.generator.count, b.generator.name.as_str()), ([4, 4], "walls"));
+        assert_eq!(
+            (b.generator.bounds, b.generator.robot),
+            (a.generator.bounds, a.generator.robot)
+        );
+        assert_eq!(a.excluded_seeds, b.excluded_seeds);
+        // Left out when unset, so the fingerprints of profiles without it do not move.
+        assert!(!ron::to_string(&plain.eval).unwrap().contains("cluttered_from"));
     }
 
     #[test]
