@@ -53,6 +53,8 @@ pub struct Planner {
     candidate_controls: Vec<usize>,
     /// Cost-to-go of each feasible candidate.
     costs: Vec<f64>,
+    /// Per control, whether the current roll-out skips it (the search's dominated children).
+    skip: Vec<bool>,
     /// Visit counts of the revisit guard.
     visits: HashMap<Cell, u32>,
     /// Arcs driven in the current plan.
@@ -95,6 +97,7 @@ impl Planner {
             candidates: Vec::with_capacity(k),
             candidate_controls: Vec::with_capacity(k),
             costs: vec![0.0; k],
+            skip: vec![false; k],
             visits: HashMap::with_capacity(config.max_steps + 1),
             arcs: Vec::with_capacity(config.max_steps + 8),
             evaluations: 0,
@@ -337,6 +340,7 @@ impl Planner {
         from: &Pose,
         penalise_revisits: bool,
     ) -> Option<Step> {
+        self.skip.fill(false);
         let n = self.roll_out(checker, cost, from);
         if n == 0 {
             return None;
@@ -372,10 +376,11 @@ impl Planner {
         })
     }
 
-    /// Rolls every control out from `from`, keeps those whose arc is collision-free and
-    /// inside the bounds in `candidates` (their controls' indices in `candidate_controls`),
-    /// and writes their costs-to-go, evaluated in one batch, into `costs[..n]`; returns n.
-    /// Shared by the greedy step and the search's expansion.
+    /// Rolls every control out from `from` but those `skip` marks, keeps those whose arc is
+    /// collision-free and inside the bounds in `candidates` (their controls' indices in
+    /// `candidate_controls`), and writes their costs-to-go, evaluated in one batch, into
+    /// `costs[..n]`; returns n. Shared by the greedy step (which skips nothing) and the
+    /// search's expansion.
     fn roll_out<C: CostToGo + ?Sized>(
         &mut self,
         checker: &CollisionChecker,
@@ -384,8 +389,8 @@ impl Planner {
     ) -> usize {
         self.candidates.clear();
         self.candidate_controls.clear();
-        for (i, u) in self.controls.iter().enumerate() {
-            if checker.arc_free(from, u.curvature, u.length) {
+        for (i, (u, &skip)) in self.controls.iter().zip(&self.skip).enumerate() {
+            if !skip && checker.arc_free(from, u.curvature, u.length) {
                 self.candidates.push(advance(from, u.curvature, u.length));
                 self.candidate_controls.push(i);
             }

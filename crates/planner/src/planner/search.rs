@@ -13,7 +13,7 @@
 
 use std::collections::{BinaryHeap, HashMap};
 
-use rs_curves::Pose;
+use rs_curves::{Pose, advance};
 use world::CollisionChecker;
 
 use super::{Cell, Planner, cell};
@@ -100,6 +100,19 @@ impl Planner {
         weight: f64,
         tie: f64,
     ) {
+        // A child whose cell already holds a node at most as long is dropped below whatever
+        // its cost; skipping it here saves its collision check and its network evaluation
+        // and changes nothing else (a cell's best g only falls during the expansion).
+        for (u, skip) in self.controls.iter().zip(self.skip.iter_mut()) {
+            let q = advance(&node.pose, u.curvature, u.length);
+            let g = node.g + u.length.abs();
+            *skip = self
+                .search
+                .best
+                .get(&cell(&self.config, self.rho, &q))
+                .and_then(|&b| self.search.nodes.get(b))
+                .is_some_and(|old| old.g <= g + tie);
+        }
         let n = self.roll_out(checker, cost, &node.pose);
         let Some(costs) = self.costs.get(..n) else { return };
         for ((&h, q), &k) in costs.iter().zip(&self.candidates).zip(&self.candidate_controls) {
