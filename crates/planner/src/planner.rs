@@ -53,7 +53,7 @@ pub struct Planner {
     candidate_controls: Vec<usize>,
     /// Cost-to-go of each feasible candidate.
     costs: Vec<f64>,
-    /// Per control, whether the current roll-out skips it (the search's dominated children).
+    /// Per control, whether the search's expansion skips it (a dominated child).
     skip: Vec<bool>,
     /// Visit counts of the revisit guard.
     visits: HashMap<Cell, u32>,
@@ -340,8 +340,7 @@ impl Planner {
         from: &Pose,
         penalise_revisits: bool,
     ) -> Option<Step> {
-        self.skip.fill(false);
-        let n = self.roll_out(checker, cost, from);
+        let n = self.roll_out(checker, cost, from, &[]);
         if n == 0 {
             return None;
         }
@@ -376,21 +375,23 @@ impl Planner {
         })
     }
 
-    /// Rolls every control out from `from` but those `skip` marks, keeps those whose arc is
-    /// collision-free and inside the bounds in `candidates` (their controls' indices in
-    /// `candidate_controls`), and writes their costs-to-go, evaluated in one batch, into
-    /// `costs[..n]`; returns n. Shared by the greedy step (which skips nothing) and the
-    /// search's expansion.
+    /// Rolls every control out from `from` but those `skip` marks (a control past its end
+    /// is kept), keeps those whose arc is collision-free and inside the bounds in
+    /// `candidates` (their controls' indices in `candidate_controls`), and writes their
+    /// costs-to-go, evaluated in one batch, into `costs[..n]`; returns n. Shared by the
+    /// greedy step (which skips nothing) and the search's expansion.
     fn roll_out<C: CostToGo + ?Sized>(
         &mut self,
         checker: &CollisionChecker,
         cost: &mut C,
         from: &Pose,
+        skip: &[bool],
     ) -> usize {
         self.candidates.clear();
         self.candidate_controls.clear();
-        for (i, (u, &skip)) in self.controls.iter().zip(&self.skip).enumerate() {
-            if !skip && checker.arc_free(from, u.curvature, u.length) {
+        for (i, u) in self.controls.iter().enumerate() {
+            let skipped = skip.get(i).copied().unwrap_or(false);
+            if !skipped && checker.arc_free(from, u.curvature, u.length) {
                 self.candidates.push(advance(from, u.curvature, u.length));
                 self.candidate_controls.push(i);
             }

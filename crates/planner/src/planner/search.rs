@@ -113,7 +113,9 @@ impl Planner {
                 .and_then(|&b| self.search.nodes.get(b))
                 .is_some_and(|old| old.g <= g + tie);
         }
-        let n = self.roll_out(checker, cost, &node.pose);
+        let skip = std::mem::take(&mut self.skip);
+        let n = self.roll_out(checker, cost, &node.pose, &skip);
+        self.skip = skip;
         let Some(costs) = self.costs.get(..n) else { return };
         for ((&h, q), &k) in costs.iter().zip(&self.candidates).zip(&self.candidate_controls) {
             let Some(u) = self.controls.get(k) else { continue };
