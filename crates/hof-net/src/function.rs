@@ -19,9 +19,9 @@ const MIN_MACS_PER_LANE: usize = 8 * 256 * 256;
 
 /// The cost-to-go function the network generated for one workspace.
 ///
-/// [`C2gFunction::set_goal`] computes the goal's half of the first layer once (and, with
-/// geodesic inputs, the workspace's holonomic distance field to the goal, one Dijkstra);
-/// [`C2gFunction::costs`] then evaluates configurations in blocks of 256 with three
+/// [`C2gFunction::set_goal`] computes the goal's half of the first layer once (with
+/// geodesic inputs, the first `costs` call after it computes the workspace's holonomic
+/// distance field to the goal, one Dijkstra); [`C2gFunction::costs`] then evaluates configurations in blocks of 256 with three
 /// `sgemm` calls per block. Buffers are allocated when the function is made, so a call
 /// allocates nothing in this crate (the matrix kernel allocates its own packing buffer).
 ///
@@ -35,8 +35,8 @@ pub struct C2gFunction {
     goal_h: Vec<f32>,
     /// The holonomic grid (geodesic inputs only) and its field to the goal.
     geodesic: Option<(HolonomicGrid, DistanceField)>,
-    /// Whether that field is still to be computed for `goal`: a new function's default
-    /// goal gets its Dijkstra at its first [`C2gFunction::costs`] call, not at generation.
+    /// Whether that field is still to be computed for `goal`: a goal gets its Dijkstra at
+    /// the first [`C2gFunction::costs`] call after it is set, not before.
     field_pending: bool,
     /// One set of buffers per lane; never empty.
     lanes: Vec<Scratch>,
@@ -130,7 +130,7 @@ impl C2gFunction {
             net,
             goal: Pose::new(0.0, 0.0, 0.0),
             goal_h: vec![0.0; w],
-            // `set_goal` below runs the first Dijkstra.
+            // The first `costs` call runs the first Dijkstra.
             geodesic: grid.map(|g| {
                 let f = g.empty_field();
                 (g, f)
@@ -139,8 +139,7 @@ impl C2gFunction {
             lanes: vec![Scratch::new(w, kc)],
         };
         // The default goal: its layer-1 half now, its field when first needed.
-        f.set_goal_network(&Pose::new(0.0, 0.0, 0.0));
-        f.field_pending = f.geodesic.is_some();
+        f.set_goal(&Pose::new(0.0, 0.0, 0.0));
         f
     }
 
@@ -170,17 +169,11 @@ impl C2gFunction {
     }
 
     /// Sets the goal of the following [`C2gFunction::costs`] calls and computes its half of
-    /// the first layer.
+    /// the first layer. With geodesic inputs, its distance field (one Dijkstra) waits for
+    /// the first `costs` call: a planner that reaches the goal without asking for a cost
+    /// (a free Reeds-Shepp finish) never pays for it.
     pub fn set_goal(&mut self, goal: &Pose) {
-        if let Some((grid, field)) = &mut self.geodesic {
-            grid.field_into([goal.x, goal.y], field);
-        }
-        self.field_pending = false;
-        self.set_goal_network(goal);
-    }
-
-    /// [`C2gFunction::set_goal`] without the distance field.
-    fn set_goal_network(&mut self, goal: &Pose) {
+        self.field_pending = self.geodesic.is_some();
         self.goal = *goal;
         let (w, g) = (self.net.w, self.net.enc.pose(goal));
         self.goal_h.copy_from_slice(&self.net.b1);
@@ -188,6 +181,16 @@ impl C2gFunction {
             for (h, wv) in self.goal_h.iter_mut().zip(&self.net.w1g[k * w..(k + 1) * w]) {
                 *h += gk * wv;
             }
+        }
+    }
+
+    /// Computes the distance field to the current goal, if it is still to be computed.
+    pub(crate) fn settle_field(&mut self) {
+        if self.field_pending {
+            if let Some((grid, field)) = &mut self.geodesic {
+                grid.field_into([self.goal.x, self.goal.y], field);
+            }
+            self.field_pending = false;
         }
     }
 
@@ -201,10 +204,7 @@ impl C2gFunction {
     /// `out[i]`, for every `i` below the shorter of the two lengths. A configuration with a
     /// non-finite coordinate gets `f64::INFINITY`. Never panics, allocates nothing.
     pub fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
-        if self.field_pending {
-            let goal = self.goal;
-            self.set_goal(&goal);
-        }
+        self.settle_field();
         let n = configs.len().min(out.len());
         let (configs, out) = (&configs[..n], &mut out[..n]);
         let w = self.net.w;
@@ -240,8 +240,8 @@ impl C2gFunction {
     }
 
     /// The holonomic distance field to the current goal, with geodesic inputs, once it is
-    /// computed: by [`C2gFunction::set_goal`], or for a new function's default goal by its
-    /// first [`C2gFunction::costs`] call (`None` before).
+    /// computed: by the first [`C2gFunction::costs`] call after the goal was set (`None`
+    /// before).
     #[must_use]
     pub fn distance_field(&self) -> Option<&DistanceField> {
         if self.field_pending {

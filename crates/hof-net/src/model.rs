@@ -357,8 +357,7 @@ impl Model {
                 let mut f = C2gFunction::new(th, lay, enc, cfg.head, rs, grid, checker);
                 if baseline {
                     // The default goal's distance field at once, as `new` once computed it.
-                    let goal = f.goal();
-                    f.set_goal(&goal);
+                    f.settle_field();
                 }
                 f
             })
@@ -559,7 +558,11 @@ mod tests {
                     let (mut a, mut b) = (vec![0.0; 300], vec![0.0; 300]);
                     fast.set_goal(&goal);
                     base.set_goal(&goal);
+                    // A goal's field waits for its first costs call (none for a plan that
+                    // needs no cost).
+                    assert!(fast.distance_field().is_none());
                     fast.costs(&configs, &mut a);
+                    assert!(fast.distance_field().is_some());
                     base.costs(&configs, &mut b);
                     assert!(a.iter().filter(|c| c.is_finite()).count() > 200);
                     assert_eq!(bits(&a), bits(&b), "{}", ws.name);

@@ -83,6 +83,16 @@ pub struct PlannerConfig {
     /// gear-switching paths a greedy run can end with along a wall. Needs
     /// `search_expansions > 0`. Default false.
     pub search_first: bool,
+    /// Defer an expensive cost-to-go in the search (lazy evaluation; beyond the paper): a
+    /// child enters the open list keyed by `g + search_weight · RS`, the Reeds-Shepp
+    /// distance to the goal (a lower bound on any true cost-to-go, and on the lower-bound
+    /// head's estimate), and is costed only when it first reaches the top. There it tries
+    /// the exact Reeds-Shepp finish, and where that is blocked it is costed alone and goes
+    /// back in under its true priority. A child the search never reaches is never costed,
+    /// and a goal reached by a free Reeds-Shepp finish from a child needs no network call
+    /// at all. Costs-to-go that say they are cheap (`CostToGo::is_cheap`: RS, Euclidean,
+    /// classical) are always costed at once. Default true.
+    pub search_lazy: bool,
     /// Settings to plan again with, from the start, when these fail to plan (a planning
     /// failure: stalled, oscillation, step cap, no feasible control, search exhausted); its
     /// own `fallback` may name a third, up to `MAX_FALLBACKS` deep. The typical chain is a
@@ -126,6 +136,7 @@ impl Default for PlannerConfig {
             search_expansions: 0,
             search_weight: 1.5,
             search_first: false,
+            search_lazy: true,
             fallback: None,
             shortcut_checks: 64,
         }

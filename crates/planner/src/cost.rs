@@ -31,6 +31,14 @@ pub trait CostToGo {
     /// of the two lengths. A cost that cannot be computed is written as `f64::INFINITY`;
     /// the planner treats non-finite costs as infeasible. Must not allocate once warmed up.
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]);
+
+    /// Whether a batch costs about what the Reeds-Shepp distances of its poses cost (the RS
+    /// and Euclidean distances, the classical heuristic). The search then costs every child
+    /// it generates; for an expensive cost-to-go (a network) it defers the call to where a
+    /// child reaches the top of the open list (`PlannerConfig::search_lazy`). Default false.
+    fn is_cheap(&self) -> bool {
+        false
+    }
 }
 
 impl<T: CostToGo + ?Sized> CostToGo for &mut T {
@@ -46,6 +54,9 @@ impl<T: CostToGo + ?Sized> CostToGo for &mut T {
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
         (**self).costs(configs, out);
     }
+    fn is_cheap(&self) -> bool {
+        (**self).is_cheap()
+    }
 }
 
 impl<T: CostToGo + ?Sized> CostToGo for Box<T> {
@@ -60,6 +71,9 @@ impl<T: CostToGo + ?Sized> CostToGo for Box<T> {
     }
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
         (**self).costs(configs, out);
+    }
+    fn is_cheap(&self) -> bool {
+        (**self).is_cheap()
     }
 }
 
@@ -156,6 +170,9 @@ impl CostToGo for RsCost {
     fn set_goal(&mut self, goal: &Pose) {
         self.goal = *goal;
     }
+    fn is_cheap(&self) -> bool {
+        true
+    }
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
         // The batched query: bit-identical to `distance` per configuration; one it cannot
         // take comes back as NaN (a length never is) and costs infinity.
@@ -200,6 +217,9 @@ impl CostToGo for EuclideanCost {
     }
     fn set_goal(&mut self, goal: &Pose) {
         self.goal = *goal;
+    }
+    fn is_cheap(&self) -> bool {
+        true
     }
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
         for (q, c) in configs.iter().zip(out.iter_mut()) {
@@ -254,6 +274,9 @@ impl<C: CostToGo> CostToGo for Floored<C> {
     fn set_goal(&mut self, goal: &Pose) {
         self.inner.set_goal(goal);
         self.rs.set_goal(goal);
+    }
+    fn is_cheap(&self) -> bool {
+        self.inner.is_cheap()
     }
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
         let n = configs.len().min(out.len());

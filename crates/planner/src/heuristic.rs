@@ -208,6 +208,10 @@ impl CostToGo for ClassicalHeuristic {
         }
         self.goal = Some(*goal);
     }
+    /// A grid lookup and an RS distance per pose (the Dijkstra is `set_goal`'s).
+    fn is_cheap(&self) -> bool {
+        true
+    }
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
         let Some(goal) = self.goal else {
             out.iter_mut().for_each(|c| *c = f64::INFINITY);
@@ -273,6 +277,9 @@ impl<A: CostToGo, B: CostToGo> CostToGo for MaxCost<A, B> {
     fn set_goal(&mut self, goal: &Pose) {
         self.a.set_goal(goal);
         self.b.set_goal(goal);
+    }
+    fn is_cheap(&self) -> bool {
+        self.a.is_cheap() && self.b.is_cheap()
     }
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
         let n = configs.len().min(out.len());

@@ -376,10 +376,9 @@ impl Planner {
     }
 
     /// Rolls every control out from `from` but those `skip` marks (a control past its end
-    /// is kept), keeps those whose arc is collision-free and inside the bounds in
-    /// `candidates` (their controls' indices in `candidate_controls`), and writes their
-    /// costs-to-go, evaluated in one batch, into `costs[..n]`; returns n. Shared by the
-    /// greedy step (which skips nothing) and the search's expansion.
+    /// is kept) and writes the costs-to-go of the feasible ones ([`Planner::feasible`]),
+    /// evaluated in one batch, into `costs[..n]`; returns n. Shared by the greedy step
+    /// (which skips nothing) and the search's expansion.
     fn roll_out<C: CostToGo + ?Sized>(
         &mut self,
         checker: &CollisionChecker,
@@ -387,6 +386,20 @@ impl Planner {
         from: &Pose,
         skip: &[bool],
     ) -> usize {
+        let n = self.feasible(checker, from, skip);
+        // `costs` holds one slot per control, so it always has room for the candidates.
+        let Some(out) = self.costs.get_mut(..n) else { return 0 };
+        if n > 0 {
+            cost.costs(&self.candidates, out);
+            self.evaluations += n as u64;
+        }
+        n
+    }
+
+    /// Rolls every control out from `from` but those `skip` marks and keeps those whose arc
+    /// is collision-free and inside the bounds in `candidates` (their controls' indices in
+    /// `candidate_controls`); returns how many.
+    fn feasible(&mut self, checker: &CollisionChecker, from: &Pose, skip: &[bool]) -> usize {
         self.candidates.clear();
         self.candidate_controls.clear();
         for (i, u) in self.controls.iter().enumerate() {
@@ -396,14 +409,7 @@ impl Planner {
                 self.candidate_controls.push(i);
             }
         }
-        let n = self.candidates.len();
-        // `costs` holds one slot per control, so it always has room for the candidates.
-        let Some(out) = self.costs.get_mut(..n) else { return 0 };
-        if n > 0 {
-            cost.costs(&self.candidates, out);
-            self.evaluations += n as u64;
-        }
-        n
+        self.candidates.len()
     }
 
     /// Ends a plan at `at`, with `self.arcs` driven from `start` and `steps` planner steps

@@ -502,3 +502,57 @@ fn fallback_chains_are_checked_to_their_end_and_read_from_ron_and_json() {
     );
     assert!(serde_json::from_str::<PlannerConfig>(r#"{"fallback": {"nope": 1}}"#).is_err());
 }
+
+/// The RS distance as if it were expensive (`is_cheap` left at false), so that the search
+/// defers it under `search_lazy`; counts the poses it is asked for.
+struct Costly(RsCost, u64);
+
+impl CostToGo for Costly {
+    fn name(&self) -> &str {
+        "costly"
+    }
+    fn rho(&self) -> Option<f64> {
+        self.0.rho()
+    }
+    fn set_goal(&mut self, goal: &Pose) {
+        self.0.set_goal(goal);
+    }
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        self.1 += configs.len().min(out.len()) as u64;
+        self.0.costs(configs, out);
+    }
+}
+
+#[test]
+fn the_lazy_search_expands_what_the_eager_one_does_and_costs_fewer_poses() {
+    // With a cost equal to its RS key, deferring changes no priority: a deferred node goes
+    // back in under the key it came out with and comes straight out again. So the lazy
+    // search pops and expands what the eager one does, and ends with the same trajectory,
+    // but costs only the nodes it pops.
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    assert!(RsCost::new(p.rho).unwrap().is_cheap() && EuclideanCost::new().is_cheap());
+    assert!(!Costly(RsCost::new(p.rho).unwrap(), 0).is_cheap());
+    let config =
+        |lazy| PlannerConfig { search_first: true, search_lazy: lazy, ..with_search(5000) };
+    let mut eager = Planner::new(config(false), p.rho).unwrap();
+    let mut lazy = Planner::new(config(true), p.rho).unwrap();
+    let (mut eager_poses, mut lazy_poses) = (0, 0);
+    for (name, s, g) in five_obstacles() {
+        let mut cost = Costly(RsCost::new(p.rho).unwrap(), 0);
+        let a = eager.plan(&checker, &mut cost, &s, &g).unwrap();
+        eager_poses += std::mem::take(&mut cost.1);
+        let b = lazy.plan(&checker, &mut cost, &s, &g).unwrap();
+        lazy_poses += cost.1;
+        check_trajectory(&b, &checker, &s, &g);
+        assert_eq!(digest(&a), digest(&b), "{name}");
+        assert_eq!(a.search_expansions, b.search_expansions, "{name}");
+        assert_eq!(a.length().to_bits(), b.length().to_bits(), "{name}");
+        assert_eq!(b.cost_evaluations, cost.1, "{name}");
+        assert!(b.cost_evaluations <= a.cost_evaluations, "{name}");
+        // The RS cost itself is cheap: the default lazy search costs it eagerly, as before.
+        let c = lazy.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &g).unwrap();
+        assert_eq!(c.cost_evaluations, a.cost_evaluations, "{name}");
+    }
+    assert!(lazy_poses * 5 < eager_poses, "lazy {lazy_poses} poses, eager {eager_poses}");
+}
