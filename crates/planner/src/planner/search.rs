@@ -10,6 +10,14 @@
 //! cells, the lowest g winning; a superseded node stays in the open list and is skipped when
 //! popped. Every returned trajectory is therefore collision-free under exact arc checks, as
 //! the greedy one is.
+//!
+//! With `search_lazy` and a cost-to-go that is not cheap (a network), children are not
+//! costed when generated: each enters keyed by its Reeds-Shepp distance, and is costed alone
+//! the first time it is popped and its finish is blocked, then pushed back under its true
+//! priority (deferred heuristic evaluation). Where the cost-to-go is never below the RS
+//! distance (the lower-bound head), a node is expanded only once its true priority is the
+//! least open, as in the eager search; its finish is only tried earlier. With a cost equal
+//! to its key, the two searches expand the same nodes in the same order.
 
 use std::collections::{BinaryHeap, HashMap};
 
