@@ -184,13 +184,31 @@ impl C2gFunction {
         }
     }
 
-    /// Computes the distance field to the current goal, if it is still to be computed.
+    /// Computes the whole distance field to the current goal, if it is still to be
+    /// computed (the baseline path, as the field was made before it was deferred).
     pub(crate) fn settle_field(&mut self) {
         if self.field_pending {
             if let Some((grid, field)) = &mut self.geodesic {
                 grid.field_into([self.goal.x, self.goal.y], field);
             }
             self.field_pending = false;
+        }
+    }
+
+    /// Starts the distance field to the current goal, if it is still to be computed, and
+    /// runs its Dijkstra as far as `configs` need (`HolonomicGrid::settle`): the nodes
+    /// nearer the goal than the farthest of them, not the whole grid. The features read
+    /// from it are the complete field's bits.
+    fn settle_field_for(&mut self, configs: &[Pose]) {
+        let Some((grid, field)) = &mut self.geodesic else { return };
+        if self.field_pending {
+            grid.field_deferred_into([self.goal.x, self.goal.y], field);
+            self.field_pending = false;
+        }
+        if !field.is_complete() {
+            for c in configs {
+                grid.settle(field, c.x, c.y);
+            }
         }
     }
 
@@ -204,9 +222,9 @@ impl C2gFunction {
     /// `out[i]`, for every `i` below the shorter of the two lengths. A configuration with a
     /// non-finite coordinate gets `f64::INFINITY`. Never panics, allocates nothing.
     pub fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
-        self.settle_field();
         let n = configs.len().min(out.len());
         let (configs, out) = (&configs[..n], &mut out[..n]);
+        self.settle_field_for(configs);
         let w = self.net.w;
         let worth = (n * w * w / MIN_MACS_PER_LANE).max(1);
         let lanes = self.lanes.len().min(worth).min(rayon::current_num_threads().max(1));
@@ -239,9 +257,10 @@ impl C2gFunction {
         Layout::new(self.net.w, self.net.kc + POSE_FEATURES).params()
     }
 
-    /// The holonomic distance field to the current goal, with geodesic inputs, once it is
-    /// computed: by the first [`C2gFunction::costs`] call after the goal was set (`None`
-    /// before).
+    /// The holonomic distance field to the current goal, with geodesic inputs, once the
+    /// first [`C2gFunction::costs`] call after the goal was set has started it (`None`
+    /// before). Its Dijkstra runs only as far as the poses costed so far need, so it is exact
+    /// at those poses and complete only where `DistanceField::is_complete` says so.
     #[must_use]
     pub fn distance_field(&self) -> Option<&DistanceField> {
         if self.field_pending {

@@ -282,10 +282,47 @@ impl HolonomicGrid {
 
     /// [`HolonomicGrid::field`] into an existing field of this grid, reusing its memory.
     pub fn field_into(&self, goal: [f64; 2], out: &mut DistanceField) {
+        self.field_deferred_into(goal, out);
+        self.run(out, |_| false);
+    }
+
+    /// [`HolonomicGrid::field_into`] that computes nothing yet: the Dijkstra from the goal
+    /// waits, and [`HolonomicGrid::settle`] runs it only as far as a position needs, nodes
+    /// nearest the goal first. Until it is complete ([`DistanceField::is_complete`]),
+    /// [`DistanceField::sample`] is exact only at the positions passed to `settle`, and
+    /// there it gives the complete field's bits.
+    pub fn field_deferred_into(&self, goal: [f64; 2], out: &mut DistanceField) {
         out.reset(self);
         if let Some(n) = self.nearest_node(goal[0], goal[1]) {
-            self.dijkstra(n, out);
+            self.start(n, out);
         }
+    }
+
+    /// Runs the deferred Dijkstra of `out` (a field of this grid) until the four nodes
+    /// around `(x, y)`, those [`DistanceField::sample`] reads, have their final distances.
+    /// Nothing to do on a complete field; a node that cannot be reached ends the run only
+    /// once the whole field is complete, unless it is blocked or has no free edge.
+    pub fn settle(&self, out: &mut DistanceField, x: f64, y: f64) {
+        if out.queue.pending == 0 {
+            return;
+        }
+        if !(x.is_finite() && y.is_finite()) {
+            return;
+        }
+        let (corners, _, _) = out.cell_at(x, y);
+        self.run(out, |f| {
+            corners.iter().all(|&(i, j)| {
+                let Some(n) = f.index(i, j) else { return true };
+                let v = f.values.get(n).copied().unwrap_or(f64::INFINITY);
+                if v.is_finite() {
+                    // Buckets before `current` are done; no later one can lower `v`.
+                    f.queue.bucket_of(v) < f.queue.current
+                } else {
+                    // Never reached: a blocked or edgeless node (the source is at 0).
+                    self.edges.get(n).is_none_or(|&e| e == 0)
+                }
+            })
+        });
     }
 
     /// The field to node `node` (an index from [`HolonomicGrid::nearest_node`]); `+∞`
@@ -294,34 +331,43 @@ impl HolonomicGrid {
     pub fn field_from_node(&self, node: usize) -> DistanceField {
         let mut f = DistanceField::empty(self);
         if self.free.get(node).copied().unwrap_or(false) {
-            self.dijkstra(node, &mut f);
+            self.start(node, &mut f);
+            self.run(&mut f, |_| false);
         }
         f
     }
 
-    /// Dijkstra from `source` with a bucket queue (Dial's): buckets half the shortest edge
-    /// wide, so that no node of a bucket can lower another node of the same bucket, and
-    /// those of a bucket may be settled in any order. Each relaxation computes the same sum
-    /// `d + length` as a binary-heap Dijkstra, and each node ends at the least of its
-    /// neighbours' sums, so the field is the heap's bit for bit
+    /// Seeds the Dijkstra from `source` with a bucket queue (Dial's): buckets half the
+    /// shortest edge wide, so that no node of a bucket can lower another node of the same
+    /// bucket, and those of a bucket may be settled in any order. Each relaxation computes
+    /// the same sum `d + length` as a binary-heap Dijkstra, and each node ends at the least
+    /// of its neighbours' sums, so the field is the heap's bit for bit
     /// ([`HolonomicGrid::field_with_heap`]), in a few times less time.
-    fn dijkstra(&self, source: usize, out: &mut DistanceField) {
+    fn start(&self, source: usize, out: &mut DistanceField) {
+        let Ok(first) = u32::try_from(source) else { return };
         let Some(v) = out.values.get_mut(source) else { return };
         *v = 0.0;
         out.source = Some(source);
         let shortest = self.lengths.iter().copied().fold(f64::INFINITY, f64::min);
         let longest = self.lengths.iter().copied().fold(0.0, f64::max);
-        let inv_width = 2.0 / shortest;
+        let q = &mut out.queue;
+        q.inv_width = 2.0 / shortest;
         // A relaxation lands at most `longest / width + 1` buckets after the current one; a
         // power of two of buckets makes the ring index a mask.
-        let span = ((longest * inv_width).ceil() as usize + 2).next_power_of_two();
-        let mask = span - 1;
-        let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); span];
-        let bucket_of = |d: f64| (d * inv_width) as usize;
-        let Ok(first) = u32::try_from(source) else { return };
-        buckets[0].push(first);
-        let (mut pending, mut current) = (1usize, 0usize);
-        let mut bucket = Vec::new();
+        let span = ((longest * q.inv_width).ceil() as usize + 2).next_power_of_two();
+        q.mask = span - 1;
+        q.buckets.iter_mut().for_each(Vec::clear);
+        q.buckets.resize_with(span, Vec::new);
+        q.buckets.truncate(span);
+        if let Some(b) = q.buckets.first_mut() {
+            b.push(first);
+        }
+        (q.pending, q.current) = (1, 0);
+    }
+
+    /// Settles the buckets of `out`'s queue in order until `done(out)` holds before one
+    /// (checked before each) or the queue is empty.
+    fn run(&self, out: &mut DistanceField, done: impl Fn(&DistanceField) -> bool) {
         // An edge's bit is set only where its far node is inside the grid, so the
         // neighbour along stencil entry k is at a fixed index offset.
         let nx = self.nx as isize;
@@ -329,19 +375,24 @@ impl HolonomicGrid {
             let (dx, dy) = STENCIL[k];
             dx as isize + dy as isize * nx
         });
-        while pending > 0 {
-            let slot = current & mask;
-            std::mem::swap(&mut bucket, &mut buckets[slot]);
-            pending -= bucket.len();
+        let mut bucket = std::mem::take(&mut out.queue.spare);
+        while out.queue.pending > 0 && !done(out) {
+            let q = &mut out.queue;
+            let current = q.current;
+            let Some(slot) = q.buckets.get_mut(current & q.mask) else { break };
+            std::mem::swap(&mut bucket, slot);
+            q.pending -= bucket.len();
+            let (inv_width, mask) = (q.inv_width, q.mask);
+            let bucket_of = |d: f64| (d * inv_width) as usize;
             for &a in &bucket {
                 let a = a as usize;
-                let d = out.values[a];
+                let Some(&d) = out.values.get(a) else { continue };
                 // An entry left behind by a later improvement: the node is in an earlier
                 // bucket now, and settled there.
                 if bucket_of(d) != current {
                     continue;
                 }
-                let mut e = self.edges[a];
+                let mut e = self.edges.get(a).copied().unwrap_or(0);
                 while e != 0 {
                     let k = e.trailing_zeros() as usize;
                     e &= e - 1;
@@ -351,14 +402,17 @@ impl HolonomicGrid {
                     if nd < *vb {
                         *vb = nd;
                         // Nodes number below 2^24 (`MAX_HOLONOMIC_NODES`).
-                        buckets[bucket_of(nd) & mask].push(b as u32);
-                        pending += 1;
+                        if let Some(slot) = out.queue.buckets.get_mut(bucket_of(nd) & mask) {
+                            slot.push(b as u32);
+                            out.queue.pending += 1;
+                        }
                     }
                 }
             }
             bucket.clear();
-            current += 1;
+            out.queue.current += 1;
         }
+        out.queue.spare = bucket;
     }
 
     /// [`HolonomicGrid::field_into`] with the binary-heap Dijkstra it ran before the
@@ -395,8 +449,9 @@ impl HolonomicGrid {
     }
 }
 
-/// Grid distances to one goal node, interpolated between nodes.
-#[derive(Debug, Clone, PartialEq)]
+/// Grid distances to one goal node, interpolated between nodes. Two fields are equal when
+/// their grids, goal nodes and distances are (whatever their queues hold).
+#[derive(Debug, Clone)]
 pub struct DistanceField {
     bounds: Bounds,
     nx: usize,
@@ -405,6 +460,39 @@ pub struct DistanceField {
     hy: f64,
     values: Vec<f64>,
     source: Option<usize>,
+    /// The Dijkstra's bucket queue, empty once the field is complete.
+    queue: Queue,
+}
+
+impl PartialEq for DistanceField {
+    fn eq(&self, other: &Self) -> bool {
+        (self.bounds, self.nx, self.ny, self.hx, self.hy, self.source)
+            == (other.bounds, other.nx, other.ny, other.hx, other.hy, other.source)
+            && self.values == other.values
+    }
+}
+
+/// A Dijkstra's bucket queue, kept in its field so that it can be resumed and its memory
+/// reused by the next goal.
+#[derive(Debug, Clone, Default)]
+struct Queue {
+    /// A ring of buckets of node indices, `mask + 1` of them.
+    buckets: Vec<Vec<u32>>,
+    /// The bucket being emptied, kept between runs.
+    spare: Vec<u32>,
+    /// Entries in the ring (stale ones included); 0 when the field is complete.
+    pending: usize,
+    /// The next bucket to settle: every node in an earlier one is final.
+    current: usize,
+    mask: usize,
+    /// 1 / bucket width.
+    inv_width: f64,
+}
+
+impl Queue {
+    fn bucket_of(&self, d: f64) -> usize {
+        (d * self.inv_width) as usize
+    }
 }
 
 impl DistanceField {
@@ -417,6 +505,7 @@ impl DistanceField {
             hy: grid.hy,
             values: vec![f64::INFINITY; grid.nx * grid.ny],
             source: None,
+            queue: Queue::default(),
         }
     }
 
@@ -426,6 +515,29 @@ impl DistanceField {
         self.values.clear();
         self.values.resize(grid.nx * grid.ny, f64::INFINITY);
         self.source = None;
+        self.queue.pending = 0;
+    }
+
+    /// Whether every distance is final: always for [`HolonomicGrid::field`] and
+    /// [`HolonomicGrid::field_into`], once the queue is empty for a deferred field.
+    #[must_use]
+    pub fn is_complete(&self) -> bool {
+        self.queue.pending == 0
+    }
+
+    /// The node index of `(i, j)`, `None` outside the grid.
+    fn index(&self, i: i64, j: i64) -> Option<usize> {
+        let inside = i >= 0 && j >= 0 && i < self.nx as i64 && j < self.ny as i64;
+        inside.then(|| j as usize * self.nx + i as usize)
+    }
+
+    /// The four nodes [`DistanceField::sample`] reads at `(x, y)`, with the fractions
+    /// along x and y between them; the nodes may lie outside the grid.
+    fn cell_at(&self, x: f64, y: f64) -> ([(i64, i64); 4], f64, f64) {
+        let u = ((x - self.bounds.xmin) / self.hx - 0.5).clamp(0.0, (self.nx - 1) as f64);
+        let v = ((y - self.bounds.ymin) / self.hy - 0.5).clamp(0.0, (self.ny - 1) as f64);
+        let (i, j) = (u.floor() as i64, v.floor() as i64);
+        ([(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)], u - i as f64, v - j as f64)
     }
 
     /// Whether the goal had a free node to start from.
@@ -469,10 +581,7 @@ impl DistanceField {
         if !(x.is_finite() && y.is_finite()) {
             return (f64::INFINITY, [0.0, 0.0]);
         }
-        let u = ((x - self.bounds.xmin) / self.hx - 0.5).clamp(0.0, (self.nx - 1) as f64);
-        let v = ((y - self.bounds.ymin) / self.hy - 0.5).clamp(0.0, (self.ny - 1) as f64);
-        let (i, j) = (u.floor() as i64, v.floor() as i64);
-        let (fu, fv) = (u - i as f64, v - j as f64);
+        let ([(i, j), ..], fu, fv) = self.cell_at(x, y);
         let corners = [
             (self.at(i, j), (1.0 - fu) * (1.0 - fv)),
             (self.at(i + 1, j), fu * (1.0 - fv)),
@@ -583,6 +692,53 @@ mod tests {
         }
         // Blocked and sealed-off nodes stay at +∞ in both, and some cells were not square.
         assert!(unreached > 0 && squashed);
+    }
+
+    #[test]
+    fn a_deferred_field_samples_the_complete_fields_bits_where_settled() {
+        let mut config = crate::GeneratorConfig::cluttered();
+        config.count = [6, 14];
+        let mut rng = crate::ChaCha8Rng::seed_from_u64(4);
+        let (mut partial, mut unreached) = (0, 0);
+        for seed in 0..6u64 {
+            let mut ws = config.generate(seed).unwrap();
+            if seed % 2 == 1 {
+                ws.robot = Footprint::Disc { radius: 0.3 };
+            }
+            let grid = HolonomicGrid::new(&ws, 0.25).unwrap();
+            let (mut full, mut lazy) = (grid.empty_field(), grid.empty_field());
+            for _ in 0..4 {
+                let area = ws.bounds;
+                let mut point = || {
+                    [rng.random_range(area.xmin..area.xmax), rng.random_range(area.ymin..area.ymax)]
+                };
+                let goal = point();
+                grid.field_into(goal, &mut full);
+                grid.field_deferred_into(goal, &mut lazy);
+                assert!(full.is_complete());
+                for k in 0..40 {
+                    // Points near the goal first, as a search asks for them, then anywhere.
+                    let p = point();
+                    let t = if k < 20 { 0.1 * k as f64 / 20.0 } else { 1.0 };
+                    let (x, y) = (goal[0] + t * (p[0] - goal[0]), goal[1] + t * (p[1] - goal[1]));
+                    grid.settle(&mut lazy, x, y);
+                    let (a, b) = (full.sample(x, y), lazy.sample(x, y));
+                    assert_eq!(a.0.to_bits(), b.0.to_bits(), "seed {seed}, ({x}, {y})");
+                    assert_eq!(a.1.map(f64::to_bits), b.1.map(f64::to_bits));
+                    unreached += usize::from(a.0.is_infinite());
+                    if k == 0 && !lazy.is_complete() {
+                        partial += 1;
+                    }
+                }
+                // Run to its end, the deferred field is the complete one.
+                grid.settle(&mut lazy, f64::NAN, 0.0);
+                grid.run(&mut lazy, |_| false);
+                assert!(lazy.is_complete() && lazy == full, "seed {seed}");
+            }
+        }
+        // Most first queries near the goal left the field incomplete, and some points were
+        // unreachable.
+        assert!(partial > 12 && unreached > 0, "{partial} partial, {unreached} unreached");
     }
 
     #[test]
