@@ -93,6 +93,12 @@ pub struct PlannerConfig {
     /// at all. Costs-to-go that say they are cheap (`CostToGo::is_cheap`: RS, Euclidean,
     /// classical) are always costed at once. Default true.
     pub search_lazy: bool,
+    /// How many deferred nodes a lazy search costs in one call: the first popped with a
+    /// blocked finish, and the deferred nodes next in the open list, each popped and its
+    /// finish tried in turn, up to this many. A batch of a few costs a network little more
+    /// than one pose does (a network call has a fixed part, and its matrix products run
+    /// faster on several rows); 1 costs each node alone. 1 to 256. Default 8.
+    pub search_lazy_batch: usize,
     /// Settings to plan again with, from the start, when these fail to plan (a planning
     /// failure: stalled, oscillation, step cap, no feasible control, search exhausted); its
     /// own `fallback` may name a third, up to `MAX_FALLBACKS` deep. The typical chain is a
@@ -137,6 +143,7 @@ impl Default for PlannerConfig {
             search_weight: 1.5,
             search_first: false,
             search_lazy: true,
+            search_lazy_batch: 8,
             fallback: None,
             shortcut_checks: 64,
         }
@@ -267,6 +274,9 @@ impl PlannerConfig {
         }
         if self.shortcut_checks > 1024 {
             return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 1024"));
+        }
+        if !(1..=256).contains(&self.search_lazy_batch) {
+            return Err(bad("search_lazy_batch", self.search_lazy_batch, "must be in 1..=256"));
         }
         if !(self.search_weight.is_finite() && self.search_weight >= 1.0) {
             return Err(bad("search_weight", self.search_weight, "must be finite and >= 1"));

@@ -12,12 +12,13 @@
 //! the greedy one is.
 //!
 //! With `search_lazy` and a cost-to-go that is not cheap (a network), children are not
-//! costed when generated: each enters keyed by its Reeds-Shepp distance, and is costed alone
-//! the first time it is popped and its finish is blocked, then pushed back under its true
-//! priority (deferred heuristic evaluation). Where the cost-to-go is never below the RS
+//! costed when generated: each enters keyed by its Reeds-Shepp distance, and is costed the
+//! first time it is popped and its finish is blocked, then pushed back under its true
+//! priority (deferred heuristic evaluation), in one call with the deferred nodes next in
+//! line, up to `search_lazy_batch`. Where the cost-to-go is never below the RS
 //! distance (the lower-bound head), a node is expanded only once its true priority is the
 //! least open, as in the eager search; its finish is only tried earlier. With a cost equal
-//! to its key, the two searches expand the same nodes in the same order.
+//! to its key and batches of 1, the two searches expand the same nodes in the same order.
 
 use std::collections::{BinaryHeap, HashMap};
 
@@ -55,6 +56,20 @@ pub(super) struct Buffers {
     open: BinaryHeap<Open>,
     /// The node with the lowest g of each cell reached.
     best: HashMap<Cell, usize>,
+    /// Deferred nodes popped to be costed together, their poses and their costs.
+    batch: Vec<usize>,
+    batch_poses: Vec<Pose>,
+    batch_costs: Vec<f64>,
+}
+
+/// What popping a node for the first time found.
+enum Visit {
+    /// Its finish ends the search.
+    Done(Box<Trajectory>),
+    /// It used the last of the budget.
+    Exhausted,
+    /// Its finish is blocked (or was not tried): it stays in the search.
+    Open,
 }
 
 impl Buffers {
@@ -82,8 +97,6 @@ impl Planner {
         let budget = self.config.search_expansions;
         let weight = self.config.search_weight;
         let lazy = self.config.search_lazy && !cost.is_cheap();
-        let stop_cost = self.config.stop_cost_rho * self.rho;
-        let stop_position = self.config.stop_position_rho * self.rho;
         // A child replaces a cell's node only when it is shorter by more than rounding.
         let tie = 1e-9 * self.rho;
         self.search.nodes.clear();
@@ -98,52 +111,117 @@ impl Planner {
         self.search.push(Node::root(*start, h), state, weight * h);
         self.search.best.insert(cell(&self.config, self.rho, start), 0);
         let mut expansions = 0;
-        while let Some(Open { node: index, .. }) = self.search.open.pop() {
+        let batch_max = self.config.search_lazy_batch.max(1);
+        'search: while let Some(Open { node: index, .. }) = self.search.open.pop() {
             let (Some(&node), Some(&state)) =
                 (self.search.nodes.get(index), self.search.states.get(index))
             else {
                 continue;
             };
-            if self.search.best.get(&cell(&self.config, self.rho, &node.pose)) != Some(&index) {
-                // Superseded by a shorter way into the same cell.
+            if self.superseded(index, &node) {
                 continue;
             }
             if state != State::Tried {
-                expansions += 1;
-                let position_error = node.pose.distance(goal);
-                let heading = heading_error(node.pose.theta, goal.theta);
-                let near = position_error < stop_position && heading < self.config.stop_heading_rad;
-                if near || node.h < stop_cost || self.expands_at(node.depth) {
-                    chain(&self.search.nodes, index, &mut self.arcs);
-                    if let Some(mut t) =
-                        self.finished(checker, start, goal, &node.pose, node.depth, near)
-                    {
-                        t.search_expansions = expansions;
-                        return Ok(t);
-                    }
-                }
-                if expansions >= budget {
-                    break;
-                }
-                if let Some(s) = self.search.states.get_mut(index) {
-                    *s = State::Tried;
+                match self.pop_first(checker, start, goal, index, &node, &mut expansions) {
+                    Visit::Done(t) => return Ok(*t),
+                    Visit::Exhausted => break,
+                    Visit::Open => {}
                 }
                 // A deferred node is costed now and goes back in under its true priority,
-                // unless nothing else is open (it would come straight back out).
+                // unless nothing else is open (it would come straight back out). The
+                // deferred nodes next in line are visited and costed in the same batch.
                 if state == State::Deferred && !self.search.open.is_empty() {
-                    let h = self.cost_of(cost, &node.pose);
-                    if let Some(n) = self.search.nodes.get_mut(index) {
-                        n.h = h;
+                    self.search.batch.clear();
+                    self.search.batch.push(index);
+                    while self.search.batch.len() < batch_max {
+                        let Some(&Open { node: next, .. }) = self.search.open.peek() else {
+                            break;
+                        };
+                        let (Some(&m), Some(&next_state)) =
+                            (self.search.nodes.get(next), self.search.states.get(next))
+                        else {
+                            self.search.open.pop();
+                            continue;
+                        };
+                        if self.superseded(next, &m) {
+                            self.search.open.pop();
+                            continue;
+                        }
+                        if next_state != State::Deferred {
+                            break;
+                        }
+                        self.search.open.pop();
+                        match self.pop_first(checker, start, goal, next, &m, &mut expansions) {
+                            Visit::Done(t) => return Ok(*t),
+                            Visit::Exhausted => break 'search,
+                            Visit::Open => self.search.batch.push(next),
+                        }
                     }
-                    if h.is_finite() {
-                        self.search.open.push(Open { f: node.g + weight * h, node: index });
-                    }
+                    self.cost_batch(cost, weight);
                     continue;
                 }
             }
             self.expand(checker, cost, goal, index, &node, lazy, tie);
         }
         Err(PlanError::SearchExhausted { expansions, budget, greedy: greedy.map(Box::new) })
+    }
+
+    /// Whether a shorter way into the same cell has superseded node `index`.
+    fn superseded(&self, index: usize, node: &Node) -> bool {
+        self.search.best.get(&cell(&self.config, self.rho, &node.pose)) != Some(&index)
+    }
+
+    /// Pops node `index` for the first time: counts it against the budget and tries its
+    /// exact Reeds-Shepp finish (under the descent's rule); a node that stays is marked as
+    /// tried, so that its next pop expands it.
+    fn pop_first(
+        &mut self,
+        checker: &CollisionChecker,
+        start: &Pose,
+        goal: &Pose,
+        index: usize,
+        node: &Node,
+        expansions: &mut usize,
+    ) -> Visit {
+        *expansions += 1;
+        let stop_cost = self.config.stop_cost_rho * self.rho;
+        let stop_position = self.config.stop_position_rho * self.rho;
+        let position_error = node.pose.distance(goal);
+        let heading = heading_error(node.pose.theta, goal.theta);
+        let near = position_error < stop_position && heading < self.config.stop_heading_rad;
+        if near || node.h < stop_cost || self.expands_at(node.depth) {
+            chain(&self.search.nodes, index, &mut self.arcs);
+            if let Some(mut t) = self.finished(checker, start, goal, &node.pose, node.depth, near) {
+                t.search_expansions = *expansions;
+                return Visit::Done(Box::new(t));
+            }
+        }
+        if *expansions >= self.config.search_expansions {
+            return Visit::Exhausted;
+        }
+        if let Some(s) = self.search.states.get_mut(index) {
+            *s = State::Tried;
+        }
+        Visit::Open
+    }
+
+    /// Costs the deferred nodes of `search.batch` in one call and puts each back into the
+    /// open list under its true priority (one with an infinite cost is dropped).
+    fn cost_batch<C: CostToGo + ?Sized>(&mut self, cost: &mut C, weight: f64) {
+        let b = &mut self.search;
+        b.batch_poses.clear();
+        b.batch_poses.extend(b.batch.iter().filter_map(|&i| b.nodes.get(i).map(|n| n.pose)));
+        b.batch_costs.clear();
+        b.batch_costs.resize(b.batch_poses.len(), f64::INFINITY);
+        cost.costs(&b.batch_poses, &mut b.batch_costs);
+        self.evaluations += b.batch_poses.len() as u64;
+        for (&i, &h) in b.batch.iter().zip(&b.batch_costs) {
+            let Some(n) = b.nodes.get_mut(i) else { continue };
+            n.h = h;
+            if h.is_finite() {
+                b.open.push(Open { f: n.g + weight * h, node: i });
+            }
+        }
     }
 
     /// Rolls out every control from `node` and opens the collision-free children that reach

@@ -339,6 +339,8 @@ fn search_config_checks_name_the_field() {
         (PlannerConfig { search_weight: f64::NAN, ..Default::default() }, "search_weight"),
         (PlannerConfig { search_weight: f64::INFINITY, ..Default::default() }, "search_weight"),
         (PlannerConfig { search_expansions: 1_000_001, ..Default::default() }, "search_expansions"),
+        (PlannerConfig { search_lazy_batch: 0, ..Default::default() }, "search_lazy_batch"),
+        (PlannerConfig { search_lazy_batch: 257, ..Default::default() }, "search_lazy_batch"),
     ];
     for (config, field) in bad {
         match Planner::new(config, 1.0) {
@@ -346,8 +348,12 @@ fn search_config_checks_name_the_field() {
             other => panic!("{field}: expected InvalidConfig, got {other:?}"),
         }
     }
-    let edge =
-        PlannerConfig { search_expansions: 1_000_000, search_weight: 1.0, ..Default::default() };
+    let edge = PlannerConfig {
+        search_expansions: 1_000_000,
+        search_weight: 1.0,
+        search_lazy_batch: 256,
+        ..Default::default()
+    };
     assert!(Planner::new(edge, 1.0).is_ok());
     // serde: both default when omitted, unknown fields are still refused.
     let c: PlannerConfig = serde_json::from_str(r#"{"search_expansions": 300}"#).unwrap();
@@ -533,11 +539,18 @@ fn the_lazy_search_expands_what_the_eager_one_does_and_costs_fewer_poses() {
     let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
     assert!(RsCost::new(p.rho).unwrap().is_cheap() && EuclideanCost::new().is_cheap());
     assert!(!Costly(RsCost::new(p.rho).unwrap(), 0).is_cheap());
-    let config =
-        |lazy| PlannerConfig { search_first: true, search_lazy: lazy, ..with_search(5000) };
-    let mut eager = Planner::new(config(false), p.rho).unwrap();
-    let mut lazy = Planner::new(config(true), p.rho).unwrap();
-    let (mut eager_poses, mut lazy_poses) = (0, 0);
+    // One node costed at a time: a batch would try the finishes of the nodes next in line
+    // before the first is expanded, a different order.
+    let config = |lazy, batch| PlannerConfig {
+        search_first: true,
+        search_lazy: lazy,
+        search_lazy_batch: batch,
+        ..with_search(5000)
+    };
+    let mut eager = Planner::new(config(false, 1), p.rho).unwrap();
+    let mut lazy = Planner::new(config(true, 1), p.rho).unwrap();
+    let mut batched = Planner::new(config(true, 8), p.rho).unwrap();
+    let (mut eager_poses, mut lazy_poses, mut calls) = (0, 0, [0u64; 2]);
     for (name, s, g) in five_obstacles() {
         let mut cost = Costly(RsCost::new(p.rho).unwrap(), 0);
         let a = eager.plan(&checker, &mut cost, &s, &g).unwrap();
@@ -553,6 +566,35 @@ fn the_lazy_search_expands_what_the_eager_one_does_and_costs_fewer_poses() {
         // The RS cost itself is cheap: the default lazy search costs it eagerly, as before.
         let c = lazy.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &g).unwrap();
         assert_eq!(c.cost_evaluations, a.cost_evaluations, "{name}");
+        // Batches of up to 8 deferred nodes: a valid plan, in fewer calls.
+        let mut counted = Counted(Costly(RsCost::new(p.rho).unwrap(), 0), 0);
+        let mut one = Counted(Costly(RsCost::new(p.rho).unwrap(), 0), 0);
+        let d = batched.plan(&checker, &mut counted, &s, &g).unwrap();
+        lazy.plan(&checker, &mut one, &s, &g).unwrap();
+        check_trajectory(&d, &checker, &s, &g);
+        assert!(d.reaches_goal_exactly(), "{name}");
+        calls[0] += one.1;
+        calls[1] += counted.1;
     }
     assert!(lazy_poses * 5 < eager_poses, "lazy {lazy_poses} poses, eager {eager_poses}");
+    assert!(calls[1] * 2 < calls[0], "calls: one at a time {}, batched {}", calls[0], calls[1]);
+}
+
+/// Counts the `costs` calls of a cost-to-go.
+struct Counted<C>(C, u64);
+
+impl<C: CostToGo> CostToGo for Counted<C> {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn rho(&self) -> Option<f64> {
+        self.0.rho()
+    }
+    fn set_goal(&mut self, goal: &Pose) {
+        self.0.set_goal(goal);
+    }
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        self.1 += 1;
+        self.0.costs(configs, out);
+    }
 }
