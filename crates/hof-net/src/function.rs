@@ -220,7 +220,8 @@ impl C2gFunction {
 
     /// Writes the predicted cost-to-go (metres) from `configs[i]` to the goal into
     /// `out[i]`, for every `i` below the shorter of the two lengths. A configuration with a
-    /// non-finite coordinate gets `f64::INFINITY`. Never panics, allocates nothing.
+    /// non-finite coordinate gets `f64::INFINITY`. Never panics; allocates nothing once warm
+    /// (the distance field's Dijkstra queue grows over the first goals, then is reused).
     pub fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
         let n = configs.len().min(out.len());
         let (configs, out) = (&configs[..n], &mut out[..n]);

@@ -87,8 +87,9 @@ pub struct PlannerConfig {
     /// child enters the open list keyed by `g + search_weight · RS`, the Reeds-Shepp
     /// distance to the goal (a lower bound on any true cost-to-go, and on the lower-bound
     /// head's estimate), and is costed only when it first reaches the top. There it tries
-    /// the exact Reeds-Shepp finish, and where that is blocked it is costed alone and goes
-    /// back in under its true priority. A child the search never reaches is never costed,
+    /// the exact Reeds-Shepp finish, and where that is blocked it is costed (with the
+    /// deferred nodes next in line, `search_lazy_batch`) and goes back in under its true
+    /// priority. A child the search never reaches is never costed,
     /// and a goal reached by a free Reeds-Shepp finish from a child needs no network call
     /// at all. Costs-to-go that say they are cheap (`CostToGo::is_cheap`: RS, Euclidean,
     /// classical) are always costed at once. Default true.

@@ -315,10 +315,14 @@ impl HolonomicGrid {
                 let Some(n) = f.index(i, j) else { return true };
                 let v = f.values.get(n).copied().unwrap_or(f64::INFINITY);
                 if v.is_finite() {
-                    // Buckets before `current` are done; no later one can lower `v`.
-                    f.queue.bucket_of(v) < f.queue.current
+                    // Buckets before `current` are done. A node of bucket `current` is final
+                    // too: what is left to settle lies in it or later, and an edge is two
+                    // buckets long, so no relaxation can land in it.
+                    f.queue.bucket_of(v) <= f.queue.current
                 } else {
-                    // Never reached: a blocked or edgeless node (the source is at 0).
+                    // Never reached: final for a blocked or edgeless node (the source is
+                    // at 0). A free node sealed off from the goal is found unreachable only
+                    // once the queue is empty, so a query beside one runs the whole field.
                     self.edges.get(n).is_none_or(|&e| e == 0)
                 }
             })
@@ -730,10 +734,12 @@ mod tests {
                         partial += 1;
                     }
                 }
-                // Run to its end, the deferred field is the complete one.
-                grid.settle(&mut lazy, f64::NAN, 0.0);
-                grid.run(&mut lazy, |_| false);
-                assert!(lazy.is_complete() && lazy == full, "seed {seed}");
+                // Every other goal: run to its end, the deferred field is the complete one.
+                // The others leave their queue busy for the next goal to restart.
+                if seed % 2 == 0 {
+                    grid.run(&mut lazy, |_| false);
+                    assert!(lazy.is_complete() && lazy == full, "seed {seed}");
+                }
             }
         }
         // Most first queries near the goal left the field incomplete, and some points were

@@ -26,7 +26,7 @@ use rs_curves::{Pose, advance};
 use world::CollisionChecker;
 
 use super::{Cell, Planner, cell};
-use crate::lattice::{Node, Open, chain};
+use crate::lattice::{NO_PARENT, Node, Open, chain};
 use crate::trajectory::{Trajectory, heading_error};
 use crate::{CostToGo, PlanError};
 
@@ -53,6 +53,9 @@ pub(super) struct Buffers {
     nodes: Vec<Node>,
     /// Per node, where it stands (`State`).
     states: Vec<State>,
+    /// Per node, the node it replaced as its cell's best (`NO_PARENT`: none), so that a
+    /// deferred node whose cost turns out infinite can give its cell back.
+    replaced: Vec<usize>,
     open: BinaryHeap<Open>,
     /// The node with the lowest g of each cell reached.
     best: HashMap<Cell, usize>,
@@ -73,10 +76,11 @@ enum Visit {
 }
 
 impl Buffers {
-    fn push(&mut self, node: Node, state: State, f: f64) -> usize {
+    fn push(&mut self, node: Node, state: State, replaced: usize, f: f64) -> usize {
         let index = self.nodes.len();
         self.nodes.push(node);
         self.states.push(state);
+        self.replaced.push(replaced);
         self.open.push(Open { f, node: index });
         index
     }
@@ -101,6 +105,7 @@ impl Planner {
         let tie = 1e-9 * self.rho;
         self.search.nodes.clear();
         self.search.states.clear();
+        self.search.replaced.clear();
         self.search.open.clear();
         self.search.best.clear();
         let (h, state) = if lazy {
@@ -108,7 +113,7 @@ impl Planner {
         } else {
             (self.cost_of(cost, start), State::Costed)
         };
-        self.search.push(Node::root(*start, h), state, weight * h);
+        self.search.push(Node::root(*start, h), state, NO_PARENT, weight * h);
         self.search.best.insert(cell(&self.config, self.rho, start), 0);
         let mut expansions = 0;
         let batch_max = self.config.search_lazy_batch.max(1);
@@ -206,7 +211,9 @@ impl Planner {
     }
 
     /// Costs the deferred nodes of `search.batch` in one call and puts each back into the
-    /// open list under its true priority (one with an infinite cost is dropped).
+    /// open list under its true priority. One whose cost is infinite is dropped, and its
+    /// cell goes back to the node it had replaced there (or to none), as if the eager search
+    /// had never opened it.
     fn cost_batch<C: CostToGo + ?Sized>(&mut self, cost: &mut C, weight: f64) {
         let b = &mut self.search;
         b.batch_poses.clear();
@@ -220,6 +227,18 @@ impl Planner {
             n.h = h;
             if h.is_finite() {
                 b.open.push(Open { f: n.g + weight * h, node: i });
+                continue;
+            }
+            let c = cell(&self.config, self.rho, &n.pose);
+            if b.best.get(&c) == Some(&i) {
+                match b.replaced.get(i).copied().filter(|&r| r != NO_PARENT) {
+                    Some(r) => {
+                        b.best.insert(c, r);
+                    }
+                    None => {
+                        b.best.remove(&c);
+                    }
+                }
             }
         }
     }
@@ -276,17 +295,18 @@ impl Planner {
             let g = node.g + u.length.abs();
             let c = cell(&self.config, self.rho, q);
             let child = self.search.nodes.len();
-            match self.search.best.get_mut(&c) {
+            let replaced = match self.search.best.get_mut(&c) {
                 Some(b) => {
                     if self.search.nodes.get(*b).is_some_and(|old| old.g <= g + tie) {
                         continue;
                     }
-                    *b = child;
+                    std::mem::replace(b, child)
                 }
                 None => {
                     self.search.best.insert(c, child);
+                    NO_PARENT
                 }
-            }
+            };
             let child = Node {
                 pose: *q,
                 g,
@@ -296,7 +316,71 @@ impl Planner {
                 length: u.length,
                 depth: node.depth + 1,
             };
-            self.search.push(child, state, g + weight * h);
+            self.search.push(child, state, replaced, g + weight * h);
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::{PlannerConfig, RsCost};
+
+    /// The RS distance, infinite on thin stripes: far finer than the search's cells, so
+    /// that some of a cell's children are refused and others are not.
+    struct Striped(RsCost);
+
+    impl CostToGo for Striped {
+        fn name(&self) -> &str {
+            "striped"
+        }
+        fn rho(&self) -> Option<f64> {
+            self.0.rho()
+        }
+        fn set_goal(&mut self, goal: &Pose) {
+            self.0.set_goal(goal);
+        }
+        fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+            self.0.costs(configs, out);
+            for (q, c) in configs.iter().zip(out.iter_mut()) {
+                if (7.3 * q.x + 3.1 * q.y).rem_euclid(1.0) < 0.3 {
+                    *c = f64::INFINITY;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_node_costed_infinite_gives_its_cell_back() {
+        // The eager search never enters a child of infinite cost in its cell table; the lazy
+        // one enters it under its RS key and must take it out again once costed.
+        let p = world::Problem::from_json_str(world::BOXES5_JSON).unwrap();
+        let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+        for batch in [1, 8] {
+            let config = PlannerConfig {
+                search_first: true,
+                search_expansions: 400,
+                search_lazy_batch: batch,
+                ..PlannerConfig::default()
+            };
+            let mut planner = Planner::new(config, p.rho).unwrap();
+            let mut cost = Striped(RsCost::new(p.rho).unwrap());
+            // Solved or not, the table must hold no refused node.
+            let _ = planner.plan(&checker, &mut cost, &p.start, &p.goal);
+            let b = &planner.search;
+            let costed_infinite = b
+                .states
+                .iter()
+                .zip(&b.nodes)
+                .filter(|(s, n)| **s == State::Tried && !n.h.is_finite())
+                .count();
+            assert!(costed_infinite > 10, "batch {batch}: {costed_infinite} refused nodes");
+            for (c, &i) in &b.best {
+                let n = b.nodes.get(i).unwrap();
+                assert!(n.h.is_finite(), "batch {batch}: cell {c:?} held by refused node {i}");
+                assert_eq!(cell(&planner.config, planner.rho, &n.pose), *c);
+            }
         }
     }
 }

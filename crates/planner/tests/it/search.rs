@@ -598,3 +598,83 @@ impl<C: CostToGo> CostToGo for Counted<C> {
         self.0.costs(configs, out);
     }
 }
+
+/// The RS distance stretched by a quarter, and infinite inside a disc and on thin stripes: a
+/// cost above the lazy search's key, which refuses some children only once the lazy search
+/// has opened them.
+struct Walled {
+    rs: RsCost,
+    centre: [f64; 2],
+    radius: f64,
+}
+
+impl CostToGo for Walled {
+    fn name(&self) -> &str {
+        "walled"
+    }
+    fn rho(&self) -> Option<f64> {
+        self.rs.rho()
+    }
+    fn set_goal(&mut self, goal: &Pose) {
+        self.rs.set_goal(goal);
+    }
+    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
+        self.rs.costs(configs, out);
+        for (q, c) in configs.iter().zip(out.iter_mut()) {
+            let inside = (q.x - self.centre[0]).hypot(q.y - self.centre[1]) < self.radius;
+            // Thin stripes, far finer than the search's cells, so that a cell's children
+            // fall on both sides.
+            let stripe = (7.3 * q.x + 3.1 * q.y).rem_euclid(1.0) < 0.3;
+            *c = if inside || stripe { f64::INFINITY } else { 1.25 * *c };
+        }
+    }
+}
+
+#[test]
+fn the_lazy_search_solves_what_the_eager_one_does_with_a_cost_above_its_key() {
+    // A cost unlike its key changes priorities when it arrives, and an infinite one drops a
+    // node the lazy search had already entered in its cell's table: the cell must go back
+    // to what held it, or a later, finite way into it would be refused.
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let config = |lazy, batch| PlannerConfig {
+        search_first: true,
+        search_lazy: lazy,
+        search_lazy_batch: batch,
+        ..with_search(3000)
+    };
+    let mut eager = Planner::new(config(false, 1), p.rho).unwrap();
+    let mut lazy = [
+        Planner::new(config(true, 1), p.rho).unwrap(),
+        Planner::new(config(true, 8), p.rho).unwrap(),
+    ];
+    let (mut solved, mut evaluations, mut blocked) = ([0; 3], [0; 3], 0);
+    for (name, s, g) in five_obstacles() {
+        for (centre, radius) in [([5.0, 5.0], 1.5), ([3.0, 6.0], 1.0), ([7.0, 3.5], 1.2)] {
+            let away = |q: &Pose| (q.x - centre[0]).hypot(q.y - centre[1]) > radius + 0.5;
+            if !(away(&s) && away(&g)) {
+                continue;
+            }
+            let cost = || Walled { rs: RsCost::new(p.rho).unwrap(), centre, radius };
+            let results = [
+                eager.plan(&checker, &mut cost(), &s, &g),
+                lazy[0].plan(&checker, &mut cost(), &s, &g),
+                lazy[1].plan(&checker, &mut cost(), &s, &g),
+            ];
+            for (k, r) in results.iter().enumerate() {
+                if let Ok(t) = r {
+                    check_trajectory(t, &checker, &s, &g);
+                    solved[k] += 1;
+                    evaluations[k] += t.cost_evaluations;
+                }
+            }
+            blocked += 1;
+            assert!(
+                results[0].is_err() || (results[1].is_ok() && results[2].is_ok()),
+                "{name}, disc at {centre:?}: the eager search solved it, a lazy one did not"
+            );
+        }
+    }
+    assert!(blocked > 20 && solved[0] > 20, "{blocked} cases, {solved:?} solved");
+    assert!(evaluations[1] * 2 < evaluations[0], "{evaluations:?}");
+}
