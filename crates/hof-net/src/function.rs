@@ -19,10 +19,10 @@ const MIN_MACS_PER_LANE: usize = 8 * 256 * 256;
 
 /// The cost-to-go function the network generated for one workspace.
 ///
-/// [`C2gFunction::set_goal`] computes the goal's half of the first layer once (with
-/// geodesic inputs, the first `costs` call after it computes the workspace's holonomic
-/// distance field to the goal, one Dijkstra); [`C2gFunction::costs`] then evaluates configurations in blocks of 256 with three
-/// `sgemm` calls per block. Buffers are allocated when the function is made, so a call
+/// [`C2gFunction::set_goal`] computes the goal's half of the first layer once; with
+/// geodesic inputs, the `costs` calls after it run the workspace's holonomic distance field
+/// to the goal (one Dijkstra) as far as their poses need. [`C2gFunction::costs`] evaluates
+/// configurations in blocks of 256 with three `sgemm` calls per block. Buffers are allocated when the function is made, so a call
 /// allocates nothing in this crate (the matrix kernel allocates its own packing buffer).
 ///
 /// [`C2gFunction::set_lanes`] splits large calls across threads of the current rayon pool,

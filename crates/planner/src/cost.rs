@@ -174,15 +174,21 @@ impl CostToGo for RsCost {
         true
     }
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
-        // The batched query: bit-identical to `distance` per configuration; one it cannot
-        // take comes back as NaN (a length never is) and costs infinity.
-        let n = configs.len().min(out.len());
-        if let (Some(q), Some(c)) = (configs.get(..n), out.get_mut(..n))
-            && self.rs.distances_to(q, &self.goal, c).is_err()
-        {
-            for c in c.iter_mut().filter(|c| c.is_nan()) {
-                *c = f64::INFINITY;
-            }
+        rs_distances(&self.rs, configs, &self.goal, out);
+    }
+}
+
+/// The RS distances from `configs` to `goal` into `out` (the shorter length wins), as the
+/// RS cost-to-go gives them: the batched query, bit-identical to `distance` per pose; one
+/// it cannot take comes back as NaN (a length never is) and is written as infinity. Also
+/// the lazy search's keys.
+pub(crate) fn rs_distances(rs: &ReedsShepp, configs: &[Pose], goal: &Pose, out: &mut [f64]) {
+    let n = configs.len().min(out.len());
+    if let (Some(q), Some(c)) = (configs.get(..n), out.get_mut(..n))
+        && rs.distances_to(q, goal, c).is_err()
+    {
+        for c in c.iter_mut().filter(|c| c.is_nan()) {
+            *c = f64::INFINITY;
         }
     }
 }

@@ -303,17 +303,14 @@ impl HolonomicGrid {
     /// Nothing to do on a complete field; a node that cannot be reached ends the run only
     /// once the whole field is complete, unless it is blocked or has no free edge.
     pub fn settle(&self, out: &mut DistanceField, x: f64, y: f64) {
-        if out.queue.pending == 0 {
-            return;
-        }
-        if !(x.is_finite() && y.is_finite()) {
+        if out.is_complete() || !(x.is_finite() && y.is_finite()) {
             return;
         }
         let (corners, _, _) = out.cell_at(x, y);
         self.run(out, |f| {
             corners.iter().all(|&(i, j)| {
                 let Some(n) = f.index(i, j) else { return true };
-                let v = f.values.get(n).copied().unwrap_or(f64::INFINITY);
+                let v = f.at(i, j);
                 if v.is_finite() {
                     // Buckets before `current` are done. A node of bucket `current` is final
                     // too: what is left to settle lies in it or later, and an edge is two
@@ -362,7 +359,6 @@ impl HolonomicGrid {
         q.mask = span - 1;
         q.buckets.iter_mut().for_each(Vec::clear);
         q.buckets.resize_with(span, Vec::new);
-        q.buckets.truncate(span);
         if let Some(b) = q.buckets.first_mut() {
             b.push(first);
         }
@@ -563,10 +559,7 @@ impl DistanceField {
 
     /// The value at node `(i, j)`, `+∞` outside the grid.
     fn at(&self, i: i64, j: i64) -> f64 {
-        if i < 0 || j < 0 || i >= self.nx as i64 || j >= self.ny as i64 {
-            return f64::INFINITY;
-        }
-        self.values.get(j as usize * self.nx + i as usize).copied().unwrap_or(f64::INFINITY)
+        self.index(i, j).and_then(|n| self.values.get(n).copied()).unwrap_or(f64::INFINITY)
     }
 
     /// The holonomic distance from `(x, y)` to the goal node: bilinear between the four

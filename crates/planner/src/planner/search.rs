@@ -26,6 +26,7 @@ use rs_curves::{Pose, advance};
 use world::CollisionChecker;
 
 use super::{Cell, Planner, cell};
+use crate::cost::rs_distances;
 use crate::lattice::{NO_PARENT, Node, Open, chain};
 use crate::trajectory::{Trajectory, heading_error};
 use crate::{CostToGo, PlanError};
@@ -101,8 +102,6 @@ impl Planner {
         let budget = self.config.search_expansions;
         let weight = self.config.search_weight;
         let lazy = self.config.search_lazy && !cost.is_cheap();
-        // A child replaces a cell's node only when it is shorter by more than rounding.
-        let tie = 1e-9 * self.rho;
         self.search.nodes.clear();
         self.search.states.clear();
         self.search.replaced.clear();
@@ -116,8 +115,7 @@ impl Planner {
         self.search.push(Node::root(*start, h), state, NO_PARENT, weight * h);
         self.search.best.insert(cell(&self.config, self.rho, start), 0);
         let mut expansions = 0;
-        let batch_max = self.config.search_lazy_batch.max(1);
-        'search: while let Some(Open { node: index, .. }) = self.search.open.pop() {
+        while let Some(Open { node: index, .. }) = self.search.open.pop() {
             let (Some(&node), Some(&state)) =
                 (self.search.nodes.get(index), self.search.states.get(index))
             else {
@@ -127,46 +125,25 @@ impl Planner {
                 continue;
             }
             if state != State::Tried {
-                match self.pop_first(checker, start, goal, index, &node, &mut expansions) {
+                let mut visit = self.pop_first(checker, start, goal, index, &node, &mut expansions);
+                // A deferred node is costed now and goes back in under its true priority,
+                // unless nothing else is open (it would come straight back out).
+                if matches!(visit, Visit::Open)
+                    && state == State::Deferred
+                    && !self.search.open.is_empty()
+                {
+                    visit = self.defer(checker, cost, start, goal, index, &mut expansions);
+                    if matches!(visit, Visit::Open) {
+                        continue;
+                    }
+                }
+                match visit {
                     Visit::Done(t) => return Ok(*t),
                     Visit::Exhausted => break,
                     Visit::Open => {}
                 }
-                // A deferred node is costed now and goes back in under its true priority,
-                // unless nothing else is open (it would come straight back out). The
-                // deferred nodes next in line are visited and costed in the same batch.
-                if state == State::Deferred && !self.search.open.is_empty() {
-                    self.search.batch.clear();
-                    self.search.batch.push(index);
-                    while self.search.batch.len() < batch_max {
-                        let Some(&Open { node: next, .. }) = self.search.open.peek() else {
-                            break;
-                        };
-                        let (Some(&m), Some(&next_state)) =
-                            (self.search.nodes.get(next), self.search.states.get(next))
-                        else {
-                            self.search.open.pop();
-                            continue;
-                        };
-                        if self.superseded(next, &m) {
-                            self.search.open.pop();
-                            continue;
-                        }
-                        if next_state != State::Deferred {
-                            break;
-                        }
-                        self.search.open.pop();
-                        match self.pop_first(checker, start, goal, next, &m, &mut expansions) {
-                            Visit::Done(t) => return Ok(*t),
-                            Visit::Exhausted => break 'search,
-                            Visit::Open => self.search.batch.push(next),
-                        }
-                    }
-                    self.cost_batch(cost, weight);
-                    continue;
-                }
             }
-            self.expand(checker, cost, goal, index, &node, lazy, tie);
+            self.expand(checker, cost, goal, index, &node, lazy);
         }
         Err(PlanError::SearchExhausted { expansions, budget, greedy: greedy.map(Box::new) })
     }
@@ -210,11 +187,53 @@ impl Planner {
         Visit::Open
     }
 
+    /// Costs deferred node `first`, just popped with a blocked finish, together with the
+    /// deferred nodes next in line (each popped and its finish tried in turn), up to
+    /// `search_lazy_batch` in one call, and puts them back under their true priorities
+    /// (`Visit::Open`). A finish that ends the search, or the budget running out, stops it
+    /// first.
+    fn defer<C: CostToGo + ?Sized>(
+        &mut self,
+        checker: &CollisionChecker,
+        cost: &mut C,
+        start: &Pose,
+        goal: &Pose,
+        first: usize,
+        expansions: &mut usize,
+    ) -> Visit {
+        self.search.batch.clear();
+        self.search.batch.push(first);
+        while self.search.batch.len() < self.config.search_lazy_batch {
+            let Some(&Open { node: next, .. }) = self.search.open.peek() else { break };
+            let (Some(&m), Some(&state)) =
+                (self.search.nodes.get(next), self.search.states.get(next))
+            else {
+                self.search.open.pop();
+                continue;
+            };
+            if self.superseded(next, &m) {
+                self.search.open.pop();
+                continue;
+            }
+            if state != State::Deferred {
+                break;
+            }
+            self.search.open.pop();
+            match self.pop_first(checker, start, goal, next, &m, expansions) {
+                Visit::Open => self.search.batch.push(next),
+                stop => return stop,
+            }
+        }
+        self.cost_batch(cost);
+        Visit::Open
+    }
+
     /// Costs the deferred nodes of `search.batch` in one call and puts each back into the
     /// open list under its true priority. One whose cost is infinite is dropped, and its
     /// cell goes back to the node it had replaced there (or to none), as if the eager search
     /// had never opened it.
-    fn cost_batch<C: CostToGo + ?Sized>(&mut self, cost: &mut C, weight: f64) {
+    fn cost_batch<C: CostToGo + ?Sized>(&mut self, cost: &mut C) {
+        let weight = self.config.search_weight;
         let b = &mut self.search;
         b.batch_poses.clear();
         b.batch_poses.extend(b.batch.iter().filter_map(|&i| b.nodes.get(i).map(|n| n.pose)));
@@ -246,7 +265,6 @@ impl Planner {
     /// Rolls out every control from `node` and opens the collision-free children that reach
     /// a new cell or an old one by a shorter way: costed in one batch, or keyed by their
     /// Reeds-Shepp distance to `goal` when `lazy`.
-    #[allow(clippy::too_many_arguments)]
     fn expand<C: CostToGo + ?Sized>(
         &mut self,
         checker: &CollisionChecker,
@@ -255,9 +273,10 @@ impl Planner {
         index: usize,
         node: &Node,
         lazy: bool,
-        tie: f64,
     ) {
         let weight = self.config.search_weight;
+        // A child replaces a cell's node only when it is shorter by more than rounding.
+        let tie = 1e-9 * self.rho;
         // A child whose cell already holds a node at most as long is dropped below whatever
         // its cost; skipping it here saves its collision check and its network evaluation
         // and changes nothing else (a cell's best g only falls during the expansion).
@@ -274,12 +293,7 @@ impl Planner {
         let skip = std::mem::take(&mut self.skip);
         let n = if lazy {
             let n = self.feasible(checker, &node.pose, &skip);
-            if let (Some(q), Some(out)) = (self.candidates.get(..n), self.costs.get_mut(..n))
-                && self.rs.distances_to(q, goal, out).is_err()
-            {
-                // A pose the RS solver refuses comes back as NaN and is dropped below.
-                out.iter_mut().filter(|c| c.is_nan()).for_each(|c| *c = f64::INFINITY);
-            }
+            rs_distances(&self.rs, &self.candidates, goal, &mut self.costs);
             n
         } else {
             self.roll_out(checker, cost, &node.pose, &skip)

@@ -509,23 +509,47 @@ fn fallback_chains_are_checked_to_their_end_and_read_from_ron_and_json() {
     assert!(serde_json::from_str::<PlannerConfig>(r#"{"fallback": {"nope": 1}}"#).is_err());
 }
 
-/// The RS distance as if it were expensive (`is_cheap` left at false), so that the search
-/// defers it under `search_lazy`; counts the poses it is asked for.
-struct Costly(RsCost, u64);
+/// What `Costly` makes of a pose and its RS distance.
+type Shape = Box<dyn Fn(&Pose, f64) -> f64>;
+
+/// An RS-based cost as if it were expensive (`is_cheap` left at false), so that the search
+/// defers it under `search_lazy`: `shape(pose, RS distance)`. Counts the poses it is asked
+/// for and its calls.
+struct Costly {
+    rs: RsCost,
+    shape: Shape,
+    poses: u64,
+    calls: u64,
+}
+
+impl Costly {
+    /// The RS distance itself.
+    fn rs(rho: f64) -> Costly {
+        Costly::shaped(rho, |_, c| c)
+    }
+
+    fn shaped(rho: f64, shape: impl Fn(&Pose, f64) -> f64 + 'static) -> Costly {
+        Costly { rs: RsCost::new(rho).unwrap(), shape: Box::new(shape), poses: 0, calls: 0 }
+    }
+}
 
 impl CostToGo for Costly {
     fn name(&self) -> &str {
         "costly"
     }
     fn rho(&self) -> Option<f64> {
-        self.0.rho()
+        self.rs.rho()
     }
     fn set_goal(&mut self, goal: &Pose) {
-        self.0.set_goal(goal);
+        self.rs.set_goal(goal);
     }
     fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
-        self.1 += configs.len().min(out.len()) as u64;
-        self.0.costs(configs, out);
+        self.poses += configs.len().min(out.len()) as u64;
+        self.calls += 1;
+        self.rs.costs(configs, out);
+        for (q, c) in configs.iter().zip(out.iter_mut()) {
+            *c = (self.shape)(q, *c);
+        }
     }
 }
 
@@ -538,7 +562,7 @@ fn the_lazy_search_expands_what_the_eager_one_does_and_costs_fewer_poses() {
     let p = problem(BOXES5);
     let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
     assert!(RsCost::new(p.rho).unwrap().is_cheap() && EuclideanCost::new().is_cheap());
-    assert!(!Costly(RsCost::new(p.rho).unwrap(), 0).is_cheap());
+    assert!(!Costly::rs(p.rho).is_cheap());
     // One node costed at a time: a batch would try the finishes of the nodes next in line
     // before the first is expanded, a different order.
     let config = |lazy, batch| PlannerConfig {
@@ -552,82 +576,31 @@ fn the_lazy_search_expands_what_the_eager_one_does_and_costs_fewer_poses() {
     let mut batched = Planner::new(config(true, 8), p.rho).unwrap();
     let (mut eager_poses, mut lazy_poses, mut calls) = (0, 0, [0u64; 2]);
     for (name, s, g) in five_obstacles() {
-        let mut cost = Costly(RsCost::new(p.rho).unwrap(), 0);
+        let mut cost = Costly::rs(p.rho);
         let a = eager.plan(&checker, &mut cost, &s, &g).unwrap();
-        eager_poses += std::mem::take(&mut cost.1);
+        eager_poses += std::mem::take(&mut cost.poses);
         let b = lazy.plan(&checker, &mut cost, &s, &g).unwrap();
-        lazy_poses += cost.1;
+        lazy_poses += cost.poses;
         check_trajectory(&b, &checker, &s, &g);
         assert_eq!(digest(&a), digest(&b), "{name}");
         assert_eq!(a.search_expansions, b.search_expansions, "{name}");
         assert_eq!(a.length().to_bits(), b.length().to_bits(), "{name}");
-        assert_eq!(b.cost_evaluations, cost.1, "{name}");
+        assert_eq!(b.cost_evaluations, cost.poses, "{name}");
         assert!(b.cost_evaluations <= a.cost_evaluations, "{name}");
         // The RS cost itself is cheap: the default lazy search costs it eagerly, as before.
         let c = lazy.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &g).unwrap();
         assert_eq!(c.cost_evaluations, a.cost_evaluations, "{name}");
         // Batches of up to 8 deferred nodes: a valid plan, in fewer calls.
-        let mut counted = Counted(Costly(RsCost::new(p.rho).unwrap(), 0), 0);
-        let mut one = Counted(Costly(RsCost::new(p.rho).unwrap(), 0), 0);
-        let d = batched.plan(&checker, &mut counted, &s, &g).unwrap();
+        let (mut one, mut eight) = (Costly::rs(p.rho), Costly::rs(p.rho));
         lazy.plan(&checker, &mut one, &s, &g).unwrap();
+        let d = batched.plan(&checker, &mut eight, &s, &g).unwrap();
         check_trajectory(&d, &checker, &s, &g);
         assert!(d.reaches_goal_exactly(), "{name}");
-        calls[0] += one.1;
-        calls[1] += counted.1;
+        calls[0] += one.calls;
+        calls[1] += eight.calls;
     }
     assert!(lazy_poses * 5 < eager_poses, "lazy {lazy_poses} poses, eager {eager_poses}");
     assert!(calls[1] * 2 < calls[0], "calls: one at a time {}, batched {}", calls[0], calls[1]);
-}
-
-/// Counts the `costs` calls of a cost-to-go.
-struct Counted<C>(C, u64);
-
-impl<C: CostToGo> CostToGo for Counted<C> {
-    fn name(&self) -> &str {
-        self.0.name()
-    }
-    fn rho(&self) -> Option<f64> {
-        self.0.rho()
-    }
-    fn set_goal(&mut self, goal: &Pose) {
-        self.0.set_goal(goal);
-    }
-    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
-        self.1 += 1;
-        self.0.costs(configs, out);
-    }
-}
-
-/// The RS distance stretched by a quarter, and infinite inside a disc and on thin stripes: a
-/// cost above the lazy search's key, which refuses some children only once the lazy search
-/// has opened them.
-struct Walled {
-    rs: RsCost,
-    centre: [f64; 2],
-    radius: f64,
-}
-
-impl CostToGo for Walled {
-    fn name(&self) -> &str {
-        "walled"
-    }
-    fn rho(&self) -> Option<f64> {
-        self.rs.rho()
-    }
-    fn set_goal(&mut self, goal: &Pose) {
-        self.rs.set_goal(goal);
-    }
-    fn costs(&mut self, configs: &[Pose], out: &mut [f64]) {
-        self.rs.costs(configs, out);
-        for (q, c) in configs.iter().zip(out.iter_mut()) {
-            let inside = (q.x - self.centre[0]).hypot(q.y - self.centre[1]) < self.radius;
-            // Thin stripes, far finer than the search's cells, so that a cell's children
-            // fall on both sides.
-            let stripe = (7.3 * q.x + 3.1 * q.y).rem_euclid(1.0) < 0.3;
-            *c = if inside || stripe { f64::INFINITY } else { 1.25 * *c };
-        }
-    }
 }
 
 #[test]
@@ -655,7 +628,15 @@ fn the_lazy_search_solves_what_the_eager_one_does_with_a_cost_above_its_key() {
             if !(away(&s) && away(&g)) {
                 continue;
             }
-            let cost = || Walled { rs: RsCost::new(p.rho).unwrap(), centre, radius };
+            // RS stretched by a quarter, infinite inside the disc and on thin stripes (far
+            // finer than the search's cells, so that a cell's children fall on both sides).
+            let cost = || {
+                Costly::shaped(p.rho, move |q, c| {
+                    let inside = (q.x - centre[0]).hypot(q.y - centre[1]) < radius;
+                    let stripe = (7.3 * q.x + 3.1 * q.y).rem_euclid(1.0) < 0.3;
+                    if inside || stripe { f64::INFINITY } else { 1.25 * c }
+                })
+            };
             let results = [
                 eager.plan(&checker, &mut cost(), &s, &g),
                 lazy[0].plan(&checker, &mut cost(), &s, &g),
