@@ -100,6 +100,14 @@ pub struct PlannerConfig {
     /// than one pose does (a network call has a fixed part, and its matrix products run
     /// faster on several rows); 1 costs each node alone. 1 to 256. Default 8.
     pub search_lazy_batch: usize,
+    /// How many more nodes the search pops after its first solution, looking for a shorter
+    /// one: each popped node tries its finish as before, the shortest trajectory found is
+    /// kept, and a node no shorter way can pass through (its g plus its Reeds-Shepp
+    /// distance, a lower bound, at least the best length) is passed over. Pops count as for
+    /// the budget, which still holds (a lazy search ends the batch of deferred nodes it is
+    /// popping). 0 ends the search at its first solution (weighted A*). At most 1,000,000.
+    /// Default 0.
+    pub search_refine: usize,
     /// Settings to plan again with, from the start, when these fail to plan (a planning
     /// failure: stalled, oscillation, step cap, no feasible control, search exhausted); its
     /// own `fallback` may name a third, up to `MAX_FALLBACKS` deep. The typical chain is a
@@ -145,6 +153,7 @@ impl Default for PlannerConfig {
             search_first: false,
             search_lazy: true,
             search_lazy_batch: 8,
+            search_refine: 0,
             fallback: None,
             shortcut_checks: 64,
         }
@@ -275,6 +284,9 @@ impl PlannerConfig {
         }
         if self.shortcut_checks > 1024 {
             return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 1024"));
+        }
+        if self.search_refine > MAX_SEARCH_EXPANSIONS {
+            return Err(bad("search_refine", self.search_refine, "must be <= 1000000"));
         }
         if !(1..=256).contains(&self.search_lazy_batch) {
             return Err(bad("search_lazy_batch", self.search_lazy_batch, "must be in 1..=256"));

@@ -19,6 +19,10 @@
 //! distance (the lower-bound head), a node is expanded only once its true priority is the
 //! least open, as in the eager search; its finish is only tried earlier. With a cost equal
 //! to its key and batches of 1, the two searches expand the same nodes in the same order.
+//!
+//! With `search_refine`, the first solution does not end the search: it pops that many more
+//! nodes, passing over those whose g plus RS distance (a lower bound) is no shorter than the
+//! best trajectory found, and returns the shortest.
 
 use std::collections::{BinaryHeap, HashMap};
 
@@ -115,6 +119,10 @@ impl Planner {
         self.search.push(Node::root(*start, h), state, NO_PARENT, weight * h);
         self.search.best.insert(cell(&self.config, self.rho, start), 0);
         let mut expansions = 0;
+        // The shortest trajectory found so far, and the pop count at which refining it ends.
+        let mut best: Option<Trajectory> = None;
+        let mut refine_until = usize::MAX;
+        let tie = 1e-9 * self.rho;
         while let Some(Open { node: index, .. }) = self.search.open.pop() {
             let (Some(&node), Some(&state)) =
                 (self.search.nodes.get(index), self.search.states.get(index))
@@ -123,6 +131,16 @@ impl Planner {
             };
             if self.superseded(index, &node) {
                 continue;
+            }
+            if let Some(b) = &best {
+                if expansions >= refine_until {
+                    break;
+                }
+                // The RS distance is a lower bound: no way through this node is shorter.
+                let bound = node.g + self.rs.distance(&node.pose, goal).unwrap_or(f64::INFINITY);
+                if bound >= b.length() - tie {
+                    continue;
+                }
             }
             if state != State::Tried {
                 let mut visit = self.pop_first(checker, start, goal, index, &node, &mut expansions);
@@ -138,12 +156,27 @@ impl Planner {
                     }
                 }
                 match visit {
-                    Visit::Done(t) => return Ok(*t),
+                    Visit::Done(t) => {
+                        if best.is_none() {
+                            refine_until = expansions.saturating_add(self.config.search_refine);
+                        }
+                        if best.as_ref().is_none_or(|b| t.length() < b.length() - tie) {
+                            best = Some(*t);
+                        }
+                        if self.config.search_refine == 0 {
+                            break;
+                        }
+                        continue;
+                    }
                     Visit::Exhausted => break,
                     Visit::Open => {}
                 }
             }
             self.expand(checker, cost, goal, index, &node, lazy);
+        }
+        if let Some(mut t) = best {
+            t.search_expansions = expansions;
+            return Ok(t);
         }
         Err(PlanError::SearchExhausted { expansions, budget, greedy: greedy.map(Box::new) })
     }
@@ -221,6 +254,11 @@ impl Planner {
             self.search.open.pop();
             match self.pop_first(checker, start, goal, next, &m, expansions) {
                 Visit::Open => self.search.batch.push(next),
+                Visit::Done(t) if self.config.search_refine > 0 => {
+                    // The search goes on: the nodes popped with it go back in.
+                    self.cost_batch(cost);
+                    return Visit::Done(t);
+                }
                 stop => return stop,
             }
         }

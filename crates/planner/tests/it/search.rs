@@ -341,6 +341,7 @@ fn search_config_checks_name_the_field() {
         (PlannerConfig { search_expansions: 1_000_001, ..Default::default() }, "search_expansions"),
         (PlannerConfig { search_lazy_batch: 0, ..Default::default() }, "search_lazy_batch"),
         (PlannerConfig { search_lazy_batch: 257, ..Default::default() }, "search_lazy_batch"),
+        (PlannerConfig { search_refine: 1_000_001, ..Default::default() }, "search_refine"),
     ];
     for (config, field) in bad {
         match Planner::new(config, 1.0) {
@@ -658,4 +659,48 @@ fn the_lazy_search_solves_what_the_eager_one_does_with_a_cost_above_its_key() {
     }
     assert!(blocked > 20 && solved[0] > 20, "{blocked} cases, {solved:?} solved");
     assert!(evaluations[1] * 2 < evaluations[0], "{evaluations:?}");
+}
+
+#[test]
+fn a_refined_search_is_never_longer_and_shortens_some_paths() {
+    // After its first solution the search pops `search_refine` more nodes, keeping the
+    // shortest trajectory: never longer than the first (shortcuts off, so that the search's
+    // own lengths are compared), shorter on some of boxes5's problems, for a cheap cost and
+    // for a deferred one, with the popped nodes counted against the budget as before (a lazy
+    // search's batch of deferred nodes may take the count a few nodes past).
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let config = |refine| PlannerConfig {
+        search_first: true,
+        search_refine: refine,
+        shortcut_checks: 0,
+        ..with_search(5000)
+    };
+    let mut first = Planner::new(config(0), p.rho).unwrap();
+    let mut refined = Planner::new(config(64), p.rho).unwrap();
+    let (mut shorter, mut total) = ([0; 2], [[0.0; 2]; 2]);
+    for (name, s, g) in five_obstacles() {
+        for (k, cost) in
+            [&mut RsCost::new(p.rho).unwrap() as &mut dyn CostToGo, &mut Costly::rs(p.rho)]
+                .into_iter()
+                .enumerate()
+        {
+            let a = first.plan(&checker, &mut *cost, &s, &g).unwrap();
+            let b = refined.plan(&checker, &mut *cost, &s, &g).unwrap();
+            check_trajectory(&b, &checker, &s, &g);
+            assert!(b.length() <= a.length() + 1e-9, "{name}: {} > {}", b.length(), a.length());
+            // A lazy search finishes the batch of deferred nodes it is popping.
+            let most = a.search_expansions + 64 + PlannerConfig::default().search_lazy_batch - 1;
+            assert!(b.search_expansions <= most, "{name}: {}", b.search_expansions);
+            if b.length() < a.length() - 1e-6 {
+                shorter[k] += 1;
+            }
+            total[k][0] += a.length();
+            total[k][1] += b.length();
+            // Refining is as deterministic as the rest.
+            let c = refined.plan(&checker, &mut *cost, &s, &g).unwrap();
+            assert_eq!(digest(&b), digest(&c), "{name}");
+        }
+    }
+    assert!(shorter.iter().all(|&n| n >= 4), "shorter: {shorter:?}, lengths {total:?}");
 }
