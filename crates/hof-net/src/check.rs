@@ -7,7 +7,7 @@ use candle_nn::VarBuilder;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
-use crate::data::{Prepared, choose, loss_floor};
+use crate::data::{Prepared, choose, loss_floor, loss_over};
 use crate::encoder::{HofHead, PointNetEncoder};
 use crate::features::CostScale;
 use crate::params::Params;
@@ -49,6 +49,7 @@ pub fn check_gradients(
         batch.clouds.extend_from_slice(&p.cloud);
         let mut item = p.item;
         item.floor = loss_floor(loss, &p.enc);
+        item.over = loss_over(loss);
         batch.items.push(item);
     }
     let t = Trainable::new(cfg, params.clone(), AdamState::zeros(&params))?;
@@ -174,7 +175,10 @@ fn autograd(
         let y = Tensor::from_slice(&it.y, it.len(), &dev)?;
         let w: Vec<f32> = it.y.iter().map(|&y| pair_weight(y, it.floor)).collect();
         let w = Tensor::from_slice(&w, it.len(), &dev)?;
-        loss = (loss + (pred - y)?.sqr()?.mul(&w)?.sum_all()?)?;
+        let e = (pred - y)?;
+        // The expectile loss's side weight, a constant where e is not 0.
+        let side = ((e.gt(0.0)?.to_dtype(candle_core::DType::F32)? * f64::from(it.over))? + 1.0)?;
+        loss = (loss + e.sqr()?.mul(&w)?.mul(&side)?.sum_all()?)?;
     }
     let loss = (loss / total.max(1) as f64)?;
     let grads = loss.backward()?;

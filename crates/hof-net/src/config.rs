@@ -145,6 +145,15 @@ pub enum Loss {
         /// Costs below this many metres are weighted as if they were this long.
         floor: f64,
     },
+    /// Squared error with an overestimate weighted `over` times an underestimate of the same
+    /// size (expectile regression): the network learns the `1 / (1 + over)` expectile of
+    /// the costs, below their mean for `over > 1`. The tree costs are upper bounds on the
+    /// true ones, and a search heuristic that overestimates passes by shorter paths, so a
+    /// model that leans low suits both.
+    Expectile {
+        /// Weight of an overestimate; finite and >= 1 (1 is the mean squared error).
+        over: f64,
+    },
 }
 
 /// The architecture: PointNet encoder, linear higher-order-function head and the generated
@@ -475,6 +484,11 @@ impl TrainConfig {
             && !(floor.is_finite() && floor > 0.0)
         {
             return bad("train.loss.floor", floor.to_string(), "must be finite and > 0 metres");
+        }
+        if let Loss::Expectile { over } = self.loss
+            && !(over.is_finite() && over >= 1.0)
+        {
+            return bad("train.loss.over", over.to_string(), "must be finite and >= 1");
         }
         if let Some(lr) = self.lower_bound_lr
             && !(lr.is_finite() && lr > 0.0)

@@ -270,6 +270,7 @@ impl Prepared {
             y: Vec::with_capacity(rows.len()),
             rs: Vec::new(),
             floor: 0.0,
+            over: 0.0,
         };
         for &r in rows {
             let (Some(p), Some(&c)) = (ws.pairs.get(r), ws.costs.get(r)) else { continue };
@@ -420,11 +421,19 @@ impl<'a> GroupCache<'a> {
     }
 }
 
-/// The relative loss's floor in `enc`'s scaled costs (0 for the mean squared error).
+/// The relative loss's floor in `enc`'s scaled costs (0 for the other losses).
 pub(crate) fn loss_floor(loss: Loss, enc: &FeatureEncoding) -> f32 {
     match loss {
-        Loss::Mse => 0.0,
+        Loss::Mse | Loss::Expectile { .. } => 0.0,
         Loss::Relative { floor } => enc.scale_cost(floor),
+    }
+}
+
+/// The expectile loss's weight of an overestimate, less 1 (0 for the other losses).
+pub(crate) fn loss_over(loss: Loss) -> f32 {
+    match loss {
+        Loss::Expectile { over } => (over - 1.0) as f32,
+        Loss::Mse | Loss::Relative { .. } => 0.0,
     }
 }
 
@@ -438,6 +447,7 @@ pub(crate) fn visit(p: &Prepared, k: usize, seed: u64, loss: Loss) -> WorkItem {
         y: Vec::with_capacity(rows.len()),
         rs: Vec::new(),
         floor: loss_floor(loss, &p.enc),
+        over: loss_over(loss),
     };
     for &r in &rows {
         it.x.extend_from_slice(&p.item.x[r * d..(r + 1) * d]);

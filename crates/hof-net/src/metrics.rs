@@ -182,6 +182,8 @@ pub(crate) struct Collected {
     /// Obstacle-free RS distance of each pair.
     pub rs: Vec<f64>,
     pub scaled_se: f64,
+    /// The part of `scaled_se` from overestimates (the expectile loss's).
+    pub scaled_se_over: f64,
 }
 
 impl Collected {
@@ -211,6 +213,10 @@ impl Collected {
     pub fn loss(&self, loss: Loss) -> f64 {
         match loss {
             Loss::Mse => self.scaled_mse(),
+            Loss::Expectile { over } => {
+                (self.scaled_se + (over - 1.0) * self.scaled_se_over)
+                    / self.pred.len().max(1) as f64
+            }
             Loss::Relative { floor } => {
                 let se: f64 = self
                     .pred
@@ -314,6 +320,9 @@ pub(crate) fn collect(
             let ys = v.prepared.item.y[i];
             let e = f64::from(ps) - f64::from(ys);
             c.scaled_se += e * e;
+            if e > 0.0 {
+                c.scaled_se_over += e * e;
+            }
             c.pred.push(v.prepared.enc.unscale_cost(ps));
             c.truth.push(v.truth[i]);
             c.euclid.push(v.euclid[i]);

@@ -25,6 +25,8 @@ pub(crate) struct WorkItem {
     pub rs: Vec<f32>,
     /// The relative loss's floor as a scaled cost; 0 for the mean squared error.
     pub floor: f32,
+    /// The expectile loss's weight of an overestimate, less 1; 0 for a symmetric loss.
+    pub over: f32,
 }
 
 impl WorkItem {
@@ -389,8 +391,8 @@ pub(crate) fn mlp_loss_grads(
                     let o = s.out[r];
                     let rs = it.rs.get(start + r).copied().unwrap_or(0.0);
                     let y = it.y[start + r];
-                    let w = pair_weight(y, it.floor);
                     let e = mlp::predict(head, o, rs) - y;
+                    let w = pair_weight(y, it.floor) * side_weight(e, it.over);
                     loss += f64::from(w) * f64::from(e) * f64::from(e);
                     *d =
                         2.0 * inv * (w * e * mlp::predict_grad(head, o, rs) + penalty.half_grad(o));
@@ -410,6 +412,12 @@ pub(crate) fn mlp_loss_grads(
         }
     }
     (loss / total.max(1) as f64, dtheta)
+}
+
+/// The expectile loss's factor for an error `e` (prediction less cost): `1 + over` for an
+/// overestimate, 1 otherwise.
+pub(crate) fn side_weight(e: f32, over: f32) -> f32 {
+    if e > 0.0 { 1.0 + over } else { 1.0 }
 }
 
 /// The loss weight of a pair with scaled cost `y`: 1 for the mean squared error

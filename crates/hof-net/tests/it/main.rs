@@ -60,7 +60,7 @@ fn tiny_model(head: HeadKind) -> ModelConfig {
 
 #[test]
 fn gradients_match_finite_differences_and_autograd() {
-    let losses = [Loss::Mse, Loss::Relative { floor: 0.5 }];
+    let losses = [Loss::Mse, Loss::Relative { floor: 0.5 }, Loss::Expectile { over: 3.0 }];
     for (head, loss) in
         [HeadKind::Plain, HeadKind::LowerBound].into_iter().flat_map(|h| losses.map(|l| (h, l)))
     {
@@ -415,6 +415,10 @@ fn invalid_configurations_name_the_field() {
         (
             TrainConfig { loss: Loss::Relative { floor: 0.0 }, ..TrainConfig::default() },
             "train.loss.floor",
+        ),
+        (
+            TrainConfig { loss: Loss::Expectile { over: 0.5 }, ..TrainConfig::default() },
+            "train.loss.over",
         ),
     ] {
         let e = tc.validate().unwrap_err();
