@@ -1,7 +1,8 @@
 //! Criterion benchmarks of Hybrid A* on boxes5: the whole query with its precompute (the
 //! collision checker, the heuristic's obstacle grid and its per-goal Dijkstra, then the
-//! search), the search alone with the heuristic already set for the goal, and the two parts
-//! of the precompute on their own.
+//! search), with the goal's Dijkstra deferred (the default) and complete, the search alone
+//! with the heuristic already set for the goal, and the two parts of the precompute on their
+//! own.
 //!
 //! `cargo bench -p planner --bench hybrid` (add `-- --measurement-time 2` for a short run).
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
@@ -21,7 +22,9 @@ fn main() {
     let config = HybridAStarConfig::default();
     let mut planner = HybridAStar::new(config.clone(), p.rho).unwrap();
     let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
-    let mut heuristic = ClassicalHeuristic::new(&p.workspace, p.rho, &config.heuristic).unwrap();
+    // The complete Dijkstra, so that `precompute_s` times it.
+    let complete = HeuristicConfig { deferred: false, ..HeuristicConfig::default() };
+    let mut heuristic = ClassicalHeuristic::new(&p.workspace, p.rho, &complete).unwrap();
     let t = planner.plan(&checker, &mut heuristic, &p.start, &p.goal).unwrap();
     let stats = planner.stats();
     println!(
@@ -40,6 +43,14 @@ fn main() {
     g.bench_function("with_precompute", |b| {
         b.iter(|| black_box(planner.plan_problem(&p).map(|t| t.length())))
     });
+    let mut eager = HybridAStar::new(
+        HybridAStarConfig { heuristic: complete.clone(), ..config.clone() },
+        p.rho,
+    )
+    .unwrap();
+    g.bench_function("with_precompute_complete_dijkstra", |b| {
+        b.iter(|| black_box(eager.plan_problem(&p).map(|t| t.length())))
+    });
     g.bench_function("without_precompute", |b| {
         b.iter(|| {
             black_box(planner.plan(&checker, &mut heuristic, &p.start, &p.goal).map(|t| t.length()))
@@ -50,10 +61,7 @@ fn main() {
     let mut g = c.benchmark_group("classical_heuristic/boxes5");
     g.bench_function("obstacle_grid", |b| {
         b.iter(|| {
-            black_box(
-                ClassicalHeuristic::new(&p.workspace, p.rho, &HeuristicConfig::default())
-                    .map(|h| h.cells()),
-            )
+            black_box(ClassicalHeuristic::new(&p.workspace, p.rho, &complete).map(|h| h.cells()))
         })
     });
     // Two goals in different cells in turn, so that every `set_goal` runs the Dijkstra.

@@ -20,11 +20,18 @@ pub struct HeuristicConfig {
     /// gaps and cost more to precompute (once per goal). Default 0.1 (a 100 × 100 grid for a
     /// 10 m square at ρ = 1 m).
     pub grid_resolution_rho: f64,
+    /// Run each goal's Dijkstra only as far as the poses costed so far need (world's
+    /// [`HolonomicGrid::settle`]), nodes nearest the goal first, instead of over the whole
+    /// grid in `set_goal`. The values are the same bits; a search that stays near the line
+    /// between start and goal settles only part of the grid. With it, `precompute_s` times
+    /// only the field's reset, and the rest of the Dijkstra counts in the search. Default
+    /// true.
+    pub deferred: bool,
 }
 
 impl Default for HeuristicConfig {
     fn default() -> Self {
-        HeuristicConfig { grid_resolution_rho: 0.1 }
+        HeuristicConfig { grid_resolution_rho: 0.1, deferred: true }
     }
 }
 
@@ -56,8 +63,9 @@ impl HeuristicConfig {
 /// Positions the Dijkstra cannot reach read +∞: `costs` is then infinite, and Hybrid A*
 /// fails at once with [`PlanError::Unreachable`].
 ///
-/// The grid is built once per workspace (`new`); the Dijkstra runs once per goal
-/// (`set_goal`; a goal with the same nearest node as the last one reuses its distances).
+/// The grid is built once per workspace (`new`); the Dijkstra runs once per goal (a goal
+/// with the same nearest node as the last one reuses its distances): in `set_goal`, or with
+/// `HeuristicConfig::deferred` (the default) as far as each `costs` call needs.
 #[derive(Debug, Clone)]
 pub struct ClassicalHeuristic {
     rs: ReedsShepp,
@@ -70,6 +78,7 @@ pub struct ClassicalHeuristic {
     goal: Option<Pose>,
     /// The grid node the distances were computed from.
     goal_node: Option<usize>,
+    deferred: bool,
     build_s: f64,
     precompute_s: f64,
 }
@@ -110,6 +119,7 @@ impl ClassicalHeuristic {
             field: None,
             goal: None,
             goal_node: None,
+            deferred: config.deferred,
             build_s: t0.elapsed().as_secs_f64(),
             precompute_s: 0.0,
         })
@@ -146,7 +156,8 @@ impl ClassicalHeuristic {
         self.build_s
     }
 
-    /// Seconds the last goal's Dijkstra took (the per-goal precompute; 0 before any goal).
+    /// Seconds the last goal's `set_goal` took (the per-goal precompute; 0 before any goal):
+    /// the Dijkstra, or with `HeuristicConfig::deferred` only the field's reset.
     #[must_use]
     pub fn precompute_s(&self) -> f64 {
         self.precompute_s
@@ -159,12 +170,13 @@ impl ClassicalHeuristic {
     }
 
     /// The holonomic-with-obstacles term alone at position (x, y): +∞ where the goal cannot
-    /// be reached from, or before a goal is set.
-    #[must_use]
-    pub fn holonomic(&self, x: f64, y: f64) -> f64 {
-        let Some(field) = &self.field else { return f64::INFINITY };
+    /// be reached from, or before a goal is set. On a deferred field it runs the Dijkstra
+    /// as far as (x, y) needs.
+    pub fn holonomic(&mut self, x: f64, y: f64) -> f64 {
+        let Some(field) = &mut self.field else { return f64::INFINITY };
         let (hx, hy) = self.grid.cell();
         let snap = 0.5 * hx.hypot(hy);
+        self.grid.settle(field, x, y);
         let mut d = field.distance(x, y);
         if !d.is_finite()
             && field.reachable()
@@ -174,14 +186,14 @@ impl ClassicalHeuristic {
             let b = self.bounds_min;
             let (i, j) = ((k % nx.max(1)) as f64, (k / nx.max(1)) as f64);
             let (px, py) = (b[0] + (i + 0.5) * hx, b[1] + (j + 0.5) * hy);
+            self.grid.settle(field, px, py);
             d = field.distance(px, py) + (px - x).hypot(py - y);
         }
         (d - snap).max(0.0)
     }
 
     /// Whether the goal can be reached from (x, y) on the grid.
-    #[must_use]
-    pub fn reachable(&self, x: f64, y: f64) -> bool {
+    pub fn reachable(&mut self, x: f64, y: f64) -> bool {
         self.holonomic(x, y).is_finite()
     }
 }
@@ -193,22 +205,25 @@ impl CostToGo for ClassicalHeuristic {
     fn rho(&self) -> Option<f64> {
         Some(self.rho)
     }
-    /// Runs the grid's Dijkstra from `goal` (the per-goal precompute), unless the distances
-    /// are already those of a goal with the same nearest grid node.
+    /// Runs the grid's Dijkstra from `goal` (the per-goal precompute), or with
+    /// `HeuristicConfig::deferred` readies it to run, unless the distances are already those
+    /// of a goal with the same nearest grid node.
     fn set_goal(&mut self, goal: &Pose) {
         let node = self.grid.nearest_node(goal.x, goal.y);
         if self.field.is_none() || node != self.goal_node {
             let t0 = Instant::now();
-            match &mut self.field {
-                Some(f) => self.grid.field_into([goal.x, goal.y], f),
-                None => self.field = Some(self.grid.field([goal.x, goal.y])),
+            let field = self.field.get_or_insert_with(|| self.grid.empty_field());
+            if self.deferred {
+                self.grid.field_deferred_into([goal.x, goal.y], field);
+            } else {
+                self.grid.field_into([goal.x, goal.y], field);
             }
             self.goal_node = node;
             self.precompute_s = t0.elapsed().as_secs_f64();
         }
         self.goal = Some(*goal);
     }
-    /// A grid lookup and an RS distance per pose (the Dijkstra is `set_goal`'s).
+    /// A grid lookup and an RS distance per pose (and, deferred, the Dijkstra's next part).
     fn is_cheap(&self) -> bool {
         true
     }

@@ -65,6 +65,9 @@ pub struct HolonomicGrid {
     edges: Vec<u16>,
     /// Whether the node itself is free.
     free: Vec<bool>,
+    /// The connected component of each node (its edges taken both ways): two nodes reach
+    /// each other exactly when their labels are equal.
+    component: Vec<u32>,
     checker: CollisionChecker,
 }
 
@@ -124,6 +127,7 @@ impl HolonomicGrid {
             lengths,
             edges: vec![0; nx * ny],
             free: vec![false; nx * ny],
+            component: Vec::new(),
             checker,
         };
         for j in 0..ny {
@@ -184,7 +188,44 @@ impl HolonomicGrid {
                 }
             }
         }
+        grid.component = grid.components();
         Ok(grid)
+    }
+
+    /// Labels the connected components of the edge graph (a flood fill from each node not
+    /// yet labelled, in index order), so that [`HolonomicGrid::settle`] knows a node sealed
+    /// off from the goal without running the whole Dijkstra.
+    fn components(&self) -> Vec<u32> {
+        let nx = self.nx as isize;
+        let mut label = vec![u32::MAX; self.edges.len()];
+        let mut stack = Vec::new();
+        let mut next = 0u32;
+        for seed in 0..self.edges.len() {
+            if label.get(seed) != Some(&u32::MAX) {
+                continue;
+            }
+            stack.push(seed);
+            if let Some(l) = label.get_mut(seed) {
+                *l = next;
+            }
+            while let Some(a) = stack.pop() {
+                let mut e = self.edges.get(a).copied().unwrap_or(0);
+                while e != 0 {
+                    let k = e.trailing_zeros() as usize;
+                    e &= e - 1;
+                    let (dx, dy) = STENCIL[k];
+                    let b = a.wrapping_add_signed(dx as isize + dy as isize * nx);
+                    if let Some(l) = label.get_mut(b)
+                        && *l == u32::MAX
+                    {
+                        *l = next;
+                        stack.push(b);
+                    }
+                }
+            }
+            next += 1;
+        }
+        label
     }
 
     /// Nodes along x and y.
@@ -300,8 +341,8 @@ impl HolonomicGrid {
 
     /// Runs the deferred Dijkstra of `out` (a field of this grid) until the four nodes
     /// around `(x, y)`, those [`DistanceField::sample`] reads, have their final distances.
-    /// Nothing to do on a complete field; a node that cannot be reached ends the run only
-    /// once the whole field is complete, unless it is blocked or has no free edge.
+    /// Nothing to do on a complete field, nor for nodes that cannot reach the goal (the
+    /// grid's connected components say which).
     pub fn settle(&self, out: &mut DistanceField, x: f64, y: f64) {
         if out.is_complete() || !(x.is_finite() && y.is_finite()) {
             return;
@@ -317,10 +358,11 @@ impl HolonomicGrid {
                     // buckets long, so no relaxation can land in it.
                     f.queue.bucket_of(v) <= f.queue.current
                 } else {
-                    // Never reached: final for a blocked or edgeless node (the source is
-                    // at 0). A free node sealed off from the goal is found unreachable only
-                    // once the queue is empty, so a query beside one runs the whole field.
-                    self.edges.get(n).is_none_or(|&e| e == 0)
+                    // Never reached: final for a node outside the source's component (a
+                    // blocked or edgeless node, a pocket sealed off from the goal). One
+                    // inside it is reached before the queue empties.
+                    let source = f.source.and_then(|s| self.component.get(s));
+                    source.is_none() || self.component.get(n) != source
                 }
             })
         });
@@ -788,6 +830,15 @@ mod tests {
         assert!(f.reachable());
         assert!(f.distance(5.0, 1.0).is_infinite());
         assert!(f.distance(9.0, 5.0).is_finite());
+        // Deferred, a query in the sealed part reads +∞ at once: the grid's components say
+        // it cannot be reached, so the Dijkstra does not run to its end to find out.
+        let mut lazy = grid.empty_field();
+        grid.field_deferred_into([5.0, 5.0], &mut lazy);
+        grid.settle(&mut lazy, 5.0, 1.0);
+        assert!(lazy.distance(5.0, 1.0).is_infinite());
+        assert!(!lazy.is_complete());
+        grid.settle(&mut lazy, 9.0, 5.0);
+        assert_eq!(lazy.distance(9.0, 5.0).to_bits(), f.distance(9.0, 5.0).to_bits());
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-6] {
             assert!(HolonomicGrid::new(&room(vec![]), bad).is_err(), "{bad}");
         }

@@ -196,8 +196,10 @@ fn config_errors_name_the_field() {
         other => panic!("{other:?}"),
     };
     let d = HybridAStarConfig::default;
-    let grid =
-        |r: f64| HybridAStarConfig { heuristic: HeuristicConfig { grid_resolution_rho: r }, ..d() };
+    let grid = |r: f64| HybridAStarConfig {
+        heuristic: HeuristicConfig { grid_resolution_rho: r, ..HeuristicConfig::default() },
+        ..d()
+    };
     assert_eq!(field(grid(0.0)), "heuristic.grid_resolution_rho");
     assert_eq!(field(grid(-0.1)), "heuristic.grid_resolution_rho");
     assert_eq!(field(grid(f64::NAN)), "heuristic.grid_resolution_rho");
@@ -234,7 +236,11 @@ fn config_errors_name_the_field() {
     // The heuristic checks its own config, and refuses a grid too large for the workspace.
     let ws = problem(BOXES5).workspace;
     for r in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e-4] {
-        match ClassicalHeuristic::new(&ws, 1.0, &HeuristicConfig { grid_resolution_rho: r }) {
+        match ClassicalHeuristic::new(
+            &ws,
+            1.0,
+            &HeuristicConfig { grid_resolution_rho: r, ..HeuristicConfig::default() },
+        ) {
             Err(PlanError::InvalidConfig { field: "heuristic.grid_resolution_rho", .. }) => {}
             other => panic!("{r}: {other:?}"),
         }
@@ -410,4 +416,28 @@ fn random_pairs_on_boxes5_with_a_car_footprint() {
         expansions += t.search_expansions;
     }
     println!("boxes5, car footprint: {solved}/40 solved, {expansions} expansions in all");
+}
+
+#[test]
+fn the_deferred_heuristic_plans_what_the_complete_one_does() {
+    // `HeuristicConfig::deferred` runs each goal's Dijkstra only as far as the poses costed
+    // need: the same values, so the same trajectories on boxes5's 16 problems.
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let heuristic = |deferred| {
+        let config = HeuristicConfig { deferred, ..HeuristicConfig::default() };
+        ClassicalHeuristic::new(&p.workspace, p.rho, &config).unwrap()
+    };
+    let (mut complete, mut deferred) = (heuristic(false), heuristic(true));
+    let mut planner = hybrid(p.rho);
+    for (name, s, g) in five_obstacles() {
+        let a = planner.plan(&checker, &mut complete, &s, &g).unwrap();
+        let b = planner.plan(&checker, &mut deferred, &s, &g).unwrap();
+        assert_eq!(a.arcs, b.arcs, "{name}");
+        assert_eq!(a.search_expansions, b.search_expansions, "{name}");
+        // Read anywhere afterwards, the deferred field settles there and agrees.
+        for (x, y) in [(1.0, 1.0), (9.0, 9.0), (5.0, 2.0), (0.2, 9.8)] {
+            assert_eq!(complete.holonomic(x, y).to_bits(), deferred.holonomic(x, y).to_bits());
+        }
+    }
 }
