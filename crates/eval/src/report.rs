@@ -203,7 +203,8 @@ fn suite_table(s: &SuiteSummary, md: &mut String) {
         "\n{} problems; {} solved by no planner. Length ratios are over the problems that both the \
          planner and the reference solved (mean length / mean reference length); times are over all runs. \
          Expansions are the search's popped nodes per solved problem; the per-goal precompute (the \
-         classical heuristic's Dijkstra) is inside the time, the per-workspace setup (the network's \
+         classical heuristic's `set_goal`: with its Dijkstra deferred, the default, only the field's \
+         reset, the Dijkstra running inside the search as far as it needs) is inside the time, the per-workspace setup (the network's \
          generation, the heuristic's grid) is not, and the first query adds the two (medians).",
         s.problems, s.unsolved_by_all
     );
