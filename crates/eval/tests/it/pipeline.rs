@@ -139,7 +139,7 @@ fn a_small_evaluation_runs_exports_and_reports() {
     let (out, full) = evaluate("test", 1.0, suites, &lineup, &cfg, &|_, _| {}).unwrap();
 
     // Hybrid A* records its expansions and its per-goal precompute; the classical heuristic
-    // as a c2g cost records its grid as setup and its Dijkstra as precompute.
+    // as a c2g cost records its grid as setup and its goal's set-up as precompute.
     for r in full.iter().filter(|r| r.planner == HYBRID_LABEL) {
         assert!(r.precompute_s.is_some_and(|t| t > 0.0), "{r:?}");
         assert_eq!(r.expansions.is_some(), r.result.success, "{r:?}");
