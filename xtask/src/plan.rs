@@ -68,9 +68,11 @@ pub(crate) struct Args {
     /// core, as eval does.
     #[arg(long, value_name = "N", default_value_t = 1)]
     threads: usize,
-    /// c2g planner: its settings (`planner::PlannerConfig`) from a RON file, or JSON when the
-    /// name ends in `.json`; fields left out keep their defaults. `--step`, and `--search`
-    /// when given, override the file, in every configuration of its fallback chain.
+    /// The planner's settings from a RON file, or JSON when the name ends in `.json`;
+    /// fields left out keep their defaults. For the c2g planner a `planner::PlannerConfig`
+    /// (`--step`, and `--search` when given, override the file, in every configuration of
+    /// its fallback chain); for `hybrid-astar` a `planner::HybridAStarConfig`, its
+    /// classical heuristic's settings included.
     #[arg(long, value_name = "FILE", conflicts_with = "profile")]
     config: Option<PathBuf>,
     /// Take the c2g planner's settings from this profile's `planner` section, and Hybrid
@@ -134,13 +136,19 @@ fn options(args: &Args) -> Result<SolveOptions> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("reading planner config {}", path.display()))?;
         let what = || format!("planner config {}", path.display());
-        options.planner = if path.extension().is_some_and(|x| x == "json") {
-            serde_json::from_str(&text).with_context(what)?
+        let json = path.extension().is_some_and(|x| x == "json");
+        if options.solver == Solver::HybridAStar {
+            options.hybrid = parse(&text, json).with_context(what)?;
         } else {
-            ron::from_str(&text).with_context(what)?
-        };
+            options.planner = parse(&text, json).with_context(what)?;
+        }
     }
     Ok(options)
+}
+
+/// A settings file's text, as JSON or as RON.
+fn parse<T: serde::de::DeserializeOwned>(text: &str, json: bool) -> Result<T> {
+    Ok(if json { serde_json::from_str(text)? } else { ron::from_str(text)? })
 }
 
 /// The network a c2g run with `--cost network|floored|max` needs, loaded once.

@@ -143,6 +143,37 @@ fn plan_reads_planner_settings_from_a_file_and_names_what_is_wrong_in_it() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("reading planner config"));
 }
 
+/// `cargo xtask plan --planner hybrid-astar --config FILE` reads Hybrid A*'s settings: its
+/// heuristic's Dijkstra deferred or complete gives the same path, the shortcut pass off
+/// another, and a c2g planner's field is refused by name.
+#[test]
+fn plan_reads_hybrid_astar_settings_from_a_file() {
+    let boxes5 = crate::root().join("crates/world/data/boxes5.json");
+    let dir = crate::TempDir::new("plan-hybrid-config");
+    let run = |name: &str, text: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        let mut c = crate::xtask(1);
+        c.args(["plan", "--planner", "hybrid-astar", "--problem"]).arg(&boxes5);
+        c.arg("--config").arg(&path);
+        crate::output(c)
+    };
+    let waypoints = |out: &std::process::Output| {
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["success"], true, "{v}");
+        (v["length"].as_f64().unwrap(), v["waypoints"].as_array().unwrap().len())
+    };
+    let deferred = waypoints(&run("deferred.ron", "(heuristic: (deferred: true))"));
+    let complete = waypoints(&run("complete.ron", "(heuristic: (deferred: false))"));
+    assert_eq!(deferred, complete);
+    let driven = waypoints(&run("driven.ron", "(shortcut_checks: 0)"));
+    assert!(driven.0 > complete.0 + 1e-6, "as driven {driven:?}, shortened {complete:?}");
+    let out = run("c2g.ron", "(search_weight: 2.0)");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("search_weight"));
+}
+
 /// `cargo xtask plan --problem DIR --cost network`: the folder's workspaces get their
 /// functions from one pass over the head (`Model::functions`), and every problem's result
 /// is the same, bit for bit apart from its planning time, as planning that problem's file
