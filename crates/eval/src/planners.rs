@@ -321,8 +321,9 @@ pub struct RunStats {
     /// Node expansions, for the planners that search (Hybrid A*, and c2g with
     /// `search_expansions > 0`) and found a path.
     pub expansions: Option<u64>,
-    /// Seconds of the per-goal precompute (the classical heuristic's 2-D Dijkstra), which
-    /// the planning time includes; for the planners that have one.
+    /// Seconds of the per-goal precompute (the classical heuristic's `set_goal`: its 2-D
+    /// Dijkstra, or deferred only the field's reset), which the planning time includes; for
+    /// the planners that have one.
     pub precompute_s: Option<f64>,
 }
 

@@ -38,7 +38,7 @@ pub struct RunRecord {
     /// absent for the other planners and in records written before it existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub expansions: Option<u64>,
-    /// Seconds of the per-goal precompute (the classical heuristic's Dijkstra), part of
+    /// Seconds of the per-goal precompute (the classical heuristic's `set_goal`), part of
     /// `result.planning_time_s`; absent where there is none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub precompute_s: Option<f64>,

@@ -98,7 +98,9 @@ pub struct PlannerConfig {
     /// blocked finish, and the deferred nodes next in the open list, each popped and its
     /// finish tried in turn, up to this many. A batch of a few costs a network little more
     /// than one pose does (a network call has a fixed part, and its matrix products run
-    /// faster on several rows); 1 costs each node alone. 1 to 256. Default 8.
+    /// faster on several rows); 1 costs each node alone. A free finish found in a batch waits
+    /// for its node's turn, so the batch size changes the calls, not the trajectory. 1 to
+    /// 256. Default 8.
     pub search_lazy_batch: usize,
     /// How many more nodes the search pops after its first solution, looking for a shorter
     /// one: each popped node tries its finish as before, the shortest trajectory found is

@@ -163,6 +163,13 @@ impl ClassicalHeuristic {
         self.precompute_s
     }
 
+    /// The goal's distance field, once a goal is set: with `HeuristicConfig::deferred`, as
+    /// far as it has been settled ([`DistanceField::is_complete`]).
+    #[must_use]
+    pub fn field(&self) -> Option<&DistanceField> {
+        self.field.as_ref()
+    }
+
     /// The goal the distances are for, once one is set.
     #[must_use]
     pub fn goal(&self) -> Option<Pose> {

@@ -181,7 +181,7 @@ pub struct HybridStats {
     /// Poses whose heuristic was evaluated.
     pub heuristic_evaluations: u64,
     /// Seconds of the heuristic's `set_goal` (the per-goal precompute: the classical
-    /// heuristic's Dijkstra).
+    /// heuristic's Dijkstra, or with `HeuristicConfig::deferred` only its field's reset).
     pub precompute_s: f64,
     /// Seconds of the whole call, precompute included.
     pub total_s: f64,

@@ -20,9 +20,12 @@
 //! least open, as in the eager search; its finish is only tried earlier. With a cost equal
 //! to its key and batches of 1, the two searches expand the same nodes in the same order.
 //!
+//! A free finish tried ahead of its node's turn (in a lazy batch) waits for that turn, so
+//! that batches change how the cost is called, not where the search ends.
 //! With `search_refine`, the first solution does not end the search: it pops that many more
 //! nodes, passing over those whose g plus RS distance (a lower bound) is no shorter than the
-//! best trajectory found, and returns the shortest.
+//! best trajectory found, and returns the best (an exact finish over one within the stop
+//! tolerances, else the shortest).
 
 use std::collections::{BinaryHeap, HashMap};
 
@@ -50,6 +53,9 @@ enum State {
     Costed,
     /// Its finish was tried and is blocked: the next pop expands it.
     Tried,
+    /// Its finish was tried ahead of its turn, in a lazy batch, and is free: the next pop
+    /// ends the search with it (`Buffers::ready`).
+    Ready,
 }
 
 /// The search's storage, kept in the `Planner` so that later searches reuse its capacity.
@@ -68,11 +74,16 @@ pub(super) struct Buffers {
     batch: Vec<usize>,
     batch_poses: Vec<Pose>,
     batch_costs: Vec<f64>,
+    /// The free finishes of `State::Ready` nodes, by node.
+    ready: HashMap<usize, Box<Trajectory>>,
+    /// While a solution is known: its length and the pop count where refining it ends, for
+    /// `defer` to skip what the search loop would.
+    limit: (f64, usize),
 }
 
 /// What popping a node for the first time found.
 enum Visit {
-    /// Its finish ends the search.
+    /// Its finish is free: a solution (which ends the search unless it refines).
     Done(Box<Trajectory>),
     /// It used the last of the budget.
     Exhausted,
@@ -119,10 +130,11 @@ impl Planner {
         self.search.push(Node::root(*start, h), state, NO_PARENT, weight * h);
         self.search.best.insert(cell(&self.config, self.rho, start), 0);
         let mut expansions = 0;
-        // The shortest trajectory found so far, and the pop count at which refining it ends.
+        let refine = self.config.search_refine;
+        // The best trajectory found so far, and the pop count at which refining it ends.
         let mut best: Option<Trajectory> = None;
-        let mut refine_until = usize::MAX;
-        let tie = 1e-9 * self.rho;
+        self.search.ready.clear();
+        self.search.limit = (f64::INFINITY, usize::MAX);
         while let Some(Open { node: index, .. }) = self.search.open.pop() {
             let (Some(&node), Some(&state)) =
                 (self.search.nodes.get(index), self.search.states.get(index))
@@ -132,15 +144,24 @@ impl Planner {
             if self.superseded(index, &node) {
                 continue;
             }
-            if let Some(b) = &best {
-                if expansions >= refine_until {
+            if best.is_some() {
+                let (length, until) = self.search.limit;
+                if expansions >= until {
                     break;
                 }
-                // The RS distance is a lower bound: no way through this node is shorter.
-                let bound = node.g + self.rs.distance(&node.pose, goal).unwrap_or(f64::INFINITY);
-                if bound >= b.length() - tie {
+                if self.beyond(&node, goal, length) {
                     continue;
                 }
+            }
+            if state == State::Ready {
+                // Its turn has come: the finish tried in a batch ends the search now.
+                if let Some(t) = self.search.ready.remove(&index) {
+                    self.keep(&mut best, *t, expansions);
+                    if refine == 0 {
+                        break;
+                    }
+                }
+                continue;
             }
             if state != State::Tried {
                 let mut visit = self.pop_first(checker, start, goal, index, &node, &mut expansions);
@@ -157,13 +178,8 @@ impl Planner {
                 }
                 match visit {
                     Visit::Done(t) => {
-                        if best.is_none() {
-                            refine_until = expansions.saturating_add(self.config.search_refine);
-                        }
-                        if best.as_ref().is_none_or(|b| t.length() < b.length() - tie) {
-                            best = Some(*t);
-                        }
-                        if self.config.search_refine == 0 {
+                        self.keep(&mut best, *t, expansions);
+                        if refine == 0 {
                             break;
                         }
                         continue;
@@ -179,6 +195,32 @@ impl Planner {
             return Ok(t);
         }
         Err(PlanError::SearchExhausted { expansions, budget, greedy: greedy.map(Box::new) })
+    }
+
+    /// Keeps `t` if it is better than `best`: an exact finish over one within the stop
+    /// tolerances, else the shorter. The first solution starts the refining pops.
+    fn keep(&mut self, best: &mut Option<Trajectory>, t: Trajectory, expansions: usize) {
+        if best.is_none() {
+            self.search.limit.1 = expansions.saturating_add(self.config.search_refine);
+        }
+        let better = best.as_ref().is_none_or(|b| {
+            match (t.reaches_goal_exactly(), b.reaches_goal_exactly()) {
+                (true, false) => true,
+                (false, true) => false,
+                _ => t.length() < b.length() - 1e-9 * self.rho,
+            }
+        });
+        if better {
+            self.search.limit.0 = t.length();
+            *best = Some(t);
+        }
+    }
+
+    /// Whether no way through `node` can be shorter than `length`: its g plus its RS
+    /// distance, a lower bound, is at least that.
+    fn beyond(&self, node: &Node, goal: &Pose, length: f64) -> bool {
+        let bound = node.g + self.rs.distance(&node.pose, goal).unwrap_or(f64::INFINITY);
+        bound >= length - 1e-9 * self.rho
     }
 
     /// Whether a shorter way into the same cell has superseded node `index`.
@@ -223,8 +265,11 @@ impl Planner {
     /// Costs deferred node `first`, just popped with a blocked finish, together with the
     /// deferred nodes next in line (each popped and its finish tried in turn), up to
     /// `search_lazy_batch` in one call, and puts them back under their true priorities
-    /// (`Visit::Open`). A finish that ends the search, or the budget running out, stops it
-    /// first.
+    /// (`Visit::Open`). A free finish among them was tried ahead of its turn: its node goes
+    /// back in as `State::Ready`, under the key it came out with, so that the search ends
+    /// where the eager one would. The budget running out stops the batch
+    /// (`Visit::Exhausted`); while a solution is known, nodes no shorter way passes through
+    /// are dropped, and the batch ends where refining does.
     fn defer<C: CostToGo + ?Sized>(
         &mut self,
         checker: &CollisionChecker,
@@ -237,7 +282,7 @@ impl Planner {
         self.search.batch.clear();
         self.search.batch.push(first);
         while self.search.batch.len() < self.config.search_lazy_batch {
-            let Some(&Open { node: next, .. }) = self.search.open.peek() else { break };
+            let Some(&Open { f, node: next }) = self.search.open.peek() else { break };
             let (Some(&m), Some(&state)) =
                 (self.search.nodes.get(next), self.search.states.get(next))
             else {
@@ -251,15 +296,27 @@ impl Planner {
             if state != State::Deferred {
                 break;
             }
+            let (length, until) = self.search.limit;
+            if length.is_finite() {
+                if *expansions >= until {
+                    break;
+                }
+                if self.beyond(&m, goal, length) {
+                    self.search.open.pop();
+                    continue;
+                }
+            }
             self.search.open.pop();
             match self.pop_first(checker, start, goal, next, &m, expansions) {
                 Visit::Open => self.search.batch.push(next),
-                Visit::Done(t) if self.config.search_refine > 0 => {
-                    // The search goes on: the nodes popped with it go back in.
-                    self.cost_batch(cost);
-                    return Visit::Done(t);
+                Visit::Done(t) => {
+                    self.search.ready.insert(next, t);
+                    if let Some(s) = self.search.states.get_mut(next) {
+                        *s = State::Ready;
+                    }
+                    self.search.open.push(Open { f, node: next });
                 }
-                stop => return stop,
+                Visit::Exhausted => return Visit::Exhausted,
             }
         }
         self.cost_batch(cost);

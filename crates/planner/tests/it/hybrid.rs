@@ -421,7 +421,8 @@ fn random_pairs_on_boxes5_with_a_car_footprint() {
 #[test]
 fn the_deferred_heuristic_plans_what_the_complete_one_does() {
     // `HeuristicConfig::deferred` runs each goal's Dijkstra only as far as the poses costed
-    // need: the same values, so the same trajectories on boxes5's 16 problems.
+    // need: the same values, so the same trajectories on boxes5's 16 problems, most of
+    // them planned without the whole grid.
     let p = problem(BOXES5);
     let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
     let heuristic = |deferred| {
@@ -430,9 +431,12 @@ fn the_deferred_heuristic_plans_what_the_complete_one_does() {
     };
     let (mut complete, mut deferred) = (heuristic(false), heuristic(true));
     let mut planner = hybrid(p.rho);
+    let mut partial = 0;
     for (name, s, g) in five_obstacles() {
         let a = planner.plan(&checker, &mut complete, &s, &g).unwrap();
         let b = planner.plan(&checker, &mut deferred, &s, &g).unwrap();
+        assert!(complete.field().unwrap().is_complete());
+        partial += usize::from(!deferred.field().unwrap().is_complete());
         assert_eq!(a.arcs, b.arcs, "{name}");
         assert_eq!(a.search_expansions, b.search_expansions, "{name}");
         // Read anywhere afterwards, the deferred field settles there and agrees.
@@ -440,4 +444,5 @@ fn the_deferred_heuristic_plans_what_the_complete_one_does() {
             assert_eq!(complete.holonomic(x, y).to_bits(), deferred.holonomic(x, y).to_bits());
         }
     }
+    assert!(partial >= 12, "{partial} of 16 plans left the deferred field unfinished");
 }

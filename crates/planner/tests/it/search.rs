@@ -564,8 +564,8 @@ fn the_lazy_search_expands_what_the_eager_one_does_and_costs_fewer_poses() {
     let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
     assert!(RsCost::new(p.rho).unwrap().is_cheap() && EuclideanCost::new().is_cheap());
     assert!(!Costly::rs(p.rho).is_cheap());
-    // One node costed at a time: a batch would try the finishes of the nodes next in line
-    // before the first is expanded, a different order.
+    // One node costed at a time, so that the nodes are popped in the eager order: a batch
+    // pops the nodes next in line before the first is expanded.
     let config = |lazy, batch| PlannerConfig {
         search_first: true,
         search_lazy: lazy,
@@ -591,12 +591,13 @@ fn the_lazy_search_expands_what_the_eager_one_does_and_costs_fewer_poses() {
         // The RS cost itself is cheap: the default lazy search costs it eagerly, as before.
         let c = lazy.plan(&checker, &mut RsCost::new(p.rho).unwrap(), &s, &g).unwrap();
         assert_eq!(c.cost_evaluations, a.cost_evaluations, "{name}");
-        // Batches of up to 8 deferred nodes: a valid plan, in fewer calls.
+        // Batches of up to 8 deferred nodes: the same trajectory, in fewer calls. A free
+        // finish tried in a batch, ahead of its node's turn, waits for that turn.
         let (mut one, mut eight) = (Costly::rs(p.rho), Costly::rs(p.rho));
         lazy.plan(&checker, &mut one, &s, &g).unwrap();
         let d = batched.plan(&checker, &mut eight, &s, &g).unwrap();
         check_trajectory(&d, &checker, &s, &g);
-        assert!(d.reaches_goal_exactly(), "{name}");
+        assert_eq!(digest(&a), digest(&d), "{name}");
         calls[0] += one.calls;
         calls[1] += eight.calls;
     }
