@@ -135,6 +135,8 @@ impl Planner {
         let mut best: Option<Trajectory> = None;
         self.search.ready.clear();
         self.search.limit = (f64::INFINITY, usize::MAX);
+        // Whether a finish ended the search at its node's turn.
+        let mut ended = false;
         while let Some(Open { node: index, .. }) = self.search.open.pop() {
             let (Some(&node), Some(&state)) =
                 (self.search.nodes.get(index), self.search.states.get(index))
@@ -158,6 +160,7 @@ impl Planner {
                 if let Some(t) = self.search.ready.remove(&index) {
                     self.keep(&mut best, *t, expansions);
                     if refine == 0 {
+                        ended = true;
                         break;
                     }
                 }
@@ -180,6 +183,7 @@ impl Planner {
                     Visit::Done(t) => {
                         self.keep(&mut best, *t, expansions);
                         if refine == 0 {
+                            ended = true;
                             break;
                         }
                         continue;
@@ -189,6 +193,17 @@ impl Planner {
                 }
             }
             self.expand(checker, cost, goal, index, &node, lazy);
+        }
+        if !ended {
+            // The budget, the open list or the refining ran out: the free finishes found in
+            // batches whose turn had not come are solutions too (in node order, for ties).
+            let mut ready: Vec<usize> = self.search.ready.keys().copied().collect();
+            ready.sort_unstable();
+            for i in ready {
+                if let Some(t) = self.search.ready.remove(&i) {
+                    self.keep(&mut best, *t, expansions);
+                }
+            }
         }
         if let Some(mut t) = best {
             t.search_expansions = expansions;
