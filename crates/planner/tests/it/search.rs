@@ -705,3 +705,44 @@ fn a_refined_search_is_never_longer_and_shortens_some_paths() {
     }
     assert!(shorter.iter().all(|&n| n >= 4), "shorter: {shorter:?}, lengths {total:?}");
 }
+
+#[test]
+fn a_search_that_runs_out_returns_a_finish_its_batch_found() {
+    // A search's pops do not depend on its budget. So a budget as large as the pops an
+    // unbounded search makes (E) plans too, and where a lazy batch found the free finish
+    // before its node's turn (at pop k < E), every budget from k on plans: the waiting
+    // finish is returned when the budget runs out, not lost (before, only budgets of
+    // about E planned).
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let config = |budget| PlannerConfig {
+        search_first: true,
+        search_lazy_batch: 8,
+        shortcut_checks: 0,
+        ..with_search(budget)
+    };
+    let mut planners: Vec<Planner> =
+        (1..=80).map(|b| Planner::new(config(b), p.rho).unwrap()).collect();
+    let mut unbounded = Planner::new(config(5000), p.rho).unwrap();
+    let (mut checked, mut early) = (0, 0);
+    for (name, s, g) in five_obstacles() {
+        let all = unbounded.plan(&checker, &mut Costly::rs(p.rho), &s, &g).unwrap();
+        // Skip the plans the free RS curve from the start makes without a search, and
+        // those longer than the budgets tried.
+        if all.search_expansions == 0 || all.search_expansions > planners.len() {
+            continue;
+        }
+        let solved: Vec<bool> = planners
+            .iter_mut()
+            .map(|planner| planner.plan(&checker, &mut Costly::rs(p.rho), &s, &g).is_ok())
+            .collect();
+        let first = solved.iter().position(|&ok| ok).unwrap() + 1;
+        assert!(first <= all.search_expansions, "{name}: {first} > {}", all.search_expansions);
+        assert!(solved[first - 1..].iter().all(|&ok| ok), "{name}: {solved:?}");
+        // Counting aside (the pop that ends a search is not always counted), a search
+        // whose batch found its finish plans well before its last pop.
+        early += usize::from(first + 2 <= all.search_expansions);
+        checked += 1;
+    }
+    assert!(checked >= 5 && early >= 3, "{early} of {checked} planned before the last pop");
+}
