@@ -114,11 +114,10 @@ pub struct EvalConfig {
     /// which the fallback keeps.
     pub search_first: bool,
     /// Run the adaptive-data network also with that search on the coarse lattice first
-    /// (beyond the paper; label `c2g-<model>+coarse`; `PlannerConfig::coarse_first`): 1ρ
-    /// steps at 5 curvatures (K = 10), falling back to the `+search` variant's fine-lattice
-    /// search where it fails, each with `search_expansions` and, as
-    /// `PlannerConfig::coarse_to_fine`, `planner::COARSE_TO_FINE_REFINE` pops after its
-    /// first solution. Default true.
+    /// (beyond the paper; label `c2g-<model>+coarse`; `PlannerConfig::refined_coarse_first`,
+    /// as in `PlannerConfig::coarse_to_fine`): 1ρ steps at 5 curvatures (K = 10), falling
+    /// back to the `+search` variant's fine-lattice search where it fails, each with
+    /// `search_expansions` and refining its first solution. Default true.
     pub coarse_variant: bool,
     /// Also train (in `cargo xtask pipeline`) and evaluate an adaptive-data model with the
     /// lower-bound head, cost = RS × (1 + softplus). Default false.

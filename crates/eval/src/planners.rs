@@ -458,10 +458,7 @@ pub(crate) fn run_one_with(
                 config.search_first = cfg.search_first;
             }
             if *coarse {
-                // As `PlannerConfig::coarse_to_fine`: both searches refine their first
-                // solution.
-                config.search_refine = planner::COARSE_TO_FINE_REFINE;
-                config = config.coarse_first(cfg.search_expansions);
+                config = config.refined_coarse_first(cfg.search_expansions);
             }
             let m = lineup.models.get(*model).ok_or_else(|| EvalError::Inconsistent {
                 what: format!("planner {label} names model {model}, which the lineup lacks"),

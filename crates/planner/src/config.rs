@@ -130,7 +130,7 @@ pub struct PlannerConfig {
 }
 
 /// The `search_refine` of [`PlannerConfig::coarse_to_fine`]'s two searches.
-pub const COARSE_TO_FINE_REFINE: usize = 32;
+const COARSE_TO_FINE_REFINE: usize = 32;
 
 /// How many fallbacks a `PlannerConfig` may chain.
 pub const MAX_FALLBACKS: usize = 4;
@@ -171,19 +171,22 @@ impl PlannerConfig {
     /// calls, with the default fine-lattice search (K = 36) as its fallback for the tight
     /// places the coarse arcs cannot enter. Each popped node tries the exact Reeds-Shepp
     /// finish, as in Hybrid A*, and each search pops 32 more nodes after its first solution
-    /// (`search_refine`, [`COARSE_TO_FINE_REFINE`]): on session 11's 96 + 96 problems that halved the length it gives
+    /// (`search_refine`): on session 11's 96 + 96 problems that halved the length it gives
     /// away to Hybrid A* (2.3 → 1.0 % on five obstacles, 2.1 → 1.1 % in clutter) for
     /// about 0.1 ms more on five obstacles and nothing in clutter. `expansions` is the
     /// budget of each of the two searches.
     #[must_use]
     pub fn coarse_to_fine(expansions: usize) -> PlannerConfig {
-        PlannerConfig {
-            search_expansions: expansions,
-            search_first: true,
-            search_refine: COARSE_TO_FINE_REFINE,
-            ..Self::default()
-        }
-        .coarse_first(expansions)
+        PlannerConfig { search_expansions: expansions, search_first: true, ..Self::default() }
+            .refined_coarse_first(expansions)
+    }
+
+    /// This configuration as the fine end of [`PlannerConfig::coarse_to_fine`]'s chain:
+    /// [`PlannerConfig::coarse_first`] with both searches refining their first solution by
+    /// the preset's 32 pops.
+    #[must_use]
+    pub fn refined_coarse_first(self, expansions: usize) -> PlannerConfig {
+        PlannerConfig { search_refine: COARSE_TO_FINE_REFINE, ..self }.coarse_first(expansions)
     }
 
     /// This configuration behind a coarse-lattice search: the returned one searches from

@@ -11,7 +11,7 @@ mod lattice;
 mod planner;
 mod trajectory;
 
-pub use config::{COARSE_TO_FINE_REFINE, MAX_FALLBACKS, PlannerConfig};
+pub use config::{MAX_FALLBACKS, PlannerConfig};
 #[cfg(feature = "network")]
 pub use cost::NetworkCost;
 pub use cost::{CostToGo, EuclideanCost, Floored, RsCost};

@@ -192,11 +192,21 @@ impl HolonomicGrid {
         Ok(grid)
     }
 
+    /// The index offset of the neighbour along each stencil entry: an edge's bit is set
+    /// only where its far node is inside the grid, so that neighbour is a fixed offset away.
+    fn offsets(&self) -> [isize; 16] {
+        let nx = self.nx as isize;
+        std::array::from_fn(|k| {
+            let (dx, dy) = STENCIL[k];
+            dx as isize + dy as isize * nx
+        })
+    }
+
     /// Labels the connected components of the edge graph (a flood fill from each node not
     /// yet labelled, in index order), so that [`HolonomicGrid::settle`] knows a node sealed
     /// off from the goal without running the whole Dijkstra.
     fn components(&self) -> Vec<u32> {
-        let nx = self.nx as isize;
+        let offsets = self.offsets();
         let mut label = vec![u32::MAX; self.edges.len()];
         let mut stack = Vec::new();
         let mut next = 0u32;
@@ -213,8 +223,7 @@ impl HolonomicGrid {
                 while e != 0 {
                     let k = e.trailing_zeros() as usize;
                     e &= e - 1;
-                    let (dx, dy) = STENCIL[k];
-                    let b = a.wrapping_add_signed(dx as isize + dy as isize * nx);
+                    let b = a.wrapping_add_signed(offsets[k]);
                     if let Some(l) = label.get_mut(b)
                         && *l == u32::MAX
                     {
@@ -410,13 +419,7 @@ impl HolonomicGrid {
     /// Settles the buckets of `out`'s queue in order until `done(out)` holds before one
     /// (checked before each) or the queue is empty.
     fn run(&self, out: &mut DistanceField, done: impl Fn(&DistanceField) -> bool) {
-        // An edge's bit is set only where its far node is inside the grid, so the
-        // neighbour along stencil entry k is at a fixed index offset.
-        let nx = self.nx as isize;
-        let offsets: [isize; 16] = std::array::from_fn(|k| {
-            let (dx, dy) = STENCIL[k];
-            dx as isize + dy as isize * nx
-        });
+        let offsets = self.offsets();
         let mut bucket = std::mem::take(&mut out.queue.spare);
         while out.queue.pending > 0 && !done(out) {
             let q = &mut out.queue;

@@ -27,7 +27,7 @@
 //! best trajectory found, and returns the best (an exact finish over one within the stop
 //! tolerances, else the shortest).
 
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::{BTreeMap, BinaryHeap, HashMap};
 
 use rs_curves::{Pose, advance};
 use world::CollisionChecker;
@@ -74,11 +74,21 @@ pub(super) struct Buffers {
     batch: Vec<usize>,
     batch_poses: Vec<Pose>,
     batch_costs: Vec<f64>,
-    /// The free finishes of `State::Ready` nodes, by node.
-    ready: HashMap<usize, Box<Trajectory>>,
-    /// While a solution is known: its length and the pop count where refining it ends, for
-    /// `defer` to skip what the search loop would.
-    limit: (f64, usize),
+    /// The free finishes of `State::Ready` nodes, by node (in node order, for ties).
+    ready: BTreeMap<usize, Box<Trajectory>>,
+    /// The best trajectory found so far, and the pop count at which refining it ends.
+    solution: Option<Box<Trajectory>>,
+    refine_until: usize,
+}
+
+/// What the search does with a node popped while a solution is known.
+enum Pruned {
+    /// It may still lead to a shorter way: it goes on.
+    No,
+    /// No way through it is shorter: it is passed over.
+    Beyond,
+    /// Refining has used its pops: the search ends.
+    Done,
 }
 
 /// What popping a node for the first time found.
@@ -131,12 +141,8 @@ impl Planner {
         self.search.best.insert(cell(&self.config, self.rho, start), 0);
         let mut expansions = 0;
         let refine = self.config.search_refine;
-        // The best trajectory found so far, and the pop count at which refining it ends.
-        let mut best: Option<Trajectory> = None;
         self.search.ready.clear();
-        self.search.limit = (f64::INFINITY, usize::MAX);
-        // Whether a finish ended the search at its node's turn.
-        let mut ended = false;
+        self.search.solution = None;
         while let Some(Open { node: index, .. }) = self.search.open.pop() {
             let (Some(&node), Some(&state)) =
                 (self.search.nodes.get(index), self.search.states.get(index))
@@ -146,21 +152,18 @@ impl Planner {
             if self.superseded(index, &node) {
                 continue;
             }
-            if best.is_some() {
-                let (length, until) = self.search.limit;
-                if expansions >= until {
-                    break;
-                }
-                if self.beyond(&node, goal, length) {
-                    continue;
-                }
+            match self.pruned(&node, goal, expansions) {
+                Pruned::No => {}
+                Pruned::Beyond => continue,
+                Pruned::Done => break,
             }
             if state == State::Ready {
-                // Its turn has come: the finish tried in a batch ends the search now.
+                // Its turn has come: the finish tried in a batch ends the search now, and
+                // those of later turns are not its to return.
                 if let Some(t) = self.search.ready.remove(&index) {
-                    self.keep(&mut best, *t, expansions);
+                    self.keep(t, expansions);
                     if refine == 0 {
-                        ended = true;
+                        self.search.ready.clear();
                         break;
                     }
                 }
@@ -181,9 +184,9 @@ impl Planner {
                 }
                 match visit {
                     Visit::Done(t) => {
-                        self.keep(&mut best, *t, expansions);
+                        self.keep(t, expansions);
                         if refine == 0 {
-                            ended = true;
+                            self.search.ready.clear();
                             break;
                         }
                         continue;
@@ -194,48 +197,48 @@ impl Planner {
             }
             self.expand(checker, cost, goal, index, &node, lazy);
         }
-        if !ended {
-            // The budget, the open list or the refining ran out: the free finishes found in
-            // batches whose turn had not come are solutions too (in node order, for ties).
-            let mut ready: Vec<usize> = self.search.ready.keys().copied().collect();
-            ready.sort_unstable();
-            for i in ready {
-                if let Some(t) = self.search.ready.remove(&i) {
-                    self.keep(&mut best, *t, expansions);
-                }
-            }
+        // Where the budget, the open list or the refining ran out, the free finishes found
+        // in batches whose turn had not come are solutions too.
+        for t in std::mem::take(&mut self.search.ready).into_values() {
+            self.keep(t, expansions);
         }
-        if let Some(mut t) = best {
+        if let Some(mut t) = self.search.solution.take() {
             t.search_expansions = expansions;
-            return Ok(t);
+            return Ok(*t);
         }
         Err(PlanError::SearchExhausted { expansions, budget, greedy: greedy.map(Box::new) })
     }
 
-    /// Keeps `t` if it is better than `best`: an exact finish over one within the stop
+    /// Keeps `t` as the solution if it is better: an exact finish over one within the stop
     /// tolerances, else the shorter. The first solution starts the refining pops.
-    fn keep(&mut self, best: &mut Option<Trajectory>, t: Trajectory, expansions: usize) {
-        if best.is_none() {
-            self.search.limit.1 = expansions.saturating_add(self.config.search_refine);
-        }
-        let better = best.as_ref().is_none_or(|b| {
-            match (t.reaches_goal_exactly(), b.reaches_goal_exactly()) {
+    fn keep(&mut self, t: Box<Trajectory>, expansions: usize) {
+        let better = match &self.search.solution {
+            None => {
+                self.search.refine_until = expansions.saturating_add(self.config.search_refine);
+                true
+            }
+            Some(b) => match (t.reaches_goal_exactly(), b.reaches_goal_exactly()) {
                 (true, false) => true,
                 (false, true) => false,
                 _ => t.length() < b.length() - 1e-9 * self.rho,
-            }
-        });
+            },
+        };
         if better {
-            self.search.limit.0 = t.length();
-            *best = Some(t);
+            self.search.solution = Some(t);
         }
     }
 
-    /// Whether no way through `node` can be shorter than `length`: its g plus its RS
-    /// distance, a lower bound, is at least that.
-    fn beyond(&self, node: &Node, goal: &Pose, length: f64) -> bool {
+    /// What becomes of `node`, popped after `expansions` pops, once a solution is known:
+    /// passed over where its g plus its RS distance (a lower bound on any way through it)
+    /// is no shorter than the solution, and the end of the search once refining has used
+    /// its pops.
+    fn pruned(&self, node: &Node, goal: &Pose, expansions: usize) -> Pruned {
+        let Some(solution) = &self.search.solution else { return Pruned::No };
+        if expansions >= self.search.refine_until {
+            return Pruned::Done;
+        }
         let bound = node.g + self.rs.distance(&node.pose, goal).unwrap_or(f64::INFINITY);
-        bound >= length - 1e-9 * self.rho
+        if bound >= solution.length() - 1e-9 * self.rho { Pruned::Beyond } else { Pruned::No }
     }
 
     /// Whether a shorter way into the same cell has superseded node `index`.
@@ -311,15 +314,13 @@ impl Planner {
             if state != State::Deferred {
                 break;
             }
-            let (length, until) = self.search.limit;
-            if length.is_finite() {
-                if *expansions >= until {
-                    break;
-                }
-                if self.beyond(&m, goal, length) {
+            match self.pruned(&m, goal, *expansions) {
+                Pruned::No => {}
+                Pruned::Beyond => {
                     self.search.open.pop();
                     continue;
                 }
+                Pruned::Done => break,
             }
             self.search.open.pop();
             match self.pop_first(checker, start, goal, next, &m, expansions) {

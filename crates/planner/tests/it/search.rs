@@ -27,6 +27,12 @@ pub(crate) fn five_obstacles() -> Vec<(String, Pose, Pose)> {
         .collect()
 }
 
+/// The search run first, its trajectories as planned (no shortcut pass), so that tests
+/// compare the search's own lengths.
+fn unshortened_search(expansions: usize) -> PlannerConfig {
+    PlannerConfig { search_first: true, shortcut_checks: 0, ..with_search(expansions) }
+}
+
 fn five(name: &str) -> (Pose, Pose) {
     let (_, s, g) = five_obstacles().into_iter().find(|(n, _, _)| n == name).unwrap();
     (s, g)
@@ -671,12 +677,7 @@ fn a_refined_search_is_never_longer_and_shortens_some_paths() {
     // search's batch of deferred nodes may take the count a few nodes past).
     let p = problem(BOXES5);
     let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
-    let config = |refine| PlannerConfig {
-        search_first: true,
-        search_refine: refine,
-        shortcut_checks: 0,
-        ..with_search(5000)
-    };
+    let config = |refine| PlannerConfig { search_refine: refine, ..unshortened_search(5000) };
     let mut first = Planner::new(config(0), p.rho).unwrap();
     let mut refined = Planner::new(config(64), p.rho).unwrap();
     let (mut shorter, mut total) = ([0; 2], [[0.0; 2]; 2]);
@@ -715,12 +716,7 @@ fn a_search_that_runs_out_returns_a_finish_its_batch_found() {
     // about E planned).
     let p = problem(BOXES5);
     let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
-    let config = |budget| PlannerConfig {
-        search_first: true,
-        search_lazy_batch: 8,
-        shortcut_checks: 0,
-        ..with_search(budget)
-    };
+    let config = |budget| PlannerConfig { search_lazy_batch: 8, ..unshortened_search(budget) };
     let mut planners: Vec<Planner> =
         (1..=80).map(|b| Planner::new(config(b), p.rho).unwrap()).collect();
     let mut unbounded = Planner::new(config(5000), p.rho).unwrap();
