@@ -110,6 +110,17 @@ pub struct PlannerConfig {
     /// popping). 0 ends the search at its first solution (weighted A*). At most 1,000,000.
     /// Default 0.
     pub search_refine: usize,
+    /// How far refining (`search_refine`) trusts the cost-to-go over the Reeds-Shepp
+    /// distance when it passes nodes over: a node is passed over once
+    /// `g + RS + trust · (c2g − RS)` is at least the best length. 0 passes over only the
+    /// nodes that no shorter way can pass through (g + RS, a lower bound); 1 trusts the
+    /// estimate as it is; a node not yet costed (a lazy search's) is judged by its RS
+    /// distance. With a cost-to-go that estimates detours, a little trust passes over the
+    /// nodes behind obstacles and leaves the refining pops to those that can still shorten
+    /// the trajectory; full trust also passes over the shorter ways it overestimates. The
+    /// RS cost is its own lower bound, so it refines the same at any trust. In `[0, 1]`.
+    /// Default 0.
+    pub search_refine_trust: f64,
     /// Settings to plan again with, from the start, when these fail to plan (a planning
     /// failure: stalled, oscillation, step cap, no feasible control, search exhausted); its
     /// own `fallback` may name a third, up to `MAX_FALLBACKS` deep. The typical chain is a
@@ -159,6 +170,7 @@ impl Default for PlannerConfig {
             search_lazy: true,
             search_lazy_batch: 8,
             search_refine: 0,
+            search_refine_trust: 0.0,
             fallback: None,
             shortcut_checks: 64,
         }
@@ -304,6 +316,9 @@ impl PlannerConfig {
         }
         if self.search_refine > MAX_SEARCH_EXPANSIONS {
             return Err(bad("search_refine", self.search_refine, "must be <= 1000000"));
+        }
+        if !(0.0..=1.0).contains(&self.search_refine_trust) {
+            return Err(bad("search_refine_trust", self.search_refine_trust, "must be in [0, 1]"));
         }
         if !(1..=256).contains(&self.search_lazy_batch) {
             return Err(bad("search_lazy_batch", self.search_lazy_batch, "must be in 1..=256"));

@@ -24,8 +24,9 @@
 //! that batches change how the cost is called, not where the search ends.
 //! With `search_refine`, the first solution does not end the search: it pops that many more
 //! nodes, passing over those whose g plus RS distance (a lower bound) is no shorter than the
-//! best trajectory found, and returns the best (an exact finish over one within the stop
-//! tolerances, else the shortest).
+//! best trajectory found (with `search_refine_trust`, plus that share of the cost-to-go's
+//! excess over the RS distance), and returns the best (an exact finish over one within the
+//! stop tolerances, else the shortest).
 
 use std::collections::{BTreeMap, BinaryHeap, HashMap};
 
@@ -229,15 +230,19 @@ impl Planner {
     }
 
     /// What becomes of `node`, popped after `expansions` pops, once a solution is known:
-    /// passed over where its g plus its RS distance (a lower bound on any way through it)
-    /// is no shorter than the solution, and the end of the search once refining has used
-    /// its pops.
+    /// passed over where its g plus its RS distance (a lower bound on any way through it),
+    /// plus `search_refine_trust` times its cost-to-go's excess over that distance, is no
+    /// shorter than the solution, and the end of the search once refining has used its pops.
     fn pruned(&self, node: &Node, goal: &Pose, expansions: usize) -> Pruned {
         let Some(solution) = &self.search.solution else { return Pruned::No };
         if expansions >= self.search.refine_until {
             return Pruned::Done;
         }
-        let bound = node.g + self.rs.distance(&node.pose, goal).unwrap_or(f64::INFINITY);
+        let rs = self.rs.distance(&node.pose, goal).unwrap_or(f64::INFINITY);
+        // A deferred node's h is its RS distance, so it is judged by the lower bound alone.
+        let trust = self.config.search_refine_trust;
+        let trusted = if trust > 0.0 { trust * (node.h - rs).max(0.0) } else { 0.0 };
+        let bound = node.g + rs + trusted;
         if bound >= solution.length() - 1e-9 * self.rho { Pruned::Beyond } else { Pruned::No }
     }
 

@@ -348,6 +348,12 @@ fn search_config_checks_name_the_field() {
         (PlannerConfig { search_lazy_batch: 0, ..Default::default() }, "search_lazy_batch"),
         (PlannerConfig { search_lazy_batch: 257, ..Default::default() }, "search_lazy_batch"),
         (PlannerConfig { search_refine: 1_000_001, ..Default::default() }, "search_refine"),
+        (PlannerConfig { search_refine_trust: -0.1, ..Default::default() }, "search_refine_trust"),
+        (PlannerConfig { search_refine_trust: 1.5, ..Default::default() }, "search_refine_trust"),
+        (
+            PlannerConfig { search_refine_trust: f64::NAN, ..Default::default() },
+            "search_refine_trust",
+        ),
     ];
     for (config, field) in bad {
         match Planner::new(config, 1.0) {
@@ -359,6 +365,7 @@ fn search_config_checks_name_the_field() {
         search_expansions: 1_000_000,
         search_weight: 1.0,
         search_lazy_batch: 256,
+        search_refine_trust: 1.0,
         ..Default::default()
     };
     assert!(Planner::new(edge, 1.0).is_ok());
@@ -705,6 +712,41 @@ fn a_refined_search_is_never_longer_and_shortens_some_paths() {
         }
     }
     assert!(shorter.iter().all(|&n| n >= 4), "shorter: {shorter:?}, lengths {total:?}");
+}
+
+#[test]
+fn refining_that_trusts_the_cost_pops_fewer_nodes_and_leaves_the_rs_cost_alone() {
+    // Trust weighs the cost-to-go's excess over the RS distance in the refining's bound.
+    // The RS cost has no excess: any trust refines it the same. A cost above RS (RS
+    // stretched by a quarter, as a network is behind obstacles) has passed-over nodes
+    // that full trust drops, so it pops fewer; the first solution still bounds every one.
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let config = |refine, trust| PlannerConfig {
+        search_refine: refine,
+        search_refine_trust: trust,
+        ..unshortened_search(5000)
+    };
+    let mut first = Planner::new(config(0, 0.0), p.rho).unwrap();
+    let mut planners = [0.0, 0.5, 1.0].map(|t| Planner::new(config(64, t), p.rho).unwrap());
+    let stretched = || Costly::shaped(p.rho, |_, c| 1.25 * c);
+    let (mut pops, mut lengths) = ([0; 3], [0.0; 3]);
+    for (name, s, g) in five_obstacles() {
+        let rs: Vec<u64> = planners
+            .iter_mut()
+            .map(|planner| digest(&planner.plan(&checker, &mut Costly::rs(p.rho), &s, &g).unwrap()))
+            .collect();
+        assert!(rs.iter().all(|&d| d == rs[0]), "{name}: trust changed the RS cost's plan");
+        let a = first.plan(&checker, &mut stretched(), &s, &g).unwrap();
+        for (k, planner) in planners.iter_mut().enumerate() {
+            let b = planner.plan(&checker, &mut stretched(), &s, &g).unwrap();
+            check_trajectory(&b, &checker, &s, &g);
+            assert!(b.length() <= a.length() + 1e-9, "{name}: {} > {}", b.length(), a.length());
+            pops[k] += b.search_expansions;
+            lengths[k] += b.length();
+        }
+    }
+    assert!(pops[2] < pops[1] && pops[1] < pops[0], "pops {pops:?}, lengths {lengths:?}");
 }
 
 #[test]
