@@ -68,6 +68,11 @@ pub(crate) struct Args {
     /// core, as eval does.
     #[arg(long, value_name = "N", default_value_t = 1)]
     threads: usize,
+    /// c2g and Hybrid A*: plan each problem N times with one planner and report the fastest
+    /// run (the plans are the same), so that times are the warm planner's; 1 to 1,000.
+    /// RRT and RRT* take `--seeds` instead.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    repeat: usize,
     /// The planner's settings from a RON file, or JSON when the name ends in `.json`;
     /// fields left out keep their defaults. For the c2g planner a `planner::PlannerConfig`
     /// (`--step`, and `--search` when given, override the file, in every configuration of
@@ -126,6 +131,7 @@ fn options(args: &Args) -> Result<SolveOptions> {
         search: args.search,
         search_fallback: args.search_fallback,
         lanes: args.threads,
+        repeat: args.repeat,
         ..SolveOptions::new(solver)
     };
     if let Some(name) = &args.profile {

@@ -453,10 +453,11 @@ fn versus_section(out: &EvalOutput, md: &mut String) {
          generation for the workspace to the planning time, and *amortised* adds a {n:.0}th of \
          it (one workspace, {n:.0} queries). Speed-up is Hybrid A*'s median time over c2g's \
          median; expansions are per problem both solved (c2g's with a search, and Hybrid A*'s on \
-         the same problems): c2g's count the nodes its search popped, a lazy search's deferred \
-         nodes included, which are costed when first popped and expanded only if popped again; \
-         Hybrid A*'s count the nodes it expanded. Target for `+coarse`: length ≤ {COARSE_LENGTH_TARGET} × Hybrid A*'s \
-         and at least {COARSE_SPEEDUP_TARGET}× faster amortised.\n",
+         the same problems): c2g's count the nodes its search popped (with a network, the \
+         search's deferred nodes too, costed when first popped and expanded only if popped \
+         again); Hybrid A*'s the nodes it closed. Target for `+coarse`: length ≤ \
+         {COARSE_LENGTH_TARGET} × Hybrid A*'s and at least {COARSE_SPEEDUP_TARGET}× faster \
+         amortised.\n",
         n = AMORTISE_QUERIES
     );
     let _ = writeln!(

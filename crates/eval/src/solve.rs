@@ -99,6 +99,11 @@ pub struct SolveOptions {
     pub search_fallback: bool,
     /// c2g with a network: threads sharing each step's batch of candidates (1: one core).
     pub lanes: usize,
+    /// c2g and Hybrid A*: plan the problem this many times with one planner and report
+    /// the fastest run (the others are the same plan: both planners are deterministic), so
+    /// that a time is the warm planner's, not its first allocations'. 1 to 1,000; RRT and
+    /// RRT* take 1 only (their medians over seeds are `tree_seed_summary`'s).
+    pub repeat: usize,
     /// Settings of the c2g planner.
     pub planner: PlannerConfig,
     /// Settings of Hybrid A*, whose `heuristic` is also the grid of the classical costs.
@@ -119,6 +124,7 @@ impl SolveOptions {
             search: 0,
             search_fallback: false,
             lanes: 1,
+            repeat: 1,
             planner: PlannerConfig::default(),
             hybrid: HybridAStarConfig::default(),
         }
@@ -210,6 +216,18 @@ pub fn solve_generated(
     model: Option<&hof_net::Model>,
     generated: Option<hof_net::C2gFunction>,
 ) -> Result<SolveRun, EvalError> {
+    let tree = matches!(options.solver, Solver::Rrt | Solver::RrtStar);
+    if !(1..=MAX_REPEAT).contains(&options.repeat) || (tree && options.repeat > 1) {
+        return Err(EvalError::InvalidConfig {
+            field: "repeat",
+            value: options.repeat.to_string(),
+            reason: if tree {
+                "RRT and RRT* plan once a seed (medians over seeds: --seeds)"
+            } else {
+                "must be in 1..=1000"
+            },
+        });
+    }
     match options.solver {
         Solver::Rrt | Solver::RrtStar => {
             let checker = checker(problem)?;
@@ -389,6 +407,24 @@ fn tree_plan(
     out.map_err(|e| EvalError::upstream("tree-sampler", e))
 }
 
+/// Most runs `SolveOptions::repeat` may ask for.
+const MAX_REPEAT: usize = 1000;
+
+/// Runs `plan` `repeat` times (at least once) and returns the last outcome with the fastest
+/// run's seconds.
+fn fastest<T>(mut repeat: usize, mut plan: impl FnMut() -> T) -> (T, f64) {
+    let mut best = f64::INFINITY;
+    loop {
+        let t = Instant::now();
+        let outcome = plan();
+        best = best.min(t.elapsed().as_secs_f64());
+        if repeat <= 1 {
+            return (outcome, best);
+        }
+        repeat -= 1;
+    }
+}
+
 /// Hybrid A* with the classical heuristic; the obstacle grid and the per-goal Dijkstra
 /// count in its planning time.
 fn hybrid(options: &SolveOptions, problem: &Problem) -> Result<SolveRun, EvalError> {
@@ -402,9 +438,7 @@ fn hybrid(options: &SolveOptions, problem: &Problem) -> Result<SolveRun, EvalErr
     }
     let mut planner =
         HybridAStar::new(config, problem.rho).map_err(|e| EvalError::upstream("planner", e))?;
-    let t = Instant::now();
-    let outcome = planner.plan_problem(problem);
-    let elapsed_s = t.elapsed().as_secs_f64();
+    let (outcome, elapsed_s) = fastest(options.repeat, || planner.plan_problem(problem));
     let stats = planner.stats();
     let mut result = planner::plan_result(problem, "hybrid_astar", &outcome, elapsed_s);
     result.iterations = stats.expansions as u64;
@@ -476,9 +510,9 @@ fn c2g(
     if chained {
         name.push_str("+fallback");
     }
-    let t = Instant::now();
-    let outcome = planner.plan(&checker, &mut cost, &problem.start, &problem.goal);
-    let elapsed_s = t.elapsed().as_secs_f64();
+    let (outcome, elapsed_s) = fastest(options.repeat, || {
+        planner.plan(&checker, &mut cost, &problem.start, &problem.goal)
+    });
     let result = planner::plan_result(problem, &name, &outcome, elapsed_s);
     Ok(SolveRun { result, detail: SolveDetail::C2g { network, outcome } })
 }
@@ -543,6 +577,37 @@ mod tests {
         let e = solve(&p, &bad, None).unwrap_err();
         let EvalError::Upstream { source, .. } = e else { panic!("{e}") };
         assert!(source.downcast_ref::<PlanError>().is_some());
+    }
+
+    #[test]
+    fn repeated_runs_plan_the_same_and_keep_the_fastest_time() {
+        let p = boxes5();
+        // `fastest` runs the plan as often as asked and keeps the least seconds.
+        let mut runs = 0;
+        let (last, _) = fastest(4, || {
+            runs += 1;
+            runs
+        });
+        assert_eq!((runs, last), (4, 4));
+        for solver in [Solver::C2g(C2gCost::Rs), Solver::HybridAStar] {
+            let once = SolveOptions { search: 3000, ..SolveOptions::new(solver) };
+            let thrice = SolveOptions { repeat: 3, ..once.clone() };
+            let (a, b) = (solve(&p, &once, None).unwrap(), solve(&p, &thrice, None).unwrap());
+            assert!(a.result.success, "{solver:?}");
+            assert_eq!(
+                (&a.result.length, &a.result.waypoints),
+                (&b.result.length, &b.result.waypoints)
+            );
+        }
+        let refused = [
+            SolveOptions { repeat: 0, ..SolveOptions::new(Solver::C2g(C2gCost::Rs)) },
+            SolveOptions { repeat: 1001, ..SolveOptions::new(Solver::HybridAStar) },
+            SolveOptions { repeat: 2, ..SolveOptions::new(Solver::RrtStar) },
+        ];
+        for options in refused {
+            let e = solve(&p, &options, None).unwrap_err();
+            assert!(matches!(e, EvalError::InvalidConfig { field: "repeat", .. }), "{e}");
+        }
     }
 
     #[test]

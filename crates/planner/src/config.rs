@@ -105,20 +105,22 @@ pub struct PlannerConfig {
     /// How many more nodes the search pops after its first solution, looking for a shorter
     /// one: each popped node tries its finish as before, the shortest trajectory found is
     /// kept, and a node no shorter way can pass through (its g plus its Reeds-Shepp
-    /// distance, a lower bound, at least the best length) is passed over. Pops count as for
+    /// distance, a lower bound, at least the best length; see `search_refine_trust`) is
+    /// passed over. Pops count as for
     /// the budget, which still holds (a lazy search ends the batch of deferred nodes it is
     /// popping). 0 ends the search at its first solution (weighted A*). At most 1,000,000.
     /// Default 0.
     pub search_refine: usize,
     /// How far refining (`search_refine`) trusts the cost-to-go over the Reeds-Shepp
     /// distance when it passes nodes over: a node is passed over once
-    /// `g + RS + trust · (c2g − RS)` is at least the best length. 0 passes over only the
-    /// nodes that no shorter way can pass through (g + RS, a lower bound); 1 trusts the
-    /// estimate as it is; a node not yet costed (a lazy search's) is judged by its RS
+    /// `g + RS + trust · max(0, c2g − RS)` is at least the best length. 0 passes over only
+    /// the nodes that no shorter way can pass through (g + RS, a lower bound); 1 trusts the
+    /// estimate, floored at RS; a node not yet costed (a lazy search's) is judged by its RS
     /// distance. With a cost-to-go that estimates detours, a little trust passes over the
     /// nodes behind obstacles and leaves the refining pops to those that can still shorten
-    /// the trajectory; full trust also passes over the shorter ways it overestimates. The
-    /// RS cost is its own lower bound, so it refines the same at any trust. In `[0, 1]`.
+    /// the trajectory; full trust also passes over the shorter ways it overestimates. A cost
+    /// never above RS (the RS cost itself, the Euclidean one) refines the same at any trust.
+    /// In `[0, 1]`.
     /// Default 0.
     pub search_refine_trust: f64,
     /// Settings to plan again with, from the start, when these fail to plan (a planning

@@ -86,7 +86,8 @@ pub(super) struct Buffers {
 enum Pruned {
     /// It may still lead to a shorter way: it goes on.
     No,
-    /// No way through it is shorter: it is passed over.
+    /// No way through it is shorter (with `search_refine_trust`, none is expected to be):
+    /// it is passed over.
     Beyond,
     /// Refining has used its pops: the search ends.
     Done,
@@ -239,7 +240,8 @@ impl Planner {
             return Pruned::Done;
         }
         let rs = self.rs.distance(&node.pose, goal).unwrap_or(f64::INFINITY);
-        // A deferred node's h is its RS distance, so it is judged by the lower bound alone.
+        // A deferred node's h is its RS distance (as is a `Ready` node's, never costed), so
+        // it is judged by the lower bound alone.
         let trust = self.config.search_refine_trust;
         let trusted = if trust > 0.0 { trust * (node.h - rs).max(0.0) } else { 0.0 };
         let bound = node.g + rs + trusted;

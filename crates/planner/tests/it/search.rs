@@ -715,38 +715,51 @@ fn a_refined_search_is_never_longer_and_shortens_some_paths() {
 }
 
 #[test]
-fn refining_that_trusts_the_cost_pops_fewer_nodes_and_leaves_the_rs_cost_alone() {
-    // Trust weighs the cost-to-go's excess over the RS distance in the refining's bound.
-    // The RS cost has no excess: any trust refines it the same. A cost above RS (RS
-    // stretched by a quarter, as a network is behind obstacles) has passed-over nodes
-    // that full trust drops, so it pops fewer; the first solution still bounds every one.
+fn refining_that_trusts_the_cost_pops_fewer_nodes_and_leaves_a_lower_bound_alone() {
+    // Trust adds that share of the cost-to-go's excess over the RS distance to the bound
+    // refining passes nodes over by. A cost with no excess (RS itself, or 0.8 RS, floored
+    // at RS by the bound) refines the same at any trust: same path, same pops. A cost above
+    // RS (RS stretched by a quarter, as a network is behind obstacles) gets nodes passed
+    // over unexpanded that trust 0 expands, so its open list runs dry within the 64
+    // refining pops sooner, the more it trusts: fewer pops in all, in the lazy search and
+    // in the eager one. The first solution still bounds every refined length.
     let p = problem(BOXES5);
     let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
-    let config = |refine, trust| PlannerConfig {
+    let config = |refine, trust, lazy| PlannerConfig {
         search_refine: refine,
         search_refine_trust: trust,
+        search_lazy: lazy,
         ..unshortened_search(5000)
     };
-    let mut first = Planner::new(config(0, 0.0), p.rho).unwrap();
-    let mut planners = [0.0, 0.5, 1.0].map(|t| Planner::new(config(64, t), p.rho).unwrap());
     let stretched = || Costly::shaped(p.rho, |_, c| 1.25 * c);
-    let (mut pops, mut lengths) = ([0; 3], [0.0; 3]);
-    for (name, s, g) in five_obstacles() {
-        let rs: Vec<u64> = planners
-            .iter_mut()
-            .map(|planner| digest(&planner.plan(&checker, &mut Costly::rs(p.rho), &s, &g).unwrap()))
-            .collect();
-        assert!(rs.iter().all(|&d| d == rs[0]), "{name}: trust changed the RS cost's plan");
-        let a = first.plan(&checker, &mut stretched(), &s, &g).unwrap();
-        for (k, planner) in planners.iter_mut().enumerate() {
-            let b = planner.plan(&checker, &mut stretched(), &s, &g).unwrap();
-            check_trajectory(&b, &checker, &s, &g);
-            assert!(b.length() <= a.length() + 1e-9, "{name}: {} > {}", b.length(), a.length());
-            pops[k] += b.search_expansions;
-            lengths[k] += b.length();
+    let below = || Costly::shaped(p.rho, |_, c| 0.8 * c);
+    for lazy in [true, false] {
+        let mut first = Planner::new(config(0, 0.0, lazy), p.rho).unwrap();
+        let mut planners =
+            [0.0, 0.5, 1.0].map(|t| Planner::new(config(64, t, lazy), p.rho).unwrap());
+        let (mut pops, mut lengths) = ([0; 3], [0.0; 3]);
+        for (name, s, g) in five_obstacles() {
+            for cost in [&Costly::rs as &dyn Fn(f64) -> Costly, &|_| below()] {
+                let runs: Vec<(u64, usize)> = planners
+                    .iter_mut()
+                    .map(|planner| {
+                        let t = planner.plan(&checker, &mut cost(p.rho), &s, &g).unwrap();
+                        (digest(&t), t.search_expansions)
+                    })
+                    .collect();
+                assert!(runs.iter().all(|r| *r == runs[0]), "{name}, lazy {lazy}: {runs:?}");
+            }
+            let a = first.plan(&checker, &mut stretched(), &s, &g).unwrap();
+            for (k, planner) in planners.iter_mut().enumerate() {
+                let b = planner.plan(&checker, &mut stretched(), &s, &g).unwrap();
+                check_trajectory(&b, &checker, &s, &g);
+                assert!(b.length() <= a.length() + 1e-9, "{name}: {} > {}", b.length(), a.length());
+                pops[k] += b.search_expansions;
+                lengths[k] += b.length();
+            }
         }
+        assert!(pops[2] < pops[1] && pops[1] < pops[0], "lazy {lazy}: pops {pops:?}, {lengths:?}");
     }
-    assert!(pops[2] < pops[1] && pops[1] < pops[0], "pops {pops:?}, lengths {lengths:?}");
 }
 
 #[test]
