@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use planner::PlannerConfig;
+
 use crate::metrics::AMORTISE_QUERIES;
 use crate::metrics::PlannerSummary;
 use crate::output::EvalOutput;
@@ -437,6 +439,15 @@ fn detour_section(md: &mut String, training: &[TrainingRow]) {
     );
 }
 
+/// How much a search with `config` refines its first solution (`search_refine`,
+/// `search_refine_trust`), for the report's legend: `by N more pops[, trust T]`, or `None`
+/// where it does not refine.
+fn refining(config: &PlannerConfig) -> Option<String> {
+    let (n, trust) = (config.search_refine, config.search_refine_trust);
+    let trusted = if trust > 0.0 { format!(", trust {trust}") } else { String::new() };
+    (n > 0).then(|| format!("by {n} more pops{trusted}"))
+}
+
 /// The table of c2g against Hybrid A*: success, length over Hybrid A*'s where both solved,
 /// times with and without the network's generation, expansions on the same problems.
 fn versus_section(out: &EvalOutput, md: &mut String) {
@@ -579,6 +590,11 @@ pub fn write_report(
         }
         let _ = writeln!(md);
     }
+    // What refining the `+search` and `+coarse` rows do, from the settings they ran with.
+    let refine = refining(&out.planner)
+        .map_or_else(String::new, |r| format!(", refining its first solution {r}"));
+    let coarse = refining(&out.planner.clone().refined_coarse_first(1))
+        .map_or_else(String::new, |r| format!("; both searches refine their first solution {r}"));
     let _ = writeln!(
         md,
         "\n`c2g-oracle` follows the exact obstacle-free RS distance (a check of the planner, not a \
@@ -589,11 +605,11 @@ pub fn write_report(
          models have the lower-bound head, RS × (1 + softplus). `+search` (beyond the paper) \
          runs a weighted A* over the same controls from the start, the cost-to-go as its \
          heuristic (priority driven length + `search_weight` × c2g, 1.5 by default; exact RS \
-         finish tried at every node; at most `eval.search_expansions` nodes), instead of the \
-         greedy descent (with `eval.search_first = false` only where the descent stalls, \
+         finish tried at every node; at most `eval.search_expansions` nodes{refine}), instead \
+         of the greedy descent (with `eval.search_first = false` only where the descent stalls, \
          oscillates, hits the step cap or runs out of controls). `+coarse` (beyond the paper) \
          runs that search on a coarse lattice first (1ρ steps at 5 curvatures, K = 10) and the \
-         fine-lattice `+search` only where it fails. `Hybrid A*` is the planner crate's \
+         fine-lattice `+search` only where it fails{coarse}. `Hybrid A*` is the planner crate's \
          classical Hybrid A* (`eval.hybrid_astar`, its defaults: 5 curvatures × 2 gears of \
          0.5ρ, closed cells of 0.25ρ × 5°, heuristic max(RS, holonomic distance on a 0.1ρ \
          grid)); its times include the per-workspace grid and the per-goal Dijkstra, which \
@@ -625,10 +641,13 @@ pub fn write_report(
         } else {
             String::new()
         };
+        let refine = refining(&v.planner)
+            .filter(|_| v.planner.search_expansions > 0)
+            .map_or_else(String::new, |r| format!(", refining its first solution {r}"));
         let driven = if v.planner.shortcut_checks == 0 { ", as driven (no shortcuts)" } else { "" };
         let _ = writeln!(
             md,
-            "- `{}` (the profile's `eval.variants`): follows {cost}{search}{driven}.",
+            "- `{}` (the profile's `eval.variants`): follows {cost}{search}{refine}{driven}.",
             v.label
         );
     }
@@ -774,7 +793,20 @@ pub fn write_report(
 
 #[cfg(test)]
 mod tests {
-    use super::Headline;
+    use planner::PlannerConfig;
+
+    use super::{Headline, refining};
+
+    #[test]
+    fn the_legend_says_how_a_search_refines() {
+        // Unrefined by default; the coarse-to-fine preset refines; a trust is named.
+        assert_eq!(refining(&PlannerConfig::default()), None);
+        let coarse = PlannerConfig::default().refined_coarse_first(1);
+        assert_eq!(refining(&coarse).as_deref(), Some("by 32 more pops"));
+        let trusted =
+            PlannerConfig { search_refine: 8, search_refine_trust: 0.25, ..Default::default() };
+        assert_eq!(refining(&trusted).as_deref(), Some("by 8 more pops, trust 0.25"));
+    }
 
     #[test]
     fn headline_values_keep_three_significant_digits() {
