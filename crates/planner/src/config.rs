@@ -106,10 +106,9 @@ pub struct PlannerConfig {
     /// one: each popped node tries its finish as before, the shortest trajectory found is
     /// kept, and a node no shorter way can pass through (its g plus its Reeds-Shepp
     /// distance, a lower bound, at least the best length; see `search_refine_trust`) is
-    /// passed over. Pops count as for
-    /// the budget, which still holds (a lazy search ends the batch of deferred nodes it is
-    /// popping). 0 ends the search at its first solution (weighted A*). At most 1,000,000.
-    /// Default 0.
+    /// passed over. Pops count as for the budget, which still holds (a lazy search ends the
+    /// batch of deferred nodes it is popping). 0 ends the search at its first solution
+    /// (weighted A*). At most 1,000,000. Default 0.
     pub search_refine: usize,
     /// How far refining (`search_refine`) trusts the cost-to-go over the Reeds-Shepp
     /// distance when it passes nodes over: a node is passed over once
@@ -120,8 +119,7 @@ pub struct PlannerConfig {
     /// nodes behind obstacles and leaves the refining pops to those that can still shorten
     /// the trajectory; full trust also passes over the shorter ways it overestimates. A cost
     /// never above RS (the RS cost itself, the Euclidean one) refines the same at any trust.
-    /// In `[0, 1]`.
-    /// Default 0.
+    /// In `[0, 1]`. Default 0.
     pub search_refine_trust: f64,
     /// Settings to plan again with, from the start, when these fail to plan (a planning
     /// failure: stalled, oscillation, step cap, no feasible control, search exhausted); its

@@ -142,7 +142,6 @@ impl Planner {
         self.search.push(Node::root(*start, h), state, NO_PARENT, weight * h);
         self.search.best.insert(cell(&self.config, self.rho, start), 0);
         let mut expansions = 0;
-        let refine = self.config.search_refine;
         self.search.ready.clear();
         self.search.solution = None;
         while let Some(Open { node: index, .. }) = self.search.open.pop() {
@@ -154,20 +153,17 @@ impl Planner {
             if self.superseded(index, &node) {
                 continue;
             }
-            match self.pruned(&node, goal, expansions) {
+            match self.pruned(&node, state, goal, expansions) {
                 Pruned::No => {}
                 Pruned::Beyond => continue,
                 Pruned::Done => break,
             }
             if state == State::Ready {
-                // Its turn has come: the finish tried in a batch ends the search now, and
-                // those of later turns are not its to return.
-                if let Some(t) = self.search.ready.remove(&index) {
-                    self.keep(t, expansions);
-                    if refine == 0 {
-                        self.search.ready.clear();
-                        break;
-                    }
+                // Its turn has come: the finish tried in a batch is a solution now.
+                if let Some(t) = self.search.ready.remove(&index)
+                    && self.solved(t, expansions)
+                {
+                    break;
                 }
                 continue;
             }
@@ -186,9 +182,7 @@ impl Planner {
                 }
                 match visit {
                     Visit::Done(t) => {
-                        self.keep(t, expansions);
-                        if refine == 0 {
-                            self.search.ready.clear();
+                        if self.solved(t, expansions) {
                             break;
                         }
                         continue;
@@ -209,6 +203,18 @@ impl Planner {
             return Ok(*t);
         }
         Err(PlanError::SearchExhausted { expansions, budget, greedy: greedy.map(Box::new) })
+    }
+
+    /// Keeps solution `t` (`keep`) and says whether it ends the search: it does unless the
+    /// search refines, and then the free finishes its batches found for later turns are not
+    /// its to return.
+    fn solved(&mut self, t: Box<Trajectory>, expansions: usize) -> bool {
+        self.keep(t, expansions);
+        let ends = self.config.search_refine == 0;
+        if ends {
+            self.search.ready.clear();
+        }
+        ends
     }
 
     /// Keeps `t` as the solution if it is better: an exact finish over one within the stop
@@ -234,14 +240,19 @@ impl Planner {
     /// passed over where its g plus its RS distance (a lower bound on any way through it),
     /// plus `search_refine_trust` times its cost-to-go's excess over that distance, is no
     /// shorter than the solution, and the end of the search once refining has used its pops.
-    fn pruned(&self, node: &Node, goal: &Pose, expansions: usize) -> Pruned {
+    fn pruned(&self, node: &Node, state: State, goal: &Pose, expansions: usize) -> Pruned {
         let Some(solution) = &self.search.solution else { return Pruned::No };
         if expansions >= self.search.refine_until {
             return Pruned::Done;
         }
-        let rs = self.rs.distance(&node.pose, goal).unwrap_or(f64::INFINITY);
-        // A deferred node's h is its RS distance (as is a `Ready` node's, never costed), so
-        // it is judged by the lower bound alone.
+        // A node not yet costed (deferred, or `Ready`) holds its RS distance as its h, the
+        // same bits `distance` gives, and is judged by that lower bound alone.
+        let rs = match state {
+            State::Deferred | State::Ready => node.h,
+            State::Costed | State::Tried => {
+                self.rs.distance(&node.pose, goal).unwrap_or(f64::INFINITY)
+            }
+        };
         let trust = self.config.search_refine_trust;
         let trusted = if trust > 0.0 { trust * (node.h - rs).max(0.0) } else { 0.0 };
         let bound = node.g + rs + trusted;
@@ -321,7 +332,7 @@ impl Planner {
             if state != State::Deferred {
                 break;
             }
-            match self.pruned(&m, goal, *expansions) {
+            match self.pruned(&m, state, goal, *expansions) {
                 Pruned::No => {}
                 Pruned::Beyond => {
                     self.search.open.pop();
