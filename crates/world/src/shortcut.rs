@@ -54,16 +54,28 @@ pub fn shortest_chain(
     let mut best = vec![0.0f64; m];
     let mut how: Vec<(usize, Option<RsPath>)> = vec![(0, None); m];
     let mut candidates: Vec<(f64, usize)> = Vec::with_capacity(m);
+    // The waypoints the Euclidean bound lets through for one target, and their RS
+    // distances to it, computed in one batch.
+    let (mut near, mut froms, mut lengths) = (Vec::new(), Vec::new(), Vec::new());
     let along = |k: usize| at.get(k).copied().unwrap_or(0.0);
+    let rho = rs.rho();
     for (j, target) in poses.iter().enumerate().skip(1) {
         let fallback =
             best.get(j - 1).copied().unwrap_or(f64::INFINITY) + (along(j) - along(j - 1));
-        candidates.clear();
+        near.clear();
+        froms.clear();
         for (i, (from, &bi)) in poses.iter().zip(&best).enumerate().take(j.saturating_sub(1)) {
-            if bi + from.distance(target) >= fallback * (1.0 - GAIN) {
-                continue;
+            if bi + lower_bound(from, target, rho) < fallback * (1.0 - GAIN) {
+                near.push(i);
+                froms.push(*from);
             }
-            let via = bi + rs.distance(from, target)?;
+        }
+        lengths.clear();
+        lengths.resize(froms.len(), f64::INFINITY);
+        rs.distances_to(&froms, target, &mut lengths)?;
+        candidates.clear();
+        for (&i, &d) in near.iter().zip(&lengths) {
+            let via = best.get(i).copied().unwrap_or(f64::INFINITY) + d;
             if via < fallback * (1.0 - GAIN) {
                 candidates.push((via, i));
             }
@@ -92,6 +104,13 @@ pub fn shortest_chain(
     }
     pieces.reverse();
     Ok(pieces)
+}
+
+/// A lower bound on the RS distance from `a` to `b`, cheap to compute: the straight-line
+/// distance, and the turn that the heading change needs at curvature 1 / ρ.
+fn lower_bound(a: &Pose, b: &Pose, rho: f64) -> f64 {
+    let turn = rs_curves::normalize_angle(b.theta - a.theta).abs();
+    a.distance(b).max(rho * turn)
 }
 
 #[cfg(test)]
