@@ -138,6 +138,12 @@ pub struct PlannerConfig {
     /// the trajectory as planned (the paper's planner). Applied once, by the configuration
     /// that planned the trajectory; at most 1,024. Default 64.
     pub shortcut_checks: usize,
+    /// Where the shortcuts may leave the trajectory, besides the poses where arcs meet:
+    /// every arc longer than this (in units of ρ) is cut into equal parts no longer than
+    /// it, so that a shortcut may leave a long Reeds-Shepp finish part way. 0 keeps to the
+    /// poses where arcs meet (the shortcuts before session 16); otherwise finite and in
+    /// [0.05, 100]. Default 0.5.
+    pub shortcut_spacing_rho: f64,
 }
 
 /// The `search_refine` of [`PlannerConfig::coarse_to_fine`]'s two searches.
@@ -173,6 +179,7 @@ impl Default for PlannerConfig {
             search_refine_trust: 0.0,
             fallback: None,
             shortcut_checks: 64,
+            shortcut_spacing_rho: 0.5,
         }
     }
 }
@@ -313,6 +320,10 @@ impl PlannerConfig {
         }
         if self.shortcut_checks > 1024 {
             return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 1024"));
+        }
+        let spacing = self.shortcut_spacing_rho;
+        if !(spacing == 0.0 || (0.05..=100.0).contains(&spacing)) {
+            return Err(bad("shortcut_spacing_rho", spacing, "must be 0 or in [0.05, 100]"));
         }
         if self.search_refine > MAX_SEARCH_EXPANSIONS {
             return Err(bad("search_refine", self.search_refine, "must be <= 1000000"));

@@ -82,6 +82,11 @@ pub struct HybridAStarConfig {
     /// checks per pose where arcs meet, 0 keeping the trajectory as searched; at most 1,024.
     /// Default 64.
     pub shortcut_checks: usize,
+    /// Where the shortcuts may leave the trajectory besides the poses where arcs meet, as
+    /// the c2g planner's
+    /// [`PlannerConfig::shortcut_spacing_rho`](crate::PlannerConfig::shortcut_spacing_rho):
+    /// 0 or in [0.05, 100]. Default 0.5.
+    pub shortcut_spacing_rho: f64,
 }
 
 impl Default for HybridAStarConfig {
@@ -104,6 +109,7 @@ impl Default for HybridAStarConfig {
             time_limit_s: 5.0,
             sample_step_rho: 0.05,
             shortcut_checks: 64,
+            shortcut_spacing_rho: 0.5,
         }
     }
 }
@@ -116,6 +122,10 @@ impl HybridAStarConfig {
         }
         if self.shortcut_checks > 1024 {
             return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 1024"));
+        }
+        let spacing = self.shortcut_spacing_rho;
+        if !(spacing == 0.0 || (0.05..=100.0).contains(&spacing)) {
+            return Err(bad("shortcut_spacing_rho", spacing, "must be 0 or in [0.05, 100]"));
         }
         let c = self.curvature_levels;
         if c < 3 || c.is_multiple_of(2) || c > 101 {
@@ -308,9 +318,16 @@ impl HybridAStar {
         let t0 = Instant::now();
         self.stats = HybridStats::default();
         let step = self.config.sample_step_rho * self.rho;
-        let outcome = self
-            .search(checker, heuristic, start, goal, t0)
-            .and_then(|t| t.shortcut(&self.rs, checker, self.config.shortcut_checks, step));
+        let outcome = self.search(checker, heuristic, start, goal, t0).and_then(|t| {
+            let c = &self.config;
+            t.shortcut(
+                &self.rs,
+                checker,
+                c.shortcut_checks,
+                c.shortcut_spacing_rho * self.rho,
+                step,
+            )
+        });
         self.stats.nodes = self.nodes.len();
         self.stats.total_s = t0.elapsed().as_secs_f64();
         let mut t = outcome?;

@@ -167,7 +167,8 @@ impl Planner {
     ) -> (Result<Trajectory, PlanError>, u64, usize) {
         let outcome = self.plan_inner(checker, cost, start, goal).and_then(|t| {
             let step = self.config.sample_step_rho * self.rho;
-            t.shortcut(&self.rs, checker, self.config.shortcut_checks, step)
+            let (checks, spacing) = (self.config.shortcut_checks, self.config.shortcut_spacing_rho);
+            t.shortcut(&self.rs, checker, checks, spacing * self.rho, step)
         });
         let evaluations = self.evaluations;
         match (outcome, self.fallback.as_deref_mut()) {

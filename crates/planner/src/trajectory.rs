@@ -154,24 +154,48 @@ impl Trajectory {
 
     /// The trajectory with its detours cut short: the shortest chain from the start to the
     /// end of the last arc whose pieces are either arcs as driven or collision-free
-    /// Reeds-Shepp curves between the poses where arcs meet (world's
+    /// Reeds-Shepp curves between waypoints along it (world's
     /// [`shortest_chain`](world::shortest_chain), with at most `checks` collision checks per
-    /// pose). Steps, finish and counters stay as they were; `shortcut_gain` adds the length
-    /// taken out. Unchanged where no shortcut is shorter.
+    /// waypoint). The waypoints are the poses where arcs meet and, with `spacing` > 0 (m),
+    /// poses that cut each arc into equal parts no longer than `spacing`, so that a long
+    /// Reeds-Shepp finish can be left part way. Steps, finish and counters stay as they
+    /// were; `shortcut_gain` adds the length taken out. Unchanged where no shortcut is
+    /// shorter.
     pub(crate) fn shortcut(
         self,
         rs: &ReedsShepp,
         checker: &CollisionChecker,
         checks: usize,
+        spacing: f64,
         sample_step: f64,
     ) -> Result<Trajectory, PlanError> {
-        if self.arcs.len() < 2 || checks == 0 {
+        if checks == 0 || self.arcs.is_empty() {
             return Ok(self);
         }
-        let mut poses = Vec::with_capacity(self.arcs.len() + 1);
-        let mut at = Vec::with_capacity(self.arcs.len() + 1);
+        // The arcs cut into parts, each with the index of the arc it is part of.
+        let count = self.arcs.iter().map(|a| parts_of(a.length.abs(), spacing)).sum();
+        let mut parts: Vec<(Arc, usize)> = Vec::with_capacity(count);
+        for (k, a) in self.arcs.iter().enumerate() {
+            let n = parts_of(a.length.abs(), spacing);
+            if n == 1 {
+                parts.push((*a, k));
+                continue;
+            }
+            let piece = a.length / n as f64;
+            let mut at = a.start;
+            for _ in 0..n {
+                let part = Arc { start: at, curvature: a.curvature, length: piece };
+                at = part.end();
+                parts.push((part, k));
+            }
+        }
+        if parts.len() < 2 {
+            return Ok(self);
+        }
+        let mut poses = Vec::with_capacity(parts.len() + 1);
+        let mut at = Vec::with_capacity(parts.len() + 1);
         let mut s = 0.0;
-        for a in &self.arcs {
+        for (a, _) in &parts {
             poses.push(a.start);
             at.push(s);
             s += a.length.abs();
@@ -183,11 +207,24 @@ impl Trajectory {
             return Ok(self);
         }
         let sizes = pieces.iter().map(|p| p.curve.map_or(1, |c| c.segments().len()));
-        let mut arcs = Vec::with_capacity(sizes.sum());
+        let mut arcs: Vec<Arc> = Vec::with_capacity(sizes.sum());
+        // The arc that the last one pushed is a part of, while it is one (not a shortcut's).
+        let mut open: Option<usize> = None;
         for piece in &pieces {
             match (&piece.curve, poses.get(piece.from)) {
-                (Some(curve), Some(from)) => rs_arcs(from, curve, &mut arcs),
-                _ => arcs.extend(self.arcs.get(piece.from).copied()),
+                (Some(curve), Some(from)) => {
+                    rs_arcs(from, curve, &mut arcs);
+                    open = None;
+                }
+                _ => {
+                    let Some(&(part, k)) = parts.get(piece.from) else { continue };
+                    // Parts of one arc driven one after the other go back together.
+                    match arcs.last_mut() {
+                        Some(last) if open == Some(k) => last.length += part.length,
+                        _ => arcs.push(part),
+                    }
+                    open = Some(k);
+                }
             }
         }
         let mut out = Trajectory::from_arcs(
@@ -312,6 +349,19 @@ pub(crate) fn rs_arcs(start: &Pose, path: &RsPath, out: &mut Vec<Arc>) {
         out.push(arc);
     }
 }
+
+/// Into how many equal parts `shortcut` cuts an arc `length` long: the fewest no longer
+/// than `spacing` (1 where `spacing` is 0), at most `MAX_PARTS`.
+fn parts_of(length: f64, spacing: f64) -> usize {
+    if spacing <= 0.0 || length <= spacing {
+        return 1;
+    }
+    let n = (length / spacing).ceil();
+    if n.is_finite() { (n as usize).clamp(1, MAX_PARTS) } else { 1 }
+}
+
+/// Most parts `shortcut` cuts one arc into.
+const MAX_PARTS: usize = 64;
 
 fn gear_switches(arcs: &[Arc]) -> u32 {
     let mut switches = 0;

@@ -34,9 +34,10 @@ pub struct Piece {
 /// along it up to `poses[k]` (non-decreasing, as long as `poses`).
 ///
 /// The chain's length is `at[last]` at worst (no shortcut found) and every RS piece is
-/// collision-free under `checker`. Costs up to `n²/2` Euclidean bounds, as many RS lengths
+/// collision-free under `checker`. Costs up to `n²/2` cheap lower bounds (the straight-line
+/// distance and the heading turn), as many RS lengths (in one batch per waypoint)
 /// as they let through, and `checks_per_waypoint` RS paths and checks per waypoint. Empty
-/// for fewer than two waypoints or slices of different lengths. Allocates four tables the
+/// for fewer than two waypoints or slices of different lengths. Allocates seven tables the
 /// size of `poses`, whatever it finds.
 pub fn shortest_chain(
     rs: &ReedsShepp,
@@ -56,7 +57,8 @@ pub fn shortest_chain(
     let mut candidates: Vec<(f64, usize)> = Vec::with_capacity(m);
     // The waypoints the Euclidean bound lets through for one target, and their RS
     // distances to it, computed in one batch.
-    let (mut near, mut froms, mut lengths) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut near, mut froms) = (Vec::with_capacity(m), Vec::with_capacity(m));
+    let mut lengths = Vec::with_capacity(m);
     let along = |k: usize| at.get(k).copied().unwrap_or(0.0);
     let rho = rs.rho();
     for (j, target) in poses.iter().enumerate().skip(1) {

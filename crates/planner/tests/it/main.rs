@@ -220,7 +220,7 @@ fn stepping_allocates_nothing() {
     let t = planner.plan(&checker, &mut rs, &p.start, &p.goal).unwrap();
     let allocations = counting::allocations() - before;
     assert!(t.steps >= 20, "a long enough plan: {} steps", t.steps);
-    assert!(allocations <= 16, "{allocations} allocations in a plan of {} steps", t.steps);
+    assert!(allocations <= 20, "{allocations} allocations in a plan of {} steps", t.steps);
 }
 
 #[test]

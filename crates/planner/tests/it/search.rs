@@ -327,7 +327,7 @@ fn search_is_deterministic() {
     // trajectory's vectors and the shortcut pass's, not once per expansion.
     let allocations = counting::allocations() - before;
     assert!(
-        allocations <= 16,
+        allocations <= 20,
         "{allocations} allocations in {} expansions",
         again.search_expansions
     );
@@ -529,7 +529,7 @@ type Shape = Box<dyn Fn(&Pose, f64) -> f64>;
 /// An RS-based cost as if it were expensive (`is_cheap` left at false), so that the search
 /// defers it under `search_lazy`: `shape(pose, RS distance)`. Counts the poses it is asked
 /// for and its calls.
-struct Costly {
+pub(crate) struct Costly {
     rs: RsCost,
     shape: Shape,
     poses: u64,
@@ -542,7 +542,7 @@ impl Costly {
         Costly::shaped(rho, |_, c| c)
     }
 
-    fn shaped(rho: f64, shape: impl Fn(&Pose, f64) -> f64 + 'static) -> Costly {
+    pub(crate) fn shaped(rho: f64, shape: impl Fn(&Pose, f64) -> f64 + 'static) -> Costly {
         Costly { rs: RsCost::new(rho).unwrap(), shape: Box::new(shape), poses: 0, calls: 0 }
     }
 }

@@ -4,7 +4,7 @@
 use planner::{HybridAStar, HybridAStarConfig, Planner, PlannerConfig, RsCost};
 use world::CollisionChecker;
 
-use super::search::five_obstacles;
+use super::search::{Costly, five_obstacles};
 use super::{BOXES5, check_trajectory, problem};
 
 #[test]
@@ -54,4 +54,50 @@ fn shortcuts_shorten_detours_and_keep_trajectories_valid() {
     assert!(e.to_string().contains("shortcut_checks"), "{e}");
     let bad = HybridAStarConfig { shortcut_checks: 1025, ..HybridAStarConfig::default() };
     assert!(HybridAStar::new(bad, p.rho).unwrap_err().to_string().contains("shortcut_checks"));
+}
+
+#[test]
+fn cutting_long_arcs_lets_a_shortcut_leave_them_part_way() {
+    // A search led by a cost above the RS distance (as a network's often is) reaches for
+    // the finish early, and its trajectories end in long Reeds-Shepp curves. Waypoints
+    // only where arcs meet miss the shortcuts that leave such a curve part way; cut into
+    // 0.5 ρ parts, the chain finds them. Every trajectory stays valid, with its steps and
+    // finish.
+    let p = problem(BOXES5);
+    let checker = CollisionChecker::new(&p.workspace, p.rho).unwrap();
+    let mut cost = Costly::shaped(p.rho, |_, c| 1.25 * c);
+    let search =
+        PlannerConfig { search_expansions: 5000, search_first: true, ..Default::default() };
+    let junctions = PlannerConfig { shortcut_spacing_rho: 0.0, ..search.clone() };
+    let mut at_junctions = Planner::new(junctions, p.rho).unwrap();
+    let mut cut = Planner::new(search, p.rho).unwrap();
+    let (mut total_junctions, mut total_cut, mut shorter) = (0.0, 0.0, 0);
+    for (name, s, g) in five_obstacles() {
+        let (Ok(a), Ok(b)) =
+            (at_junctions.plan(&checker, &mut cost, &s, &g), cut.plan(&checker, &mut cost, &s, &g))
+        else {
+            continue;
+        };
+        check_trajectory(&b, &checker, &s, &g);
+        assert!(b.end().distance(&a.end()) < 1e-9, "{name}");
+        assert_eq!((b.steps, b.finish.clone()), (a.steps, a.finish.clone()), "{name}");
+        assert!((a.length() + a.shortcut_gain - b.length() - b.shortcut_gain).abs() < 1e-9);
+        total_junctions += a.length();
+        total_cut += b.length();
+        if b.length() < a.length() - 1e-6 {
+            shorter += 1;
+        }
+    }
+    assert!(shorter >= 3, "{shorter} shortened");
+    assert!(total_cut < total_junctions * 0.995, "{total_cut} against {total_junctions}");
+
+    // Out of range: a clear error naming the field, in both planners.
+    for bad in [0.01, -0.5, f64::NAN, 101.0] {
+        let c = PlannerConfig { shortcut_spacing_rho: bad, ..PlannerConfig::default() };
+        let e = Planner::new(c, p.rho).unwrap_err();
+        assert!(e.to_string().contains("shortcut_spacing_rho"), "{e}");
+        let c = HybridAStarConfig { shortcut_spacing_rho: bad, ..HybridAStarConfig::default() };
+        let e = HybridAStar::new(c, p.rho).unwrap_err();
+        assert!(e.to_string().contains("shortcut_spacing_rho"), "{e}");
+    }
 }
