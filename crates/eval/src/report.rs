@@ -616,9 +616,10 @@ pub fn write_report(
          the c2g rows' times do not include for the network (see the generation times under \
          each table). Every c2g and Hybrid A* trajectory then goes through the planners' \
          shortcut pass (beyond the paper): the shortest chain of its own arcs and \
-         collision-free RS curves between the poses where they meet (`shortcut_checks` \
-         candidate curves a pose, 64 by default; a variant with `shortcut_checks: 0` keeps the \
-         trajectory as driven, as the paper's planner does).\n"
+         collision-free RS curves between waypoints along it, the poses where arcs meet and \
+         every `shortcut_spacing_rho` (0.5ρ by default) along longer arcs (`shortcut_checks` \
+         candidate curves a waypoint, 64 by default; a variant with `shortcut_checks: 0` \
+         keeps the trajectory as driven, as the paper's planner does).\n"
     );
     for v in &out.config.variants {
         let cost = match v.cost {

@@ -169,7 +169,14 @@ impl Trajectory {
         spacing: f64,
         sample_step: f64,
     ) -> Result<Trajectory, PlanError> {
-        if checks == 0 || self.arcs.is_empty() {
+        // The arcs from `finish_arc` on are the exact finish, one shortest RS path: no
+        // shortcut joins two of its poses, and none can shorten a trajectory that is all
+        // finish.
+        let finish_arc = match &self.finish {
+            Finish::ReedsShepp { after_steps, .. } => (*after_steps).min(self.arcs.len()),
+            _ => self.arcs.len(),
+        };
+        if checks == 0 || finish_arc == 0 {
             return Ok(self);
         }
         // The arcs cut into parts, each with the index of the arc it is part of.
@@ -202,7 +209,9 @@ impl Trajectory {
         }
         poses.push(self.end());
         at.push(s);
-        let pieces = world::shortest_chain(rs, checker, &poses, &at, checks)?;
+        let shortest_from = parts.iter().take_while(|(_, k)| *k < finish_arc).count();
+        let pieces =
+            world::shortest_chain_with_tail(rs, checker, &poses, &at, checks, shortest_from)?;
         if pieces.iter().all(|p| p.curve.is_none()) {
             return Ok(self);
         }

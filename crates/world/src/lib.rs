@@ -27,7 +27,7 @@ pub use map::{
 };
 pub use obstacle::Obstacle;
 pub use result::{FailureKind, PlanResult};
-pub use shortcut::{Piece, shortest_chain};
+pub use shortcut::{Piece, shortest_chain, shortest_chain_with_tail};
 pub use site::{Bay, BayRow, MAX_SITE_RECTANGLES, SiteConfig, SiteDraw};
 pub use workspace::{Problem, Workspace};
 

@@ -46,6 +46,21 @@ pub fn shortest_chain(
     at: &[f64],
     checks_per_waypoint: usize,
 ) -> Result<Vec<Piece>, RsError> {
+    shortest_chain_with_tail(rs, checker, poses, at, checks_per_waypoint, poses.len())
+}
+
+/// [`shortest_chain`] for a path whose waypoints from index `shortest_from` on lie along
+/// one shortest Reeds-Shepp path (a planner's exact finish): a part of a shortest path is
+/// a shortest path, so no RS curve between two of them can be shorter, and the chain tries
+/// none. `shortest_from` at or past the last waypoint tries every pair.
+pub fn shortest_chain_with_tail(
+    rs: &ReedsShepp,
+    checker: &CollisionChecker,
+    poses: &[Pose],
+    at: &[f64],
+    checks_per_waypoint: usize,
+    shortest_from: usize,
+) -> Result<Vec<Piece>, RsError> {
     let m = poses.len();
     if m < 2 || at.len() != m {
         return Ok(Vec::new());
@@ -66,7 +81,8 @@ pub fn shortest_chain(
             best.get(j - 1).copied().unwrap_or(f64::INFINITY) + (along(j) - along(j - 1));
         near.clear();
         froms.clear();
-        for (i, (from, &bi)) in poses.iter().zip(&best).enumerate().take(j.saturating_sub(1)) {
+        let sources = j.saturating_sub(1).min(shortest_from);
+        for (i, (from, &bi)) in poses.iter().zip(&best).enumerate().take(sources) {
             if bi + lower_bound(from, target, rho) < fallback * (1.0 - GAIN) {
                 near.push(i);
                 froms.push(*from);
@@ -178,5 +194,49 @@ mod tests {
         // Too few waypoints, or lengths of another size: nothing to do.
         assert!(shortest_chain(&rs, &checker, &poses[..1], &at[..1], 6).unwrap().is_empty());
         assert!(shortest_chain(&rs, &checker, &poses, &at[..3], 6).unwrap().is_empty());
+    }
+
+    /// Waypoints that end along one shortest RS path: skipping the pairs on it finds the
+    /// same chain, with fewer candidates.
+    #[test]
+    fn a_shortest_tail_is_not_cut_and_the_chain_is_the_same() {
+        let ws = Workspace::open("open", Bounds { xmin: -5.0, xmax: 20.0, ymin: -8.0, ymax: 8.0 });
+        let rs = ReedsShepp::new(1.0).unwrap();
+        let checker = CollisionChecker::new(&ws, 1.0).unwrap();
+        // A zig-zag of eight steps, then the shortest path to a goal far ahead, cut into
+        // 0.5 m parts.
+        let mut poses = vec![Pose::new(0.0, 0.0, 0.0)];
+        let mut at = vec![0.0];
+        for k in 0..8 {
+            let last = *poses.last().unwrap();
+            let turn = if k % 2 == 0 { 0.6 } else { -0.6 };
+            poses.push(rs_curves::advance(&last, turn, 0.5));
+            at.push(at.last().unwrap() + 0.5);
+        }
+        let from = *poses.last().unwrap();
+        let finish = rs.shortest_path(&from, &Pose::new(15.0, 3.0, 1.0)).unwrap();
+        let tail = poses.len() - 1;
+        let parts = (finish.length() / 0.5).ceil() as usize;
+        for k in 1..=parts {
+            let s = finish.length() * k as f64 / parts as f64;
+            poses.push(finish.pose_at(&from, s));
+            at.push(at[tail] + s);
+        }
+        let total = |pieces: &[Piece]| -> f64 {
+            pieces
+                .iter()
+                .map(|p| p.curve.as_ref().map_or(at[p.to] - at[p.from], RsPath::length))
+                .sum()
+        };
+        let all = shortest_chain(&rs, &checker, &poses, &at, 64).unwrap();
+        let skipping = shortest_chain_with_tail(&rs, &checker, &poses, &at, 64, tail).unwrap();
+        assert!(all.iter().any(|p| p.curve.is_some()), "the zig-zag is cut");
+        assert!((total(&all) - total(&skipping)).abs() < 1e-9, "{all:?} against {skipping:?}");
+        assert!(total(&skipping) < at.last().unwrap() - 0.01);
+        // No pair on the tail is tried, so no piece starts there but the path itself.
+        assert!(skipping.iter().all(|p| p.from < tail || p.curve.is_none()));
+        // The tail from the first waypoint: nothing to cut.
+        let none = shortest_chain_with_tail(&rs, &checker, &poses, &at, 64, 0).unwrap();
+        assert!(none.iter().all(|p| p.curve.is_none()));
     }
 }
