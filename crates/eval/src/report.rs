@@ -617,7 +617,8 @@ pub fn write_report(
          each table). Every c2g and Hybrid A* trajectory then goes through the planners' \
          shortcut pass (beyond the paper): the shortest chain of its own arcs and \
          collision-free RS curves between waypoints along it, the poses where arcs meet and \
-         every `shortcut_spacing_rho` (0.5ρ by default) along longer arcs (`shortcut_checks` \
+         the joints of equal parts no longer than `shortcut_spacing_rho` (0.5ρ by default) \
+         that longer arcs are cut into (`shortcut_checks` \
          candidate curves a waypoint, 64 by default; a variant with `shortcut_checks: 0` \
          keeps the trajectory as driven, as the paper's planner does).\n"
     );
@@ -645,7 +646,14 @@ pub fn write_report(
         let refine = refining(&v.planner)
             .filter(|_| v.planner.search_expansions > 0)
             .map_or_else(String::new, |r| format!(", refining its first solution {r}"));
-        let driven = if v.planner.shortcut_checks == 0 { ", as driven (no shortcuts)" } else { "" };
+        let spacing = v.planner.shortcut_spacing_rho;
+        let driven = if v.planner.shortcut_checks == 0 {
+            ", as driven (no shortcuts)".to_string()
+        } else if spacing != PlannerConfig::default().shortcut_spacing_rho {
+            format!(", its shortcuts with `shortcut_spacing_rho: {spacing}`")
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             md,
             "- `{}` (the profile's `eval.variants`): follows {cost}{search}{refine}{driven}.",

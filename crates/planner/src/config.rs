@@ -131,16 +131,19 @@ pub struct PlannerConfig {
     pub fallback: Option<Box<PlannerConfig>>,
     /// Cut a planned trajectory's detours short (beyond the paper, as a path smoother
     /// would): the shortest chain from start to goal whose pieces are arcs as driven or
-    /// collision-free Reeds-Shepp curves between the poses where arcs meet, with at most
-    /// this many collision checks per pose (the cheapest candidate curves first). A greedy
-    /// descent that loops or zig-zags along a wall comes out as the curves it circled
-    /// round; a trajectory with nothing to cut costs a few RS lengths per pose. 0 keeps
+    /// collision-free Reeds-Shepp curves between waypoints along it (the poses where arcs
+    /// meet, and see `shortcut_spacing_rho`), with at most this many collision checks per
+    /// waypoint (the cheapest candidate curves first). A greedy descent that loops or
+    /// zig-zags along a wall comes out as the curves it circled round; a trajectory with
+    /// nothing to cut costs a few RS lengths per waypoint. 0 keeps
     /// the trajectory as planned (the paper's planner). Applied once, by the configuration
     /// that planned the trajectory; at most 1,024. Default 64.
     pub shortcut_checks: usize,
     /// Where the shortcuts may leave the trajectory, besides the poses where arcs meet:
     /// every arc longer than this (in units of ρ) is cut into equal parts no longer than
-    /// it, so that a shortcut may leave a long Reeds-Shepp finish part way. 0 keeps to the
+    /// it (at most 64 parts an arc, so parts of an arc over 64 times this are longer), so
+    /// that a shortcut may leave a long Reeds-Shepp finish part way. No pair of waypoints
+    /// on the exact finish is tried: a part of a shortest path is one. 0 keeps to the
     /// poses where arcs meet (the shortcuts before session 16); otherwise finite and in
     /// [0.05, 100]. Default 0.5.
     pub shortcut_spacing_rho: f64,

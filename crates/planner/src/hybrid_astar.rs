@@ -79,7 +79,7 @@ pub struct HybridAStarConfig {
     /// Reeds-Shepp shortcuts over the found trajectory, as the c2g planner's
     /// [`PlannerConfig::shortcut_checks`](crate::PlannerConfig::shortcut_checks) (a path
     /// smoother; the planners compare on the same footing): at most this many collision
-    /// checks per pose where arcs meet, 0 keeping the trajectory as searched; at most 1,024.
+    /// checks per waypoint, 0 keeping the trajectory as searched; at most 1,024.
     /// Default 64.
     pub shortcut_checks: usize,
     /// Where the shortcuts may leave the trajectory besides the poses where arcs meet, as

@@ -81,7 +81,8 @@ pub struct Trajectory {
     pub goal: Pose,
     /// Turning radius of the car.
     pub rho: f64,
-    /// The arcs driven, in order: planner steps, then the Reeds-Shepp finish's segments.
+    /// The arcs driven, in order: planner steps, then the Reeds-Shepp finish's segments;
+    /// after the shortcut pass, some of them replaced by shortcuts' segments.
     pub arcs: Vec<Arc>,
     /// Dense samples, about `sample_step_rho · ρ` apart, from the start to the end.
     pub samples: Vec<TrajectorySample>,
@@ -157,8 +158,9 @@ impl Trajectory {
     /// Reeds-Shepp curves between waypoints along it (world's
     /// [`shortest_chain`](world::shortest_chain), with at most `checks` collision checks per
     /// waypoint). The waypoints are the poses where arcs meet and, with `spacing` > 0 (m),
-    /// poses that cut each arc into equal parts no longer than `spacing`, so that a long
-    /// Reeds-Shepp finish can be left part way. Steps, finish and counters stay as they
+    /// poses that cut each arc into equal parts no longer than `spacing` (at most
+    /// `MAX_PARTS` an arc), so that a long Reeds-Shepp finish can be left part way; no pair
+    /// on the exact finish is tried. Steps, finish and counters stay as they
     /// were; `shortcut_gain` adds the length taken out. Unchanged where no shortcut is
     /// shorter.
     pub(crate) fn shortcut(
@@ -227,9 +229,19 @@ impl Trajectory {
                 }
                 _ => {
                     let Some(&(part, k)) = parts.get(piece.from) else { continue };
-                    // Parts of one arc driven one after the other go back together.
+                    // Parts of one arc driven one after the other go back together, and
+                    // all of them are the arc itself (the same bits).
                     match arcs.last_mut() {
-                        Some(last) if open == Some(k) => last.length += part.length,
+                        Some(last) if open == Some(k) => {
+                            last.length += part.length;
+                            // The run began at the arc's start and this is its last part.
+                            let ends = parts.get(piece.to).is_none_or(|&(_, next)| next != k);
+                            if let Some(a) =
+                                self.arcs.get(k).filter(|a| ends && a.start == last.start)
+                            {
+                                *last = *a;
+                            }
+                        }
                         _ => arcs.push(part),
                     }
                     open = Some(k);

@@ -5,9 +5,10 @@
 //!
 //! The dynamic programme visits the waypoints in order. For waypoint `j` it keeps the
 //! cheapest way there: along the path from `j - 1`, or by an RS curve from an earlier
-//! waypoint `i`, whose cost is the best way to `i` plus the curve's length. The Euclidean
-//! distance bounds an RS length from below, so most `i` are ruled out without solving a
-//! word; of those left, only the `checks_per_waypoint` cheapest are collision-checked. Every
+//! waypoint `i`, whose cost is the best way to `i` plus the curve's length. The straight-line
+//! distance and the heading turn bound an RS length from below, so most `i` are ruled out
+//! without solving a word; of those left, only the `checks_per_waypoint` cheapest are
+//! collision-checked. Every
 //! piece is an exact, checked curve, so the chain is drivable and no longer than the path.
 
 use rs_curves::{Pose, ReedsShepp, RsError, RsPath};
@@ -70,8 +71,8 @@ pub fn shortest_chain_with_tail(
     let mut best = vec![0.0f64; m];
     let mut how: Vec<(usize, Option<RsPath>)> = vec![(0, None); m];
     let mut candidates: Vec<(f64, usize)> = Vec::with_capacity(m);
-    // The waypoints the Euclidean bound lets through for one target, and their RS
-    // distances to it, computed in one batch.
+    // The waypoints the lower bound lets through for one target, and their RS distances
+    // to it, computed in one batch.
     let (mut near, mut froms) = (Vec::with_capacity(m), Vec::with_capacity(m));
     let mut lengths = Vec::with_capacity(m);
     let along = |k: usize| at.get(k).copied().unwrap_or(0.0);
@@ -90,7 +91,11 @@ pub fn shortest_chain_with_tail(
         }
         lengths.clear();
         lengths.resize(froms.len(), f64::INFINITY);
-        rs.distances_to(&froms, target, &mut lengths)?;
+        // A failed pair is reported as `distance` would report it, not by its batch index.
+        rs.distances_to(&froms, target, &mut lengths).map_err(|e| match e {
+            RsError::Pair { source, .. } => *source,
+            other => other,
+        })?;
         candidates.clear();
         for (&i, &d) in near.iter().zip(&lengths) {
             let via = best.get(i).copied().unwrap_or(f64::INFINITY) + d;

@@ -71,7 +71,7 @@ fn cutting_long_arcs_lets_a_shortcut_leave_them_part_way() {
     let junctions = PlannerConfig { shortcut_spacing_rho: 0.0, ..search.clone() };
     let mut at_junctions = Planner::new(junctions, p.rho).unwrap();
     let mut cut = Planner::new(search, p.rho).unwrap();
-    let (mut total_junctions, mut total_cut, mut shorter) = (0.0, 0.0, 0);
+    let (mut total_junctions, mut total_cut, mut shorter, mut whole) = (0.0, 0.0, 0, 0);
     for (name, s, g) in five_obstacles() {
         let (Ok(a), Ok(b)) =
             (at_junctions.plan(&checker, &mut cost, &s, &g), cut.plan(&checker, &mut cost, &s, &g))
@@ -82,6 +82,17 @@ fn cutting_long_arcs_lets_a_shortcut_leave_them_part_way() {
         assert!(b.end().distance(&a.end()) < 1e-9, "{name}");
         assert_eq!((b.steps, b.finish.clone()), (a.steps, a.finish.clone()), "{name}");
         assert!((a.length() + a.shortcut_gain - b.length() - b.shortcut_gain).abs() < 1e-9);
+        // An arc that was cut (longer than 0.5 ρ) and kept whole comes back with its own
+        // bits, not as the sum of its parts.
+        for arc in &b.arcs {
+            let same = a.arcs.iter().find(|o| {
+                o.length.abs() > 0.5 * p.rho && o.start == arc.start && o.curvature == arc.curvature
+            });
+            if let Some(o) = same.filter(|o| (o.length - arc.length).abs() < 1e-9) {
+                assert_eq!(o, arc, "{name}");
+                whole += 1;
+            }
+        }
         total_junctions += a.length();
         total_cut += b.length();
         if b.length() < a.length() - 1e-6 {
@@ -89,6 +100,7 @@ fn cutting_long_arcs_lets_a_shortcut_leave_them_part_way() {
         }
     }
     assert!(shorter >= 3, "{shorter} shortened");
+    assert!(whole > 0);
     assert!(total_cut < total_junctions * 0.995, "{total_cut} against {total_junctions}");
 
     // Out of range: a clear error naming the field, in both planners.
