@@ -595,6 +595,9 @@ pub fn write_report(
         .map_or_else(String::new, |r| format!(", refining its first solution {r}"));
     let coarse = refining(&out.planner.clone().refined_coarse_first(1))
         .map_or_else(String::new, |r| format!("; both searches refine their first solution {r}"));
+    // The shortcut pass's defaults, as the legend states them.
+    let defaults = PlannerConfig::default();
+    let (spacing, checks) = (defaults.shortcut_spacing_rho, defaults.shortcut_checks);
     let _ = writeln!(
         md,
         "\n`c2g-oracle` follows the exact obstacle-free RS distance (a check of the planner, not a \
@@ -617,9 +620,9 @@ pub fn write_report(
          each table). Every c2g and Hybrid A* trajectory then goes through the planners' \
          shortcut pass (beyond the paper): the shortest chain of its own arcs and \
          collision-free RS curves between waypoints along it, the poses where arcs meet and \
-         the joints of equal parts no longer than `shortcut_spacing_rho` (0.5ρ by default) \
-         that longer arcs are cut into (`shortcut_checks` \
-         candidate curves a waypoint, 64 by default; a variant with `shortcut_checks: 0` \
+         the joints of equal parts no longer than `shortcut_spacing_rho` ({spacing}ρ by \
+         default) that longer arcs are cut into (`shortcut_checks` candidate curves a \
+         waypoint, {checks} by default; a variant with `shortcut_checks: 0` \
          keeps the trajectory as driven, as the paper's planner does).\n"
     );
     for v in &out.config.variants {
@@ -646,11 +649,11 @@ pub fn write_report(
         let refine = refining(&v.planner)
             .filter(|_| v.planner.search_expansions > 0)
             .map_or_else(String::new, |r| format!(", refining its first solution {r}"));
-        let spacing = v.planner.shortcut_spacing_rho;
+        let own = v.planner.shortcut_spacing_rho;
         let driven = if v.planner.shortcut_checks == 0 {
             ", as driven (no shortcuts)".to_string()
-        } else if spacing != PlannerConfig::default().shortcut_spacing_rho {
-            format!(", its shortcuts with `shortcut_spacing_rho: {spacing}`")
+        } else if own != spacing {
+            format!(", its shortcuts with `shortcut_spacing_rho: {own}`")
         } else {
             String::new()
         };

@@ -321,13 +321,7 @@ impl PlannerConfig {
         if self.search_expansions > MAX_SEARCH_EXPANSIONS {
             return Err(bad("search_expansions", self.search_expansions, "must be <= 1000000"));
         }
-        if self.shortcut_checks > 1024 {
-            return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 1024"));
-        }
-        let spacing = self.shortcut_spacing_rho;
-        if !(spacing == 0.0 || (0.05..=100.0).contains(&spacing)) {
-            return Err(bad("shortcut_spacing_rho", spacing, "must be 0 or in [0.05, 100]"));
-        }
+        crate::trajectory::validate_shortcuts(self.shortcut_checks, self.shortcut_spacing_rho)?;
         if self.search_refine > MAX_SEARCH_EXPANSIONS {
             return Err(bad("search_refine", self.search_refine, "must be <= 1000000"));
         }

@@ -120,13 +120,7 @@ impl HybridAStarConfig {
         fn bad(field: &'static str, value: impl ToString, reason: &'static str) -> PlanError {
             PlanError::InvalidConfig { field, value: value.to_string(), reason }
         }
-        if self.shortcut_checks > 1024 {
-            return Err(bad("shortcut_checks", self.shortcut_checks, "must be <= 1024"));
-        }
-        let spacing = self.shortcut_spacing_rho;
-        if !(spacing == 0.0 || (0.05..=100.0).contains(&spacing)) {
-            return Err(bad("shortcut_spacing_rho", spacing, "must be 0 or in [0.05, 100]"));
-        }
+        crate::trajectory::validate_shortcuts(self.shortcut_checks, self.shortcut_spacing_rho)?;
         let c = self.curvature_levels;
         if c < 3 || c.is_multiple_of(2) || c > 101 {
             return Err(bad("curvature_levels", c, "must be odd and in 3..=101"));

@@ -371,6 +371,23 @@ pub(crate) fn rs_arcs(start: &Pose, path: &RsPath, out: &mut Vec<Arc>) {
     }
 }
 
+/// Checks the shortcut pass's settings, shared by both planners' configs: at most 1,024
+/// checks a waypoint, and a spacing of 0 or in [0.05, 100] (units of ρ).
+pub(crate) fn validate_shortcuts(checks: usize, spacing_rho: f64) -> Result<(), PlanError> {
+    let bad = |field, value: String, reason| PlanError::InvalidConfig { field, value, reason };
+    if checks > 1024 {
+        return Err(bad("shortcut_checks", checks.to_string(), "must be <= 1024"));
+    }
+    if !(spacing_rho == 0.0 || (0.05..=100.0).contains(&spacing_rho)) {
+        return Err(bad(
+            "shortcut_spacing_rho",
+            spacing_rho.to_string(),
+            "must be 0 or in [0.05, 100]",
+        ));
+    }
+    Ok(())
+}
+
 /// Into how many equal parts `shortcut` cuts an arc `length` long: the fewest no longer
 /// than `spacing` (1 where `spacing` is 0), at most `MAX_PARTS`.
 fn parts_of(length: f64, spacing: f64) -> usize {

@@ -71,8 +71,8 @@ pub fn shortest_chain_with_tail(
     let mut best = vec![0.0f64; m];
     let mut how: Vec<(usize, Option<RsPath>)> = vec![(0, None); m];
     let mut candidates: Vec<(f64, usize)> = Vec::with_capacity(m);
-    // The waypoints the lower bound lets through for one target, and their RS distances
-    // to it, computed in one batch.
+    // The waypoints the lower bound lets through for one target (with their best way),
+    // and their RS distances to it, computed in one batch.
     let (mut near, mut froms) = (Vec::with_capacity(m), Vec::with_capacity(m));
     let mut lengths = Vec::with_capacity(m);
     let along = |k: usize| at.get(k).copied().unwrap_or(0.0);
@@ -85,7 +85,7 @@ pub fn shortest_chain_with_tail(
         let sources = j.saturating_sub(1).min(shortest_from);
         for (i, (from, &bi)) in poses.iter().zip(&best).enumerate().take(sources) {
             if bi + lower_bound(from, target, rho) < fallback * (1.0 - GAIN) {
-                near.push(i);
+                near.push((i, bi));
                 froms.push(*from);
             }
         }
@@ -97,8 +97,8 @@ pub fn shortest_chain_with_tail(
             other => other,
         })?;
         candidates.clear();
-        for (&i, &d) in near.iter().zip(&lengths) {
-            let via = best.get(i).copied().unwrap_or(f64::INFINITY) + d;
+        for (&(i, bi), &d) in near.iter().zip(&lengths) {
+            let via = bi + d;
             if via < fallback * (1.0 - GAIN) {
                 candidates.push((via, i));
             }
