@@ -126,6 +126,16 @@ pub struct EvalConfig {
     pub uniform_on_all_suites: bool,
     /// Worker threads for the runs; 0 means one per core. Default 0.
     pub threads: usize,
+    /// Runs of each deterministic planner on each problem (every planner but RRT and RRT*,
+    /// whose plans their seeds and deadlines make differ), each from scratch, of which the
+    /// record keeps the fastest: a plan of tens of microseconds timed once measures the
+    /// caches and the other worker as much as the planner. Further runs stop once the runs took
+    /// `timing_budget_s`, so a slow planner runs once; every run must plan the same path,
+    /// bit for bit, or the evaluation fails. 1 to 100; 1 times each plan once. Default 5.
+    pub timing_runs: usize,
+    /// The seconds after which no further timing run starts (`timing_runs`), each run's
+    /// setup included; finite and >= 0. Default 0.05.
+    pub timing_budget_s: f64,
     /// Cells per side of the cost-to-go cross-section figures. Default 64.
     pub figure_grid: usize,
     /// Goals of the cost-to-go cross-sections as `[x, y, θ]` with x and y as fractions of the
@@ -164,6 +174,8 @@ impl Default for EvalConfig {
             lower_bound_variant: false,
             uniform_on_all_suites: true,
             threads: 0,
+            timing_runs: 5,
+            timing_budget_s: 0.05,
             figure_grid: 64,
             figure_goals: vec![
                 [0.5, 0.5, 0.0],
@@ -228,6 +240,16 @@ impl EvalConfig {
                 "search_expansions",
                 self.search_expansions.to_string(),
                 "must lie in 1..=1000000 (with search_variant or coarse_variant; <= 1000000 without)",
+            );
+        }
+        if !(1..=100).contains(&self.timing_runs) {
+            return bad("timing_runs", self.timing_runs.to_string(), "must lie in 1..=100");
+        }
+        if !(self.timing_budget_s.is_finite() && self.timing_budget_s >= 0.0) {
+            return bad(
+                "timing_budget_s",
+                self.timing_budget_s.to_string(),
+                "must be finite and >= 0",
             );
         }
         if let Some(g) = &self.cluttered_from {

@@ -325,6 +325,8 @@ pub struct RunStats {
     /// Dijkstra, or deferred only the field's reset), which the planning time includes; for
     /// the planners that have one.
     pub precompute_s: Option<f64>,
+    /// How many runs timed it ([`run_timed`]); `None` from a single run.
+    pub timing_runs: Option<u32>,
 }
 
 /// Runs one planner on one problem on the calling thread and returns its record and what
@@ -430,6 +432,7 @@ pub(crate) fn run_one_with(
                 setup_s: 0.0,
                 expansions: outcome.is_ok().then_some(stats.expansions as u64),
                 precompute_s: Some(stats.precompute_s),
+                timing_runs: None,
             };
             Ok((record, run))
         }
@@ -485,6 +488,48 @@ pub(crate) fn run_one_with(
             run_with_cost(v.cost, model, ready, cfg, problem, &label, &v.planner, checker)
         }
     }
+}
+
+/// [`run_one_with`], run up to [`EvalConfig::timing_runs`] times where the planner is
+/// deterministic (all but RRT and RRT*), each run from scratch, until the runs so far took
+/// [`EvalConfig::timing_budget_s`]: the result is the fastest run's record and stats, with
+/// the number of runs in [`RunStats::timing_runs`]. A later run that plans another path
+/// (another outcome, or another length, bit for bit) is an inconsistency, not noise: the
+/// evaluation fails.
+pub(crate) fn run_timed(
+    kind: &PlannerKind,
+    lineup: &Lineup,
+    cfg: &EvalConfig,
+    problem: &Problem,
+    checker: &CollisionChecker,
+    seed: u64,
+    ready: Option<&Ready<'_>>,
+) -> Result<(PlanResult, RunStats), EvalError> {
+    let t0 = Instant::now();
+    let (mut record, mut stats) = run_one_with(kind, lineup, cfg, problem, checker, seed, ready)?;
+    if matches!(kind, PlannerKind::Rrt | PlannerKind::RrtStar) {
+        return Ok((record, stats));
+    }
+    let mut runs = 1;
+    while runs < cfg.timing_runs && t0.elapsed().as_secs_f64() < cfg.timing_budget_s {
+        let (again, again_stats) = run_one_with(kind, lineup, cfg, problem, checker, seed, ready)?;
+        runs += 1;
+        let same = again.success == record.success
+            && again.length.map(f64::to_bits) == record.length.map(f64::to_bits);
+        if !same {
+            return Err(EvalError::Inconsistent {
+                what: format!(
+                    "{} planned {} differently on timing run {runs}: length {:?}, then {:?}",
+                    record.planner, problem.name, record.length, again.length
+                ),
+            });
+        }
+        if again.planning_time_s < record.planning_time_s {
+            (record, stats) = (again, again_stats);
+        }
+    }
+    stats.timing_runs = Some(u32::try_from(runs).unwrap_or(u32::MAX));
+    Ok((record, stats))
 }
 
 /// Runs the c2g planner with `config` over the cost `cost` (`model` is the network it
@@ -582,7 +627,7 @@ fn c2g_record<C: CostToGo + ?Sized>(
         Ok(t) if config.search_expansions > 0 => Some(t.search_expansions as u64),
         _ => None,
     };
-    (record, RunStats { setup_s, expansions, precompute_s: None })
+    (record, RunStats { setup_s, expansions, precompute_s: None, timing_runs: None })
 }
 
 /// The record of an RRT or RRT* run.
@@ -717,5 +762,37 @@ mod tests {
         let builtin: EvalConfig =
             ron::from_str(r#"(variants: [(label: "RRT*", cost: Oracle)])"#).unwrap();
         assert!(builtin.validate().is_err());
+    }
+
+    #[test]
+    fn deterministic_planners_are_timed_over_runs_that_plan_the_same_path() {
+        let problem = Problem::from_json_str(world::OPEN10_JSON).unwrap();
+        let checker = CollisionChecker::new(&problem.workspace, problem.rho).unwrap();
+        let lineup =
+            Lineup { models: Vec::new(), planner: PlannerConfig::default(), variants: Vec::new() };
+        let cfg = EvalConfig { timing_runs: 5, timing_budget_s: 60.0, ..EvalConfig::default() };
+        let oracle = PlannerKind::C2gOracle { search: true };
+        let once = run_one(&oracle, &lineup, &cfg, &problem, &checker, 0).unwrap().0;
+        let (timed, stats) =
+            run_timed(&oracle, &lineup, &cfg, &problem, &checker, 0, None).unwrap();
+        assert_eq!(stats.timing_runs, Some(5));
+        assert_eq!(timed.length.map(f64::to_bits), once.length.map(f64::to_bits));
+        assert_eq!(timed.waypoints, once.waypoints);
+        // A spent budget starts no second run; RRT's runs would differ, so it runs once.
+        let spent = EvalConfig { timing_budget_s: 0.0, ..cfg.clone() };
+        let (_, stats) = run_timed(&oracle, &lineup, &spent, &problem, &checker, 0, None).unwrap();
+        assert_eq!(stats.timing_runs, Some(1));
+        let (_, stats) =
+            run_timed(&PlannerKind::Rrt, &lineup, &cfg, &problem, &checker, 7, None).unwrap();
+        assert_eq!(stats.timing_runs, None);
+        // The settings are checked.
+        for bad in [
+            EvalConfig { timing_runs: 0, ..EvalConfig::default() },
+            EvalConfig { timing_runs: 101, ..EvalConfig::default() },
+            EvalConfig { timing_budget_s: f64::NAN, ..EvalConfig::default() },
+            EvalConfig { timing_budget_s: -1.0, ..EvalConfig::default() },
+        ] {
+            assert!(bad.validate().unwrap_err().to_string().contains("timing_"), "{bad:?}");
+        }
     }
 }

@@ -752,6 +752,7 @@ pub fn write_report(
         "- Machine: {} ({} logical cores, {}); {} worker threads, each run timed on its own thread; the runs took {:.1} s of wall time.",
         out.machine.cpu, out.machine.cores, out.machine.os, out.threads, out.wall_s
     );
+    let _ = writeln!(md, "- {}", timing_note(c.timing_runs, c.timing_budget_s));
     for n in &ctx.notes {
         let _ = writeln!(md, "- {n}");
     }
@@ -801,6 +802,19 @@ pub fn write_report(
         .map_err(|e| EvalError::Json { path: sp.clone(), source: e })?;
     std::fs::write(&sp, text).map_err(|e| EvalError::io(&sp, e))?;
     Ok((report, sp))
+}
+
+/// How the report's times were taken (`EvalConfig::timing_runs`, `timing_budget_s`).
+fn timing_note(runs: usize, budget_s: f64) -> String {
+    if runs <= 1 {
+        return "Times: each run timed once.".to_string();
+    }
+    format!(
+        "Times: RRT and RRT* timed once (their seeds and deadlines make each run differ); every \
+         other planner run up to {runs} times from scratch, no run started after {:.0} ms, \
+         each planning the same path, and its fastest run's time kept.",
+        budget_s * 1e3
+    )
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use world::{CollisionChecker, PlanResult};
 
 use crate::metrics::{Outcome, PlannerSummary, summarize};
-use crate::planners::{Lineup, PlannerKind, Prepared, Ready, run_one_with};
+use crate::planners::{Lineup, PlannerKind, Prepared, Ready, run_timed};
 use crate::seeds::derive_seed;
 use crate::suite::{Suite, SuiteKind};
 use crate::{EvalConfig, EvalError};
@@ -42,6 +42,10 @@ pub struct RunRecord {
     /// `result.planning_time_s`; absent where there is none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub precompute_s: Option<f64>,
+    /// How many runs timed it (`EvalConfig::timing_runs`), the record being the fastest's;
+    /// absent where it was timed once (RRT, RRT*, records written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing_runs: Option<u32>,
     /// The result record, in the shared JSON schema.
     pub result: PlanResult,
 }
@@ -183,15 +187,8 @@ pub fn run_suites(
                     ready.get(&key)
                 });
                 let made = made.map(|(make, setup_s)| Ready { make, setup_s: *setup_s });
-                let (result, stats) = run_one_with(
-                    &job.kind,
-                    lineup,
-                    cfg,
-                    &sp.problem,
-                    checker,
-                    seed,
-                    made.as_ref(),
-                )?;
+                let (result, stats) =
+                    run_timed(&job.kind, lineup, cfg, &sp.problem, checker, seed, made.as_ref())?;
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 progress(n, total);
                 Ok((
@@ -205,6 +202,7 @@ pub fn run_suites(
                         setup_s: stats.setup_s,
                         expansions: stats.expansions,
                         precompute_s: stats.precompute_s,
+                        timing_runs: stats.timing_runs,
                         result,
                     },
                 ))
