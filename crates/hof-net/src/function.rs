@@ -1,6 +1,8 @@
 //! `C2gFunction`: one workspace's generated c2g MLP as plain contiguous f32, evaluated for
 //! many configurations against one goal, the planner's inner loop.
 
+use std::sync::Arc;
+
 use rs_curves::{Pose, ReedsShepp};
 use world::{CollisionChecker, DistanceField, HolonomicGrid};
 
@@ -22,19 +24,25 @@ const MIN_MACS_PER_LANE: usize = 8 * 256 * 256;
 /// [`C2gFunction::set_goal`] computes the goal's half of the first layer once; with
 /// geodesic inputs, the `costs` calls after it run the workspace's holonomic distance field
 /// to the goal (one Dijkstra) as far as their poses need. [`C2gFunction::costs`] evaluates
-/// configurations in blocks of 256 with three `sgemm` calls per block. Buffers are allocated when the function is made, so a call
-/// allocates nothing in this crate (the matrix kernel allocates its own packing buffer).
+/// configurations in blocks of 256 with three `sgemm` calls per block. Its buffers are
+/// allocated by the first call, so a call after it allocates nothing in this crate (the
+/// matrix kernel allocates its own packing buffer), and a plan that asks for no cost
+/// allocates none.
 ///
 /// [`C2gFunction::set_lanes`] splits large calls across threads of the current rayon pool,
 /// each lane with its own buffers; the result is the same, bit for bit, whatever the lanes.
+///
+/// A clone shares the generated weights and the holonomic grid (both read-only) and gets
+/// buffers of its own, so that cloning one for another thread or planner copies no weights
+/// (0.5 MB at W = 256) through the caches.
 #[derive(Clone, Debug)]
 pub struct C2gFunction {
-    net: Weights,
+    net: Arc<Weights>,
     goal: Pose,
     /// `goal features · W1g + b1`.
     goal_h: Vec<f32>,
     /// The holonomic grid (geodesic inputs only) and its field to the goal.
-    geodesic: Option<(HolonomicGrid, DistanceField)>,
+    geodesic: Option<(Arc<HolonomicGrid>, DistanceField)>,
     /// Whether that field is still to be computed for `goal`: a goal gets its Dijkstra at
     /// the first [`C2gFunction::costs`] call after it is set, not before.
     field_pending: bool,
@@ -42,7 +50,7 @@ pub struct C2gFunction {
     lanes: Vec<Scratch>,
 }
 
-/// The generated MLP, read-only while evaluating.
+/// The generated MLP, read-only once made (shared by a function's clones).
 #[derive(Clone, Debug)]
 struct Weights {
     w: usize,
@@ -69,9 +77,13 @@ struct Weights {
     skip_zeros: bool,
 }
 
-/// The buffers of one block of configurations.
-#[derive(Clone, Debug)]
+/// The buffers of one block of configurations, allocated at the first call that needs
+/// them ([`Scratch::ready`]): a plan that never asks for a cost (a free Reeds-Shepp curve
+/// from the start) never allocates nor touches them.
+#[derive(Debug)]
 struct Scratch {
+    w: usize,
+    kc: usize,
     /// `BLOCK × kc` configuration features.
     xs: Vec<f32>,
     ha: Vec<f32>,
@@ -79,13 +91,26 @@ struct Scratch {
     rsd: Vec<f64>,
 }
 
+/// A clone gets buffers of its own, allocated when it first needs them: every call writes
+/// the part it reads first, so nothing in them is worth copying.
+impl Clone for Scratch {
+    fn clone(&self) -> Scratch {
+        Scratch::new(self.w, self.kc)
+    }
+}
+
 impl Scratch {
     fn new(w: usize, kc: usize) -> Scratch {
-        Scratch {
-            xs: vec![0.0; BLOCK * kc],
-            ha: vec![0.0; BLOCK * w],
-            hb: vec![0.0; BLOCK * w],
-            rsd: vec![0.0; BLOCK],
+        Scratch { w, kc, xs: Vec::new(), ha: Vec::new(), hb: Vec::new(), rsd: Vec::new() }
+    }
+
+    /// Allocates the buffers, the first time.
+    fn ready(&mut self) {
+        if self.ha.is_empty() {
+            self.xs = vec![0.0; BLOCK * self.kc];
+            self.ha = vec![0.0; BLOCK * self.w];
+            self.hb = vec![0.0; BLOCK * self.w];
+            self.rsd = vec![0.0; BLOCK];
         }
     }
 }
@@ -127,13 +152,13 @@ impl C2gFunction {
             skip_zeros: theta[lay.w2()..lay.w4()].iter().all(|v| v.is_finite()),
         };
         let mut f = C2gFunction {
-            net,
+            net: Arc::new(net),
             goal: Pose::new(0.0, 0.0, 0.0),
             goal_h: vec![0.0; w],
             // The first `costs` call runs the first Dijkstra.
             geodesic: grid.map(|g| {
                 let f = g.empty_field();
-                (g, f)
+                (Arc::new(g), f)
             }),
             field_pending: false,
             lanes: vec![Scratch::new(w, kc)],
@@ -159,7 +184,10 @@ impl C2gFunction {
     /// runs the dense kernels, for comparisons.
     pub fn set_skip_zeros(&mut self, on: bool) {
         let finite = self.net.w2.iter().chain(&self.net.w3).all(|v| v.is_finite());
-        self.net.skip_zeros = on && finite;
+        if self.net.skip_zeros != (on && finite) {
+            // Copy on write: the clones sharing the weights keep their setting.
+            Arc::make_mut(&mut self.net).skip_zeros = on && finite;
+        }
     }
 
     /// The lanes set by [`C2gFunction::set_lanes`].
@@ -294,6 +322,7 @@ impl Weights {
         configs: &[Pose],
         out: &mut [f64],
     ) {
+        s.ready();
         for (c, o) in configs.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
             self.block(s, goal, goal_h, field, c, o);
         }
@@ -410,6 +439,8 @@ mod tests {
         let mut dense = fast.clone();
         dense.set_skip_zeros(false);
         assert!(!dense.net.skip_zeros);
+        // The clone shared the weights until it changed its setting, which is its own.
+        assert!(fast.net.skip_zeros && !Arc::ptr_eq(&fast.net, &dense.net));
         // Blocks of the planner's size, of more than the small kernel's 64 rows, and a
         // whole block of 256 with a remainder.
         for count in [10usize, 36, 100, 300] {
@@ -430,5 +461,48 @@ mod tests {
                 assert!(x.is_finite());
             }
         }
+    }
+
+    #[test]
+    fn a_clone_shares_the_weights_and_costs_the_same_bits_after_other_goals() {
+        let cfg = ModelConfig {
+            width: 32,
+            point_layers: vec![16, 32],
+            global_layers: Vec::new(),
+            points_per_cloud: 64,
+            inputs: crate::Inputs::GeodesicBlocked { resolution: 0.5 },
+            head: HeadKind::LowerBound,
+            ..ModelConfig::default()
+        };
+        let mut ws = world::Workspace::open(
+            "one box",
+            world::Bounds { xmin: 0.0, xmax: 10.0, ymin: 0.0, ymax: 10.0 },
+        );
+        ws.obstacles.push(world::Obstacle::Aabb { min: [4.0, 3.0], max: [6.0, 7.0] });
+        let mut a = Model::init(&cfg, 3).unwrap().function(&ws, 1.0).unwrap();
+        let configs: Vec<Pose> =
+            (0..40).map(|i| Pose::new(0.5 + 0.2 * i as f64, 1.0 + 0.1 * i as f64, 0.3)).collect();
+        let (first, second) = (Pose::new(9.0, 9.0, 1.0), Pose::new(1.0, 8.0, -2.0));
+        let mut want = vec![0.0; configs.len()];
+        a.set_goal(&first);
+        a.costs(&configs, &mut want);
+        // A clone made after the original moved on to another goal, and used on that one
+        // first, gives the first goal's costs bit for bit once set back to it.
+        a.set_goal(&second);
+        a.costs(&configs, &mut vec![0.0; configs.len()]);
+        let mut b = a.clone();
+        assert!(Arc::ptr_eq(&a.net, &b.net));
+        // Its buffers wait for its first call.
+        assert!(
+            b.lanes.iter().all(|l| l.ha.is_empty()) && a.lanes.iter().all(|l| !l.ha.is_empty())
+        );
+        b.costs(&configs, &mut vec![0.0; configs.len()]);
+        b.set_goal(&first);
+        let mut got = vec![0.0; configs.len()];
+        b.costs(&configs, &mut got);
+        for (i, (x, y)) in want.iter().zip(&got).enumerate() {
+            assert_eq!(x.to_bits(), y.to_bits(), "configuration {i}");
+        }
+        assert!(want.iter().all(|c| c.is_finite()) && want.windows(2).any(|w| w[0] != w[1]));
     }
 }
