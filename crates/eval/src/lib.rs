@@ -50,4 +50,7 @@ pub use solve::{
     batch_functions, problem_files, solve, solve_generated, tree_seed_summary,
 };
 pub use suite::{Suite, SuiteContext, SuiteKind, SuiteProblem, build_suites};
-pub use versus::{HYBRID_LABEL, VersusRow, versus_hybrid};
+pub use versus::{
+    HYBRID_LABEL, HeuristicRow, ORACLE_SEARCH_LABEL, VersusRow, heuristic_versus_oracle,
+    versus_hybrid,
+};

@@ -16,7 +16,8 @@ use crate::runner::SuiteSummary;
 use crate::scenes::{FigureEntry, main_c2g_label, uniform_c2g_label};
 use crate::suite::SuiteKind;
 use crate::versus::{
-    COARSE_LENGTH_TARGET, COARSE_SPEEDUP_TARGET, coarse_target_holds, versus_hybrid,
+    COARSE_LENGTH_TARGET, COARSE_SPEEDUP_TARGET, ORACLE_SEARCH_LABEL, coarse_target_holds,
+    heuristic_versus_oracle, versus_hybrid,
 };
 use crate::{EntryCost, EvalError};
 
@@ -340,6 +341,33 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
             None,
             "≥ 2",
             r.speedup_amortised.map(|s| s >= COARSE_SPEEDUP_TARGET),
+        );
+    }
+    for r in heuristic_versus_oracle(out) {
+        let name = r.suite.as_str().replace('_', " ");
+        add(
+            format!("{name}: {} length / {ORACLE_SEARCH_LABEL} length (both solved)", r.planner),
+            r.length_ratio,
+            None,
+            "≤ 1",
+            r.length_ratio.map(|l| l <= 1.0),
+        );
+        add(
+            format!("{name}: {ORACLE_SEARCH_LABEL} median time / {} median time", r.planner),
+            r.speedup_median,
+            None,
+            "> 1",
+            r.speedup_median.map(|s| s > 1.0),
+        );
+        add(
+            format!(
+                "{name}: the same per problem, median over the {} where the straight RS curve is blocked",
+                r.searched
+            ),
+            r.speedup_searched,
+            None,
+            "",
+            None,
         );
     }
     if let Some(uni) = uniform_c2g_label(out) {

@@ -147,3 +147,76 @@ pub(crate) fn coarse_target_holds(row: &VersusRow) -> Option<bool> {
     let (l, s) = (row.length_ratio?, row.speedup_amortised?);
     Some(l <= COARSE_LENGTH_TARGET && s >= COARSE_SPEEDUP_TARGET)
 }
+
+/// The label of the search guided by the exact obstacle-free RS distance.
+pub const ORACLE_SEARCH_LABEL: &str = "c2g-oracle+search";
+
+/// A network-guided search against the same search guided by the RS distance, on one
+/// suite, paired problem by problem: what a learned heuristic buys over one that knows
+/// no obstacles.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HeuristicRow {
+    /// The suite.
+    pub suite: SuiteKind,
+    /// The network's `+search` label.
+    pub planner: String,
+    /// Problems both solved.
+    pub both: usize,
+    /// Total length over the problems both solved, over the oracle's total there.
+    pub length_ratio: Option<f64>,
+    /// The oracle's median time over the network's, all runs of each (the suite table's
+    /// medians): above 1, the network is faster.
+    pub speedup_median: Option<f64>,
+    /// Problems where the straight RS curve (the `RS` row) is blocked, so that the planners
+    /// search.
+    pub searched: usize,
+    /// The median over those problems of the oracle's time over the network's on the same
+    /// problem: above 1, the network is faster where there is something to search. The
+    /// suite median can instead sit between the problems the straight curve solves, where
+    /// the two do the same work, and the rest.
+    pub speedup_searched: Option<f64>,
+}
+
+/// The main network's `+search` row against [`ORACLE_SEARCH_LABEL`] on every suite with
+/// obstacles where both ran, in suite order.
+#[must_use]
+pub fn heuristic_versus_oracle(out: &EvalOutput) -> Vec<HeuristicRow> {
+    let planner = format!("{}+search", main_c2g_label(out));
+    let mut rows = Vec::new();
+    for s in out.summaries.iter().filter(|s| !s.kind.obstacle_free()) {
+        let summary = |label: &str| s.planners.iter().find(|p| p.planner == label);
+        let (Some(net), Some(oracle)) = (summary(&planner), summary(ORACLE_SEARCH_LABEL)) else {
+            continue;
+        };
+        let run = |label: &str, i: usize| {
+            out.records.iter().find(|r| r.suite == s.kind && r.problem == i && r.planner == label)
+        };
+        let (mut ours, mut theirs, mut speedups) = (0.0, 0.0, Vec::new());
+        let (mut both, mut searched) = (0, 0);
+        for i in 0..s.problems {
+            let (Some(a), Some(b)) = (run(&planner, i), run(ORACLE_SEARCH_LABEL, i)) else {
+                continue;
+            };
+            let (a, b) = (&a.result, &b.result);
+            if let (true, true, Some(la), Some(lb)) = (a.success, b.success, a.length, b.length) {
+                both += 1;
+                ours += la;
+                theirs += lb;
+            }
+            if run("RS", i).is_some_and(|r| !r.result.success) {
+                searched += 1;
+                speedups.push(b.planning_time_s / a.planning_time_s);
+            }
+        }
+        rows.push(HeuristicRow {
+            suite: s.kind,
+            planner: planner.clone(),
+            both,
+            length_ratio: (both > 0).then(|| ratio(Some(ours), Some(theirs))).flatten(),
+            speedup_median: ratio(oracle.time_median_s, net.time_median_s),
+            searched,
+            speedup_searched: finite(crate::quantile(&speedups, 0.5)),
+        });
+    }
+    rows
+}

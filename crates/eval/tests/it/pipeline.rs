@@ -172,6 +172,29 @@ fn a_small_evaluation_runs_exports_and_reports() {
         .map(|v| v.planner.as_str())
         .collect();
     assert!(five.contains(&"c2g-classical+search") && five.contains(&"c2g-max+search"), "{five:?}");
+    // The network's search is set against the oracle's, paired, on the suites with obstacles.
+    let heuristic = heuristic_versus_oracle(&out);
+    let suites: Vec<SuiteKind> = heuristic.iter().map(|h| h.suite).collect();
+    assert_eq!(suites, [SuiteKind::FiveObstacles, SuiteKind::Cluttered]);
+    for h in &heuristic {
+        let of = |label: &str| -> Vec<&RunRecord> {
+            full.iter().filter(|r| r.suite == h.suite && r.planner == label).collect()
+        };
+        let blocked = of("RS").iter().filter(|r| !r.result.success).count();
+        assert_eq!(h.searched, blocked, "{h:?}");
+        assert_eq!(h.speedup_searched.is_some(), blocked > 0, "{h:?}");
+        let (ours, theirs) = (of("c2g-adaptive+search"), of(ORACLE_SEARCH_LABEL));
+        let (mut a, mut b, mut both) = (0.0, 0.0, 0);
+        for r in &ours {
+            let o = theirs.iter().find(|o| o.problem == r.problem).unwrap();
+            if let (Some(x), Some(y)) = (r.result.length, o.result.length) {
+                (a, b, both) = (a + x, b + y, both + 1);
+            }
+        }
+        assert_eq!(h.both, both, "{h:?}");
+        let want = (both > 0).then(|| a / b);
+        assert_eq!(h.length_ratio.map(f64::to_bits), want.map(f64::to_bits), "{h:?}");
+    }
 
     // The oracle planner is exact in free space; RS is optimal there by definition.
     let free = out.summaries.iter().find(|s| s.kind == SuiteKind::FreeSpace).unwrap();
@@ -309,6 +332,8 @@ fn runs_are_the_same_on_one_and_two_threads_apart_from_times() {
             r.result.planning_time_s = 0.0;
             r.setup_s = 0.0;
             r.precompute_s = r.precompute_s.map(|_| 0.0);
+            // How many timing runs fit the budget is a matter of time too.
+            r.timing_runs = None;
         }
         full
     };
@@ -355,6 +380,8 @@ fn batched_networks_give_the_runs_of_networks_made_one_by_one() {
             r.result.planning_time_s = 0.0;
             r.setup_s = 0.0;
             r.precompute_s = r.precompute_s.map(|_| 0.0);
+            // How many timing runs fit the budget is a matter of time too.
+            r.timing_runs = None;
         }
         (full, networks)
     };
