@@ -127,11 +127,13 @@ pub struct EvalConfig {
     /// Worker threads for the runs; 0 means one per core. Default 0.
     pub threads: usize,
     /// Runs of each deterministic planner on each problem (every planner but RRT and RRT*,
-    /// whose plans their seeds and deadlines make differ), each from scratch, of which the
-    /// record keeps the fastest: a plan of tens of microseconds timed once measures the
-    /// caches and the other worker as much as the planner. Further runs stop once the runs took
-    /// `timing_budget_s`, so a slow planner runs once; every run must plan the same path,
-    /// bit for bit, or the evaluation fails. 1 to 100; 1 times each plan once. Default 5.
+    /// which plan against a wall-clock budget, RRT* always to its end), each from scratch,
+    /// of which the record keeps the fastest: a plan of tens of microseconds timed once
+    /// measures the caches and the other worker as much as the planner. No run starts once
+    /// the runs took `timing_budget_s`, so a slow planner runs once; every run must plan the
+    /// same path, bit for bit, or the evaluation fails (a run stopped by Hybrid A*'s
+    /// `time_limit_s` ends the repeats instead). 1 to 100; 1 times each plan once.
+    /// Default 5.
     pub timing_runs: usize,
     /// The seconds after which no further timing run starts (`timing_runs`), each run's
     /// setup included; finite and >= 0. Default 0.05.

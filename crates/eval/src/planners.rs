@@ -325,7 +325,8 @@ pub struct RunStats {
     /// Dijkstra, or deferred only the field's reset), which the planning time includes; for
     /// the planners that have one.
     pub precompute_s: Option<f64>,
-    /// How many runs timed it ([`run_timed`]); `None` from a single run.
+    /// How many runs timed it (`EvalConfig::timing_runs`); `None` for RRT and RRT*, which
+    /// are timed once, and from a bare `run_one`.
     pub timing_runs: Option<u32>,
 }
 
@@ -493,9 +494,7 @@ pub(crate) fn run_one_with(
 /// [`run_one_with`], run up to [`EvalConfig::timing_runs`] times where the planner is
 /// deterministic (all but RRT and RRT*), each run from scratch, until the runs so far took
 /// [`EvalConfig::timing_budget_s`]: the result is the fastest run's record and stats, with
-/// the number of runs in [`RunStats::timing_runs`]. A later run that plans another path
-/// (another outcome, or another length, bit for bit) is an inconsistency, not noise: the
-/// evaluation fails.
+/// the number of runs in [`RunStats::timing_runs`] (see [`fastest_run`]).
 pub(crate) fn run_timed(
     kind: &PlannerKind,
     lineup: &Lineup,
@@ -505,31 +504,65 @@ pub(crate) fn run_timed(
     seed: u64,
     ready: Option<&Ready<'_>>,
 ) -> Result<(PlanResult, RunStats), EvalError> {
-    let t0 = Instant::now();
-    let (mut record, mut stats) = run_one_with(kind, lineup, cfg, problem, checker, seed, ready)?;
+    let once = || run_one_with(kind, lineup, cfg, problem, checker, seed, ready);
     if matches!(kind, PlannerKind::Rrt | PlannerKind::RrtStar) {
-        return Ok((record, stats));
+        return once();
     }
-    let mut runs = 1;
-    while runs < cfg.timing_runs && t0.elapsed().as_secs_f64() < cfg.timing_budget_s {
-        let (again, again_stats) = run_one_with(kind, lineup, cfg, problem, checker, seed, ready)?;
-        runs += 1;
-        let same = again.success == record.success
-            && again.length.map(f64::to_bits) == record.length.map(f64::to_bits);
-        if !same {
+    fastest_run(cfg.timing_runs, cfg.timing_budget_s, once)
+}
+
+/// Runs `run` up to `runs` times, no run started once `budget_s` seconds have passed since
+/// the first began, and keeps the fastest run's record and stats (the earliest among equal
+/// times), with the number of runs in `timing_runs`. Every run must plan the same path as
+/// the first: the same outcome, failure kind, iterations, gear switches, expansions, and
+/// length and waypoints bit for bit; another is an inconsistency, not noise, and an error.
+/// A run that hit a wall-clock limit (`FailureKind::TimeLimit`, as Hybrid A*'s
+/// `time_limit_s` can) ends the repeats instead: the first run's record stands.
+fn fastest_run(
+    runs: usize,
+    budget_s: f64,
+    mut run: impl FnMut() -> Result<(PlanResult, RunStats), EvalError>,
+) -> Result<(PlanResult, RunStats), EvalError> {
+    let t0 = Instant::now();
+    let (first, first_stats) = run()?;
+    let timed_out = |r: &PlanResult| r.failure_kind == Some(FailureKind::TimeLimit);
+    let (mut best, mut best_stats) = (first.clone(), first_stats);
+    let mut done = 1;
+    while done < runs && !timed_out(&first) && t0.elapsed().as_secs_f64() < budget_s {
+        let (again, again_stats) = run()?;
+        done += 1;
+        if timed_out(&again) {
+            (best, best_stats) = (first, first_stats);
+            break;
+        }
+        if !same_plan(&first, &first_stats, &again, &again_stats) {
             return Err(EvalError::Inconsistent {
                 what: format!(
-                    "{} planned {} differently on timing run {runs}: length {:?}, then {:?}",
-                    record.planner, problem.name, record.length, again.length
+                    "{} planned {} differently on timing run {done}: length {:?}, then {:?}",
+                    first.planner, first.problem, first.length, again.length
                 ),
             });
         }
-        if again.planning_time_s < record.planning_time_s {
-            (record, stats) = (again, again_stats);
+        if again.planning_time_s < best.planning_time_s {
+            (best, best_stats) = (again, again_stats);
         }
     }
-    stats.timing_runs = Some(u32::try_from(runs).unwrap_or(u32::MAX));
-    Ok((record, stats))
+    best_stats.timing_runs = Some(u32::try_from(done).unwrap_or(u32::MAX));
+    Ok((best, best_stats))
+}
+
+/// Whether two runs planned the same path: everything but the times and the failure's
+/// wording, floats compared bit for bit.
+fn same_plan(a: &PlanResult, sa: &RunStats, b: &PlanResult, sb: &RunStats) -> bool {
+    let bits = |w: &[f64; 3]| w.map(f64::to_bits);
+    a.success == b.success
+        && a.failure_kind == b.failure_kind
+        && a.iterations == b.iterations
+        && a.gear_switches == b.gear_switches
+        && sa.expansions == sb.expansions
+        && a.length.map(f64::to_bits) == b.length.map(f64::to_bits)
+        && a.waypoints.len() == b.waypoints.len()
+        && a.waypoints.iter().zip(&b.waypoints).all(|(x, y)| bits(x) == bits(y))
 }
 
 /// Runs the c2g planner with `config` over the cost `cost` (`model` is the network it
@@ -794,5 +827,60 @@ mod tests {
         ] {
             assert!(bad.validate().unwrap_err().to_string().contains("timing_"), "{bad:?}");
         }
+    }
+
+    /// A scripted run: its time and length, and a failure kind.
+    fn scripted(time_s: f64, length: f64, kind: Option<FailureKind>) -> (PlanResult, RunStats) {
+        let record = PlanResult {
+            problem: "p".into(),
+            planner: "x".into(),
+            success: kind.is_none(),
+            length: kind.is_none().then_some(length),
+            planning_time_s: time_s,
+            iterations: 3,
+            waypoints: vec![[0.0, 0.0, 0.0], [length, 0.0, 0.0]],
+            failure: kind.map(|k| k.label()),
+            failure_kind: kind,
+            gear_switches: Some(0),
+        };
+        (record, RunStats { setup_s: time_s, ..RunStats::default() })
+    }
+
+    #[test]
+    fn the_fastest_of_the_timing_runs_is_kept_and_a_different_plan_is_an_error() {
+        let play = |script: Vec<(PlanResult, RunStats)>, runs: usize| {
+            let mut script = script.into_iter();
+            let mut calls = 0;
+            let out = fastest_run(runs, 60.0, || {
+                calls += 1;
+                Ok(script.next().unwrap())
+            });
+            (out, calls)
+        };
+        // The fastest run's record and stats, with the count; ties keep the earlier.
+        let (out, calls) = play(
+            vec![scripted(3.0, 5.0, None), scripted(1.0, 5.0, None), scripted(1.0, 5.0, None)],
+            3,
+        );
+        let (r, st) = out.unwrap();
+        assert_eq!((calls, r.planning_time_s, st.setup_s, st.timing_runs), (3, 1.0, 1.0, Some(3)));
+        // Another length, or other waypoints with the same length, fail the evaluation.
+        let (out, _) = play(vec![scripted(1.0, 5.0, None), scripted(1.0, 5.000001, None)], 2);
+        assert!(out.unwrap_err().to_string().contains("differently on timing run 2"));
+        let mut moved = scripted(1.0, 5.0, None);
+        moved.0.waypoints[0][1] = 1e-12;
+        let (out, _) = play(vec![scripted(1.0, 5.0, None), moved], 2);
+        assert!(out.is_err());
+        // A run stopped by a wall-clock limit ends the repeats with the first run's record.
+        let limit = Some(FailureKind::TimeLimit);
+        let (out, calls) = play(vec![scripted(2.0, 5.0, None), scripted(1.0, 0.0, limit)], 5);
+        let (r, st) = out.unwrap();
+        assert_eq!((calls, r.success, r.planning_time_s, st.timing_runs), (2, true, 2.0, Some(2)));
+        let (out, calls) = play(vec![scripted(2.0, 0.0, limit)], 5);
+        assert_eq!((calls, out.unwrap().1.timing_runs), (1, Some(1)));
+        // A spent budget starts no second run.
+        let mut script = vec![scripted(1.0, 5.0, None)].into_iter();
+        let (_, st) = fastest_run(5, 0.0, || Ok(script.next().unwrap())).unwrap();
+        assert_eq!(st.timing_runs, Some(1));
     }
 }

@@ -361,8 +361,8 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
         );
         add(
             format!(
-                "{name}: the same per problem, median over the {} where the straight RS curve is blocked",
-                r.searched
+                "{name}: {ORACLE_SEARCH_LABEL} time / {} time, median per problem over the {} problems where the straight RS curve is blocked",
+                r.planner, r.searched
             ),
             r.speedup_searched,
             None,
@@ -780,7 +780,8 @@ pub fn write_report(
         "- Machine: {} ({} logical cores, {}); {} worker threads, each run timed on its own thread; the runs took {:.1} s of wall time.",
         out.machine.cpu, out.machine.cores, out.machine.os, out.threads, out.wall_s
     );
-    let _ = writeln!(md, "- {}", timing_note(c.timing_runs, c.timing_budget_s));
+    let most = out.records.iter().filter_map(|r| r.timing_runs).max();
+    let _ = writeln!(md, "- {}", timing_note(most, c.timing_budget_s));
     for n in &ctx.notes {
         let _ = writeln!(md, "- {n}");
     }
@@ -832,24 +833,35 @@ pub fn write_report(
     Ok((report, sp))
 }
 
-/// How the report's times were taken (`EvalConfig::timing_runs`, `timing_budget_s`).
-fn timing_note(runs: usize, budget_s: f64) -> String {
-    if runs <= 1 {
-        return "Times: each run timed once.".to_string();
+/// How the report's times were taken: `most` is the largest number of timing runs any
+/// record was timed over (`None`: records written before timing runs existed).
+fn timing_note(most: Option<u32>, budget_s: f64) -> String {
+    match most {
+        None | Some(0 | 1) => "Times: each run timed once.".to_string(),
+        Some(runs) => format!(
+            "Times: RRT and RRT* timed once (they plan against a wall-clock budget); every \
+             other planner run up to {runs} times from scratch, no run started after {}, \
+             each planning the same path, and its fastest run's time kept.",
+            seconds(Some(budget_s))
+        ),
     }
-    format!(
-        "Times: RRT and RRT* timed once (their seeds and deadlines make each run differ); every \
-         other planner run up to {runs} times from scratch, no run started after {:.0} ms, \
-         each planning the same path, and its fastest run's time kept.",
-        budget_s * 1e3
-    )
 }
 
 #[cfg(test)]
 mod tests {
     use planner::PlannerConfig;
 
-    use super::{Headline, refining};
+    use super::{Headline, refining, timing_note};
+
+    #[test]
+    fn the_legend_says_how_times_were_taken_from_the_records() {
+        // Records from before timing runs, or all timed once, say so; otherwise the most.
+        assert_eq!(timing_note(None, 0.05), "Times: each run timed once.");
+        assert_eq!(timing_note(Some(1), 0.05), "Times: each run timed once.");
+        let five = timing_note(Some(5), 0.05);
+        assert!(five.contains("up to 5 times") && five.contains("after 50.0 ms"), "{five}");
+        assert!(timing_note(Some(3), 0.0002).contains("after 200 µs"));
+    }
 
     #[test]
     fn the_legend_says_how_a_search_refines() {

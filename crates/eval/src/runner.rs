@@ -43,7 +43,7 @@ pub struct RunRecord {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub precompute_s: Option<f64>,
     /// How many runs timed it (`EvalConfig::timing_runs`), the record being the fastest's;
-    /// absent where it was timed once (RRT, RRT*, records written before it existed).
+    /// absent for RRT and RRT* (timed once) and in records written before it existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing_runs: Option<u32>,
     /// The result record, in the shared JSON schema.
@@ -351,7 +351,23 @@ pub fn summarize_suites(suites: &[Suite], records: &[RunRecord]) -> Vec<SuiteSum
 
 #[cfg(test)]
 mod tests {
-    use super::failure_kind;
+    #![allow(clippy::unwrap_used)]
+
+    use super::{RunRecord, failure_kind};
+
+    #[test]
+    fn a_record_timed_once_reads_as_records_did_before_timing_runs() {
+        let text = r#"{"suite":"cluttered","problem":3,"planner":"RRT*","kind":{"kind":"rrt_star"},
+            "seed":7,"setup_s":0.0,"result":{"problem":"p","planner":"RRT*","success":false,
+            "length":null,"planning_time_s":1.0,"iterations":10,"waypoints":[],
+            "failure":"no solution","gear_switches":null}}"#;
+        let mut r: RunRecord = serde_json::from_str(text).unwrap();
+        assert_eq!(r.timing_runs, None);
+        assert!(!serde_json::to_string(&r).unwrap().contains("timing_runs"));
+        r.timing_runs = Some(4);
+        let back: RunRecord = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
+        assert_eq!(back, r);
+    }
 
     #[test]
     fn failure_kinds_drop_the_details() {

@@ -78,7 +78,7 @@ fn compared_labels(out: &EvalOutput, records: &[&RunRecord]) -> Vec<String> {
             labels.push(r.planner.clone());
         }
     }
-    labels.push("c2g-oracle+search".into());
+    labels.push(ORACLE_SEARCH_LABEL.into());
     labels.retain(|l| records.iter().any(|r| &r.planner == l));
     labels
 }
@@ -183,13 +183,18 @@ pub struct HeuristicRow {
 pub fn heuristic_versus_oracle(out: &EvalOutput) -> Vec<HeuristicRow> {
     let planner = format!("{}+search", main_c2g_label(out));
     let mut rows = Vec::new();
+    if planner == ORACLE_SEARCH_LABEL {
+        // No network: nothing to set against the oracle.
+        return rows;
+    }
     for s in out.summaries.iter().filter(|s| !s.kind.obstacle_free()) {
         let summary = |label: &str| s.planners.iter().find(|p| p.planner == label);
         let (Some(net), Some(oracle)) = (summary(&planner), summary(ORACLE_SEARCH_LABEL)) else {
             continue;
         };
+        let records: Vec<&RunRecord> = out.records.iter().filter(|r| r.suite == s.kind).collect();
         let run = |label: &str, i: usize| {
-            out.records.iter().find(|r| r.suite == s.kind && r.problem == i && r.planner == label)
+            records.iter().copied().find(|r| r.problem == i && r.planner == label)
         };
         let (mut ours, mut theirs, mut speedups) = (0.0, 0.0, Vec::new());
         let (mut both, mut searched) = (0, 0);
@@ -205,7 +210,9 @@ pub fn heuristic_versus_oracle(out: &EvalOutput) -> Vec<HeuristicRow> {
             }
             if run("RS", i).is_some_and(|r| !r.result.success) {
                 searched += 1;
-                speedups.push(b.planning_time_s / a.planning_time_s);
+                if a.planning_time_s > 0.0 {
+                    speedups.push(b.planning_time_s / a.planning_time_s);
+                }
             }
         }
         rows.push(HeuristicRow {

@@ -24,10 +24,10 @@ const MIN_MACS_PER_LANE: usize = 8 * 256 * 256;
 /// [`C2gFunction::set_goal`] computes the goal's half of the first layer once; with
 /// geodesic inputs, the `costs` calls after it run the workspace's holonomic distance field
 /// to the goal (one Dijkstra) as far as their poses need. [`C2gFunction::costs`] evaluates
-/// configurations in blocks of 256 with three `sgemm` calls per block. Its buffers are
-/// allocated by the first call, so a call after it allocates nothing in this crate (the
-/// matrix kernel allocates its own packing buffer), and a plan that asks for no cost
-/// allocates none.
+/// configurations in blocks of 256 with three `sgemm` calls per block. Its buffers grow to
+/// the largest block it has been called with, so a call no larger than an earlier one
+/// allocates nothing in this crate (the matrix kernel allocates its own packing buffer),
+/// and a plan that asks for no cost allocates none.
 ///
 /// [`C2gFunction::set_lanes`] splits large calls across threads of the current rayon pool,
 /// each lane with its own buffers; the result is the same, bit for bit, whatever the lanes.
@@ -77,22 +77,23 @@ struct Weights {
     skip_zeros: bool,
 }
 
-/// The buffers of one block of configurations, allocated at the first call that needs
-/// them ([`Scratch::ready`]): a plan that never asks for a cost (a free Reeds-Shepp curve
-/// from the start) never allocates nor touches them.
+/// The buffers of one block of configurations, grown by the calls to the rows they use
+/// ([`Scratch::ready`]): a plan that never asks for a cost (a free Reeds-Shepp curve from
+/// the start) never allocates them, and the planner's batches of 8 to 36 poses get rows
+/// for that many, not for a whole block.
 #[derive(Debug)]
 struct Scratch {
     w: usize,
     kc: usize,
-    /// `BLOCK × kc` configuration features.
+    /// `rows × kc` configuration features.
     xs: Vec<f32>,
     ha: Vec<f32>,
     hb: Vec<f32>,
     rsd: Vec<f64>,
 }
 
-/// A clone gets buffers of its own, allocated when it first needs them: every call writes
-/// the part it reads first, so nothing in them is worth copying.
+/// A clone gets buffers of its own, grown when it needs them: every call writes the part
+/// it reads first, so nothing in them is worth copying.
 impl Clone for Scratch {
     fn clone(&self) -> Scratch {
         Scratch::new(self.w, self.kc)
@@ -104,13 +105,14 @@ impl Scratch {
         Scratch { w, kc, xs: Vec::new(), ha: Vec::new(), hb: Vec::new(), rsd: Vec::new() }
     }
 
-    /// Allocates the buffers, the first time.
-    fn ready(&mut self) {
-        if self.ha.is_empty() {
-            self.xs = vec![0.0; BLOCK * self.kc];
-            self.ha = vec![0.0; BLOCK * self.w];
-            self.hb = vec![0.0; BLOCK * self.w];
-            self.rsd = vec![0.0; BLOCK];
+    /// Grows the buffers to hold `rows` configurations (at most a block).
+    fn ready(&mut self, rows: usize) {
+        let rows = rows.min(BLOCK);
+        if self.rsd.len() < rows {
+            self.xs.resize(rows * self.kc, 0.0);
+            self.ha.resize(rows * self.w, 0.0);
+            self.hb.resize(rows * self.w, 0.0);
+            self.rsd.resize(rows, 0.0);
         }
     }
 }
@@ -172,7 +174,7 @@ impl C2gFunction {
     /// pool (at least 1; 1, the default, keeps every call on the caller's thread). A call
     /// is split only when each lane gets enough work to pay for the hand-over: at W = 256
     /// from 16 configurations on two lanes, at W = 64 from 256.
-    /// Allocates one set of block buffers per lane.
+    /// Each lane's buffers are allocated at its first use.
     pub fn set_lanes(&mut self, lanes: usize) {
         let (w, kc) = (self.net.w, self.net.kc);
         self.lanes.resize_with(lanes.max(1), || Scratch::new(w, kc));
@@ -322,7 +324,7 @@ impl Weights {
         configs: &[Pose],
         out: &mut [f64],
     ) {
-        s.ready();
+        s.ready(configs.len());
         for (c, o) in configs.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
             self.block(s, goal, goal_h, field, c, o);
         }
@@ -492,10 +494,9 @@ mod tests {
         a.costs(&configs, &mut vec![0.0; configs.len()]);
         let mut b = a.clone();
         assert!(Arc::ptr_eq(&a.net, &b.net));
-        // Its buffers wait for its first call.
-        assert!(
-            b.lanes.iter().all(|l| l.ha.is_empty()) && a.lanes.iter().all(|l| !l.ha.is_empty())
-        );
+        // Its buffers wait for its first call, and hold the rows the calls used.
+        assert!(b.lanes.iter().all(|l| l.ha.is_empty()));
+        assert!(a.lanes.iter().all(|l| l.ha.len() == configs.len() * a.net.w));
         b.costs(&configs, &mut vec![0.0; configs.len()]);
         b.set_goal(&first);
         let mut got = vec![0.0; configs.len()];

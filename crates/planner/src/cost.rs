@@ -79,7 +79,7 @@ impl<T: CostToGo + ?Sized> CostToGo for Box<T> {
 
 /// The cost-to-go a trained `hof_net::Model` generated for one workspace: its
 /// `C2gFunction`, which evaluates a batch of poses with three matrix products and allocates
-/// nothing, together with the turning radius it was generated for. Needs the `network`
+/// nothing once warm, together with the turning radius it was generated for. Needs the `network`
 /// feature (on by default), which brings in hof-net and candle.
 #[cfg(feature = "network")]
 #[derive(Debug, Clone)]

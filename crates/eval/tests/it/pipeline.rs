@@ -187,13 +187,21 @@ fn a_small_evaluation_runs_exports_and_reports() {
         let (mut a, mut b, mut both) = (0.0, 0.0, 0);
         for r in &ours {
             let o = theirs.iter().find(|o| o.problem == r.problem).unwrap();
-            if let (Some(x), Some(y)) = (r.result.length, o.result.length) {
+            if let (true, true, Some(x), Some(y)) =
+                (r.result.success, o.result.success, r.result.length, o.result.length)
+            {
                 (a, b, both) = (a + x, b + y, both + 1);
             }
         }
         assert_eq!(h.both, both, "{h:?}");
         let want = (both > 0).then(|| a / b);
         assert_eq!(h.length_ratio.map(f64::to_bits), want.map(f64::to_bits), "{h:?}");
+        let summary = out.summaries.iter().find(|s| s.kind == h.suite).unwrap();
+        let median = |label: &str| {
+            summary.planners.iter().find(|p| p.planner == label).unwrap().time_median_s.unwrap()
+        };
+        let speedup = median(ORACLE_SEARCH_LABEL) / median("c2g-adaptive+search");
+        assert_eq!(h.speedup_median, Some(speedup), "{h:?}");
     }
 
     // The oracle planner is exact in free space; RS is optimal there by definition.
