@@ -517,7 +517,7 @@ pub(crate) fn run_timed(
 /// the first: the same outcome, failure kind, iterations, gear switches, expansions, and
 /// length and waypoints bit for bit; another is an inconsistency, not noise, and an error.
 /// A run that hit a wall-clock limit (`FailureKind::TimeLimit`, as Hybrid A*'s
-/// `time_limit_s` can) ends the repeats instead: the first run's record stands.
+/// `time_limit_s` can) ends the repeats instead: the fastest of the runs before it stands.
 fn fastest_run(
     runs: usize,
     budget_s: f64,
@@ -526,13 +526,13 @@ fn fastest_run(
     let t0 = Instant::now();
     let (first, first_stats) = run()?;
     let timed_out = |r: &PlanResult| r.failure_kind == Some(FailureKind::TimeLimit);
+    let runs = if timed_out(&first) { 1 } else { runs };
     let (mut best, mut best_stats) = (first.clone(), first_stats);
     let mut done = 1;
-    while done < runs && !timed_out(&first) && t0.elapsed().as_secs_f64() < budget_s {
+    while done < runs && t0.elapsed().as_secs_f64() < budget_s {
         let (again, again_stats) = run()?;
         done += 1;
         if timed_out(&again) {
-            (best, best_stats) = (first, first_stats);
             break;
         }
         if !same_plan(&first, &first_stats, &again, &again_stats) {

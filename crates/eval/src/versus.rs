@@ -219,7 +219,8 @@ pub fn heuristic_versus_oracle(out: &EvalOutput) -> Vec<HeuristicRow> {
             suite: s.kind,
             planner: planner.clone(),
             both,
-            length_ratio: (both > 0).then(|| ratio(Some(ours), Some(theirs))).flatten(),
+            // No pair solved leaves both totals 0, and `ratio` then gives none.
+            length_ratio: ratio(Some(ours), Some(theirs)),
             speedup_median: ratio(oracle.time_median_s, net.time_median_s),
             searched,
             speedup_searched: finite(crate::quantile(&speedups, 0.5)),

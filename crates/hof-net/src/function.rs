@@ -81,10 +81,8 @@ struct Weights {
 /// ([`Scratch::ready`]): a plan that never asks for a cost (a free Reeds-Shepp curve from
 /// the start) never allocates them, and the planner's batches of 8 to 36 poses get rows
 /// for that many, not for a whole block.
-#[derive(Debug)]
+#[derive(Debug, Default)]
 struct Scratch {
-    w: usize,
-    kc: usize,
     /// `rows × kc` configuration features.
     xs: Vec<f32>,
     ha: Vec<f32>,
@@ -96,22 +94,19 @@ struct Scratch {
 /// it reads first, so nothing in them is worth copying.
 impl Clone for Scratch {
     fn clone(&self) -> Scratch {
-        Scratch::new(self.w, self.kc)
+        Scratch::default()
     }
 }
 
 impl Scratch {
-    fn new(w: usize, kc: usize) -> Scratch {
-        Scratch { w, kc, xs: Vec::new(), ha: Vec::new(), hb: Vec::new(), rsd: Vec::new() }
-    }
-
-    /// Grows the buffers to hold `rows` configurations (at most a block).
-    fn ready(&mut self, rows: usize) {
+    /// Grows the buffers to hold `rows` configurations (at most a block) of `kc` features
+    /// through layers of width `w`.
+    fn ready(&mut self, rows: usize, w: usize, kc: usize) {
         let rows = rows.min(BLOCK);
         if self.rsd.len() < rows {
-            self.xs.resize(rows * self.kc, 0.0);
-            self.ha.resize(rows * self.w, 0.0);
-            self.hb.resize(rows * self.w, 0.0);
+            self.xs.resize(rows * kc, 0.0);
+            self.ha.resize(rows * w, 0.0);
+            self.hb.resize(rows * w, 0.0);
             self.rsd.resize(rows, 0.0);
         }
     }
@@ -163,7 +158,7 @@ impl C2gFunction {
                 (Arc::new(g), f)
             }),
             field_pending: false,
-            lanes: vec![Scratch::new(w, kc)],
+            lanes: vec![Scratch::default()],
         };
         // The default goal: its layer-1 half now, its field when first needed.
         f.set_goal(&Pose::new(0.0, 0.0, 0.0));
@@ -176,8 +171,7 @@ impl C2gFunction {
     /// from 16 configurations on two lanes, at W = 64 from 256.
     /// Each lane's buffers are allocated at its first use.
     pub fn set_lanes(&mut self, lanes: usize) {
-        let (w, kc) = (self.net.w, self.net.kc);
-        self.lanes.resize_with(lanes.max(1), || Scratch::new(w, kc));
+        self.lanes.resize_with(lanes.max(1), Scratch::default);
     }
 
     /// Whether the two W × W layers skip the zeros of their ReLU inputs: on by default,
@@ -186,9 +180,10 @@ impl C2gFunction {
     /// runs the dense kernels, for comparisons.
     pub fn set_skip_zeros(&mut self, on: bool) {
         let finite = self.net.w2.iter().chain(&self.net.w3).all(|v| v.is_finite());
-        if self.net.skip_zeros != (on && finite) {
+        let skip = on && finite;
+        if self.net.skip_zeros != skip {
             // Copy on write: the clones sharing the weights keep their setting.
-            Arc::make_mut(&mut self.net).skip_zeros = on && finite;
+            Arc::make_mut(&mut self.net).skip_zeros = skip;
         }
     }
 
@@ -324,7 +319,7 @@ impl Weights {
         configs: &[Pose],
         out: &mut [f64],
     ) {
-        s.ready(configs.len());
+        s.ready(configs.len(), self.w, self.kc);
         for (c, o) in configs.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
             self.block(s, goal, goal_h, field, c, o);
         }
