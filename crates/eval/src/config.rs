@@ -33,6 +33,9 @@ pub struct PlannerEntry {
     pub suites: Vec<SuiteKind>,
 }
 
+/// The most weights `EvalConfig::search_weights` may name.
+const MAX_SEARCH_WEIGHTS: usize = 8;
+
 /// The cost-to-go of a [`PlannerEntry`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum EntryCost {
@@ -138,6 +141,15 @@ pub struct EvalConfig {
     /// The seconds after which no further timing run starts (`timing_runs`), each run's
     /// setup included; finite and >= 0. Default 0.05.
     pub timing_budget_s: f64,
+    /// The heuristic line across search weights: for each weight, the main network's
+    /// `+search` row and the RS oracle's run again on the five-obstacle and cluttered suites
+    /// with `PlannerConfig::search_weight` set to it (labels `c2g-<model>+search@w`,
+    /// `c2g-oracle+search@w`), so that the report can tell whether the network's
+    /// length-time front lies below the oracle's, not only at the profile's one weight
+    /// ([`weight_sweep`](crate::weight_sweep)). Each finite, >= 1, distinct; at most 8.
+    /// Default none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub search_weights: Vec<f64>,
     /// Cells per side of the cost-to-go cross-section figures. Default 64.
     pub figure_grid: usize,
     /// Goals of the cost-to-go cross-sections as `[x, y, θ]` with x and y as fractions of the
@@ -178,6 +190,7 @@ impl Default for EvalConfig {
             threads: 0,
             timing_runs: 5,
             timing_budget_s: 0.05,
+            search_weights: Vec::new(),
             figure_grid: 64,
             figure_goals: vec![
                 [0.5, 0.5, 0.0],
@@ -202,18 +215,29 @@ impl EvalConfig {
         self.rrt_star.validate().map_err(|e| EvalError::upstream("eval.rrt_star", e))?;
         for (i, v) in self.variants.iter().enumerate() {
             let builtin = ["RS", "RRT", "RRT*", crate::HYBRID_LABEL].contains(&v.label.as_str())
-                || v.label.starts_with("c2g-oracle");
+                || v.label.starts_with("c2g-oracle")
+                || v.label.contains('@');
             if v.label.trim().is_empty() || builtin {
                 return bad(
                     "variants.label",
                     format!("{:?}", v.label),
-                    "must be non-empty and not a built-in label",
+                    "must be non-empty, not a built-in label, and without `@` (the search_weights rows' mark)",
                 );
             }
             if self.variants.iter().take(i).any(|w| w.label == v.label) {
                 return bad("variants.label", format!("{:?}", v.label), "must be unique");
             }
             v.planner.validate().map_err(|e| EvalError::upstream("eval.variants.planner", e))?;
+        }
+        for (i, &w) in self.search_weights.iter().enumerate() {
+            let repeated = self.search_weights.iter().take(i).any(|&v| v == w);
+            if !(w.is_finite() && w >= 1.0) || repeated || i >= MAX_SEARCH_WEIGHTS {
+                return bad(
+                    "search_weights",
+                    format!("{:?}", self.search_weights),
+                    "each finite and >= 1, all distinct, at most 8",
+                );
+            }
         }
         if !(self.min_separation_rho.is_finite() && self.min_separation_rho >= 0.0) {
             return bad(

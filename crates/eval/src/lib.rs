@@ -51,6 +51,6 @@ pub use solve::{
 };
 pub use suite::{Suite, SuiteContext, SuiteKind, SuiteProblem, build_suites};
 pub use versus::{
-    HYBRID_LABEL, HeuristicRow, ORACLE_SEARCH_LABEL, VersusRow, heuristic_versus_oracle,
-    versus_hybrid,
+    HYBRID_LABEL, HeuristicRow, ORACLE_SEARCH_LABEL, VersusRow, WeightRow, heuristic_versus_oracle,
+    versus_hybrid, weight_sweep,
 };

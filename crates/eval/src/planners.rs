@@ -155,6 +155,20 @@ pub enum PlannerKind {
     },
 }
 
+/// The label of a `+search` row (`base`) run again at search weight `weight`
+/// (`EvalConfig::search_weights`): `c2g-oracle+search@1.25`.
+#[must_use]
+pub(crate) fn weight_label(base: &str, weight: f64) -> String {
+    format!("{base}@{weight}")
+}
+
+/// Whether `label` is one of the `search_weights` rows ([`weight_label`]), which the report
+/// shows in a table of their own rather than among the planners' bars and comparisons.
+#[must_use]
+pub(crate) fn is_weight_row(label: &str) -> bool {
+    label.contains('@')
+}
+
 /// Leaves a `false` search flag out of the records, so that they read as before it existed.
 fn is_false(b: &bool) -> bool {
     !*b
@@ -172,6 +186,39 @@ pub struct Lineup {
 }
 
 impl Lineup {
+    /// The lineup of an evaluation: `models`, the profile's `planner` settings, and the
+    /// profile's variants (`EvalConfig::variants`) followed by the rows of its
+    /// `search_weights`: per weight, the main network's search and the RS oracle's with
+    /// that weight, on the five-obstacle and cluttered suites.
+    #[must_use]
+    pub fn new(models: Vec<NamedModel>, planner: PlannerConfig, cfg: &EvalConfig) -> Lineup {
+        let mut variants = cfg.variants.clone();
+        let main =
+            models.iter().find(|m| m.trained_on == TrainedOn::Adaptive && !m.lower_bound_head);
+        let mut search = planner.clone();
+        search.search_expansions = cfg.search_expansions;
+        search.search_first = cfg.search_first;
+        let suites = vec![SuiteKind::FiveObstacles, SuiteKind::Cluttered];
+        for &w in &cfg.search_weights {
+            let planner = PlannerConfig { search_weight: w, ..search.clone() };
+            if let Some(m) = main {
+                variants.push(PlannerEntry {
+                    label: weight_label(&format!("c2g-{}+search", m.label), w),
+                    cost: EntryCost::Network(TrainedOn::Adaptive),
+                    planner: planner.clone(),
+                    suites: suites.clone(),
+                });
+            }
+            variants.push(PlannerEntry {
+                label: weight_label(crate::ORACLE_SEARCH_LABEL, w),
+                cost: EntryCost::Oracle,
+                planner,
+                suites: suites.clone(),
+            });
+        }
+        Lineup { models, planner, variants }
+    }
+
     /// The label of a planner in tables and files: `RS`, `RRT`, `RRT*`, `c2g-oracle`,
     /// `c2g-oracle+search`, `c2g-<model>`, `c2g-<model>-noexp`, `c2g-<model>+floor`,
     /// `c2g-<model>+search`.
@@ -795,6 +842,42 @@ mod tests {
         let builtin: EvalConfig =
             ron::from_str(r#"(variants: [(label: "RRT*", cost: Oracle)])"#).unwrap();
         assert!(builtin.validate().is_err());
+    }
+
+    #[test]
+    fn search_weights_add_the_network_and_oracle_searches_at_each_weight() {
+        let cfg: EvalConfig = ron::from_str("(search_weights: [1.0, 2.5])").unwrap();
+        cfg.validate().unwrap();
+        let planner = PlannerConfig { curvature_levels: 7, ..PlannerConfig::default() };
+        let lineup = Lineup::new(Vec::new(), planner.clone(), &cfg);
+        // Without a network only the oracle's rows are added, with the `+search` rows'
+        // settings and each weight.
+        let labels: Vec<&str> = lineup.variants.iter().map(|v| v.label.as_str()).collect();
+        assert_eq!(labels, ["c2g-oracle+search@1", "c2g-oracle+search@2.5"]);
+        for (v, w) in lineup.variants.iter().zip([1.0, 2.5]) {
+            let want = PlannerConfig {
+                search_expansions: cfg.search_expansions,
+                search_first: cfg.search_first,
+                search_weight: w,
+                ..planner.clone()
+            };
+            assert_eq!(v.planner, want);
+            assert_eq!(v.cost, EntryCost::Oracle);
+        }
+        let index = |i| PlannerKind::Entry { index: i };
+        assert!(lineup.planners_for(SuiteKind::Cluttered, &cfg).contains(&index(1)));
+        assert!(!lineup.planners_for(SuiteKind::FreeSpace, &cfg).contains(&index(0)));
+        // Weights below 1, repeated, not finite or too many are refused, and so is a
+        // profile variant whose label has the rows' mark.
+        for bad in ["[0.5]", "[1.5, 1.5]", "[1.0, 1e999]", "[1, 2, 3, 4, 5, 6, 7, 8, 9]"] {
+            let cfg: EvalConfig = ron::from_str(&format!("(search_weights: {bad})")).unwrap();
+            let e = cfg.validate().unwrap_err().to_string();
+            assert!(e.contains("search_weights"), "{bad}: {e}");
+        }
+        let marked: EvalConfig =
+            ron::from_str(r#"(variants: [(label: "c2g-adaptive+search@2", cost: Oracle)])"#)
+                .unwrap();
+        assert!(marked.validate().unwrap_err().to_string().contains('@'));
     }
 
     #[test]

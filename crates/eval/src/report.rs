@@ -17,7 +17,7 @@ use crate::scenes::{FigureEntry, main_c2g_label, uniform_c2g_label};
 use crate::suite::SuiteKind;
 use crate::versus::{
     COARSE_LENGTH_TARGET, COARSE_SPEEDUP_TARGET, ORACLE_SEARCH_LABEL, coarse_target_holds,
-    heuristic_versus_oracle, versus_hybrid,
+    heuristic_versus_oracle, versus_hybrid, weight_sweep,
 };
 use crate::{EntryCost, EvalError};
 
@@ -370,6 +370,25 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
             None,
         );
     }
+    let sweep = weight_sweep(out);
+    for kind in SuiteKind::ALL {
+        let oracles: Vec<_> = sweep.iter().filter(|r| r.suite == kind && r.oracle).collect();
+        if oracles.is_empty() {
+            continue;
+        }
+        let beaten = oracles.iter().filter(|r| !r.dominated_by.is_empty()).count();
+        add(
+            format!(
+                "{}: search weights at which some network weight is at most as long as the RS oracle and faster at the median, of {}",
+                kind.as_str().replace('_', " "),
+                oracles.len()
+            ),
+            Some(beaten as f64),
+            None,
+            "",
+            None,
+        );
+    }
     if let Some(uni) = uniform_c2g_label(out) {
         for kind in [SuiteKind::HardReversed, SuiteKind::HardParallel] {
             let name = kind.as_str().replace('_', " ");
@@ -534,6 +553,57 @@ fn versus_section(out: &EvalOutput, md: &mut String) {
     let _ = writeln!(md);
 }
 
+/// The heuristic line across search weights (`EvalConfig::search_weights`): each weight's
+/// length over the problems every weight solved and median time, for the network and the
+/// RS oracle, and which network weights beat each oracle weight on both.
+fn weight_section(out: &EvalOutput, md: &mut String) {
+    let rows = weight_sweep(out);
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "## The heuristic across search weights\n");
+    let _ = writeln!(
+        md,
+        "The best-first search with the network and with the RS oracle as its heuristic, at \
+         the profile's weight ({}) and at each of `eval.search_weights`: a higher weight \
+         trusts the heuristic more and pops fewer nodes. Lengths are totals over the problems \
+         every row of the suite solved, over the oracle's at the profile's weight. An oracle \
+         weight is *beaten* where some network weight is at most as long and faster at the \
+         median; one that none beats lies on the oracle's side of the length-time front.\n",
+        out.planner.search_weight
+    );
+    let _ = writeln!(
+        md,
+        "| suite | heuristic | weight | success | problems in the total | total length | / oracle at {} | time median | beaten by |",
+        out.planner.search_weight
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        let beaten = if !r.oracle {
+            String::new()
+        } else if r.dominated_by.is_empty() {
+            "**none**".into()
+        } else {
+            r.dominated_by.join(", ")
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {}/{} | {} | {:.3} m | {} | {} | {} |",
+            r.suite.as_str(),
+            if r.oracle { "RS oracle" } else { "network" },
+            r.weight,
+            r.successes,
+            r.runs,
+            r.common,
+            r.length,
+            r.length_ratio.map_or_else(|| "–".into(), |v| format!("{v:.4}")),
+            seconds(r.time_median_s),
+            beaten,
+        );
+    }
+    let _ = writeln!(md);
+}
+
 /// Writes `report.md` and `summary.json` into `dir` and returns their paths.
 pub fn write_report(
     out: &EvalOutput,
@@ -588,6 +658,7 @@ pub fn write_report(
     }
 
     versus_section(out, &mut md);
+    weight_section(out, &mut md);
 
     let _ = writeln!(md, "## Planner variants across suites\n");
     let mut labels: Vec<&str> = Vec::new();

@@ -16,7 +16,7 @@ use crate::figures::{
     write_trajectories,
 };
 use crate::output::EvalOutput;
-use crate::planners::{NamedModel, TrainedOn};
+use crate::planners::{NamedModel, TrainedOn, is_weight_row};
 use crate::suite::SuiteKind;
 
 /// One figure of the report.
@@ -414,7 +414,8 @@ pub fn draw_figures(
         let mut labels: Vec<String> = Vec::new();
         for s in &main_suites {
             for p in &s.planners {
-                if !labels.contains(&p.planner) && p.planner != "c2g-oracle" {
+                let shown = p.planner != "c2g-oracle" && !is_weight_row(&p.planner);
+                if shown && !labels.contains(&p.planner) {
                     labels.push(p.planner.clone());
                 }
             }

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::metrics::mean;
 use crate::output::EvalOutput;
+use crate::planners::{is_weight_row, weight_label};
 use crate::runner::RunRecord;
 use crate::scenes::main_c2g_label;
 use crate::suite::SuiteKind;
@@ -74,7 +75,10 @@ fn compared_labels(out: &EvalOutput, records: &[&RunRecord]) -> Vec<String> {
     let main = main_c2g_label(out);
     let mut labels = vec![main.clone(), format!("{main}+search"), format!("{main}+coarse")];
     for r in records {
-        if matches!(r.kind, crate::PlannerKind::Entry { .. }) && !labels.contains(&r.planner) {
+        // The search_weights rows have a table of their own (`weight_sweep`).
+        let entry =
+            matches!(r.kind, crate::PlannerKind::Entry { .. }) && !is_weight_row(&r.planner);
+        if entry && !labels.contains(&r.planner) {
             labels.push(r.planner.clone());
         }
     }
@@ -227,4 +231,110 @@ pub fn heuristic_versus_oracle(out: &EvalOutput) -> Vec<HeuristicRow> {
         });
     }
     rows
+}
+
+/// One heuristic at one search weight on one suite (`EvalConfig::search_weights`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WeightRow {
+    /// The suite.
+    pub suite: SuiteKind,
+    /// The row's label.
+    pub planner: String,
+    /// Whether the heuristic is the RS oracle (else the main network).
+    pub oracle: bool,
+    /// `PlannerConfig::search_weight`.
+    pub weight: f64,
+    /// Problems it solved, of `runs`.
+    pub successes: usize,
+    /// Problems in the suite.
+    pub runs: usize,
+    /// Problems every row of the suite's sweep solved.
+    pub common: usize,
+    /// Total length over those, m.
+    pub length: f64,
+    /// That total over the oracle's at the profile's weight (the `c2g-oracle+search` row).
+    pub length_ratio: Option<f64>,
+    /// Median planning time over all its runs, s (the suite table's).
+    pub time_median_s: Option<f64>,
+    /// For an oracle row, the network rows at most as long and faster at the median (empty:
+    /// the oracle at this weight is on the front); empty for network rows.
+    pub dominated_by: Vec<String>,
+}
+
+/// The heuristic line across search weights: on every suite with obstacles, the main
+/// network's `+search` row and the oracle's at the profile's weight and at each of
+/// `EvalConfig::search_weights`, with lengths over the problems all of them solved, and for
+/// each oracle weight the network weights that beat it on both length and median time.
+/// Empty without `search_weights` or without a network.
+#[must_use]
+pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
+    let network = format!("{}+search", main_c2g_label(out));
+    let mut rows = Vec::new();
+    if out.config.search_weights.is_empty() || network == ORACLE_SEARCH_LABEL {
+        return rows;
+    }
+    let mut lineup = vec![(network.clone(), false, out.planner.search_weight)];
+    lineup.push((ORACLE_SEARCH_LABEL.to_string(), true, out.planner.search_weight));
+    for &w in &out.config.search_weights {
+        lineup.push((weight_label(&network, w), false, w));
+        lineup.push((weight_label(ORACLE_SEARCH_LABEL, w), true, w));
+    }
+    lineup.sort_by(|a, b| a.2.total_cmp(&b.2).then(a.1.cmp(&b.1)));
+    for s in out.summaries.iter().filter(|s| !s.kind.obstacle_free()) {
+        let present: Vec<_> = lineup
+            .iter()
+            .filter_map(|(l, o, w)| {
+                s.planners.iter().find(|p| &p.planner == l).map(|p| (p, *o, *w))
+            })
+            .collect();
+        if present.len() < 2 {
+            continue;
+        }
+        let solved = |label: &str, i: usize| {
+            out.records
+                .iter()
+                .find(|r| r.suite == s.kind && r.problem == i && r.planner == label)
+                .and_then(|r| r.result.success.then_some(r.result.length).flatten())
+        };
+        let common: Vec<usize> = (0..s.problems)
+            .filter(|&i| present.iter().all(|(p, _, _)| solved(&p.planner, i).is_some()))
+            .collect();
+        let total = |label: &str| common.iter().filter_map(|&i| solved(label, i)).sum::<f64>();
+        let base = total(ORACLE_SEARCH_LABEL);
+        let first = rows.len();
+        for (p, oracle, weight) in &present {
+            let length = total(&p.planner);
+            rows.push(WeightRow {
+                suite: s.kind,
+                planner: p.planner.clone(),
+                oracle: *oracle,
+                weight: *weight,
+                successes: p.successes,
+                runs: s.problems,
+                common: common.len(),
+                length,
+                length_ratio: (!common.is_empty())
+                    .then(|| ratio(Some(length), Some(base)))
+                    .flatten(),
+                time_median_s: p.time_median_s,
+                dominated_by: Vec::new(),
+            });
+        }
+        let suite_rows = rows.get(first..).unwrap_or_default().to_vec();
+        for r in rows.iter_mut().skip(first).filter(|r| r.oracle) {
+            r.dominated_by = suite_rows
+                .iter()
+                .filter(|n| {
+                    !n.oracle && n.length <= r.length && faster(n.time_median_s, r.time_median_s)
+                })
+                .map(|n| n.planner.clone())
+                .collect();
+        }
+    }
+    rows
+}
+
+/// Whether median `a` is below median `b` (both known).
+fn faster(a: Option<f64>, b: Option<f64>) -> bool {
+    matches!((a, b), (Some(a), Some(b)) if a < b)
 }

@@ -130,7 +130,7 @@ pub fn evaluate_profile(
             layout.models().display()
         );
     }
-    let lineup = Lineup { models, planner: p.planner.clone(), variants: cfg.variants.clone() };
+    let lineup = Lineup::new(models, p.planner.clone(), &cfg);
     let (out, full) = eval::evaluate(&p.name, p.rho, suites, &lineup, &cfg, progress)?;
     let dir = layout.eval();
     eval::write_eval(&out, &full, &dir).ctx(|| format!("writing {}", dir.display()))?;

@@ -129,13 +129,11 @@ fn a_small_evaluation_runs_exports_and_reports() {
             entry("c2g-classical+search", EntryCost::Classical),
             entry("c2g-max+search", EntryCost::MaxClassical(TrainedOn::Adaptive)),
         ],
+        search_weights: vec![2.0],
         ..cfg
     };
-    let lineup = Lineup {
-        models: vec![untrained_model(&tmp.0.join("model"))],
-        planner: planner::PlannerConfig::default(),
-        variants: cfg.variants.clone(),
-    };
+    let model = untrained_model(&tmp.0.join("model"));
+    let lineup = Lineup::new(vec![model], planner::PlannerConfig::default(), &cfg);
     let (out, full) = evaluate("test", 1.0, suites, &lineup, &cfg, &|_, _| {}).unwrap();
 
     // Hybrid A* records its expansions and its per-goal precompute; the classical heuristic
@@ -202,6 +200,45 @@ fn a_small_evaluation_runs_exports_and_reports() {
         };
         let speedup = median(ORACLE_SEARCH_LABEL) / median("c2g-adaptive+search");
         assert_eq!(h.speedup_median, Some(speedup), "{h:?}");
+    }
+
+    // The searches at each of `search_weights` are set beside the profile's weight, on the
+    // problems that all of them solved, and no network weight is said to beat an oracle
+    // weight it does not beat on both length and median time.
+    let sweep = weight_sweep(&out);
+    assert!(versus.iter().all(|v| !v.planner.contains('@')), "{versus:?}");
+    for kind in [SuiteKind::FiveObstacles, SuiteKind::Cluttered] {
+        let rows: Vec<&WeightRow> = sweep.iter().filter(|r| r.suite == kind).collect();
+        let labels: Vec<&str> = rows.iter().map(|r| r.planner.as_str()).collect();
+        assert_eq!(
+            labels,
+            [
+                "c2g-adaptive+search",
+                ORACLE_SEARCH_LABEL,
+                "c2g-adaptive+search@2",
+                "c2g-oracle+search@2"
+            ],
+            "{kind:?}"
+        );
+        let solved = |label: &str, i: usize| {
+            full.iter()
+                .find(|r| r.suite == kind && r.problem == i && r.planner == label)
+                .and_then(|r| r.result.success.then_some(r.result.length).flatten())
+        };
+        let problems = out.suites.iter().find(|s| s.kind == kind).unwrap().problems.len();
+        let common: Vec<usize> =
+            (0..problems).filter(|&i| labels.iter().all(|l| solved(l, i).is_some())).collect();
+        for r in &rows {
+            assert_eq!(r.common, common.len(), "{r:?}");
+            let total: f64 = common.iter().map(|&i| solved(&r.planner, i).unwrap()).sum();
+            assert_eq!(r.length.to_bits(), total.to_bits(), "{r:?}");
+            assert_eq!(r.weight, if r.planner.ends_with("@2") { 2.0 } else { 1.5 });
+            for n in &r.dominated_by {
+                let n = rows.iter().find(|x| &x.planner == n).unwrap();
+                assert!(r.oracle && !n.oracle && n.length <= r.length, "{r:?} {n:?}");
+                assert!(n.time_median_s.unwrap() < r.time_median_s.unwrap(), "{r:?} {n:?}");
+            }
+        }
     }
 
     // The oracle planner is exact in free space; RS is optimal there by definition.
@@ -293,6 +330,8 @@ fn a_small_evaluation_runs_exports_and_reports() {
         "## c2g against Hybrid A*",
         "c2g-classical+search",
         "expansions / solved",
+        "## The heuristic across search weights",
+        "| cluttered | RS oracle | 2 |",
     ] {
         assert!(md.contains(needle), "report lacks {needle}");
     }
