@@ -379,7 +379,7 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
         let beaten = oracles.iter().filter(|r| !r.dominated_by.is_empty()).count();
         add(
             format!(
-                "{}: search weights at which some network weight is at most as long as the RS oracle and faster at the median, of {}",
+                "{}: search weights at which some network weight solves as many problems as the RS oracle, at most as long and faster at the median, of {}",
                 kind.as_str().replace('_', " "),
                 oracles.len()
             ),
@@ -568,8 +568,9 @@ fn weight_section(out: &EvalOutput, md: &mut String) {
          the profile's weight ({}) and at each of `eval.search_weights`: a higher weight \
          trusts the heuristic more and pops fewer nodes. Lengths are totals over the problems \
          every row of the suite solved, over the oracle's at the profile's weight. An oracle \
-         weight is *beaten* where some network weight is at most as long and faster at the \
-         median; one that none beats lies on the oracle's side of the length-time front.\n",
+         weight is *beaten* where some network weight solved as many problems, is at most as \
+         long and is faster at the median; where none is, the oracle reaches a length or a \
+         time at that weight that no network weight matches.\n",
         out.planner.search_weight
     );
     let _ = writeln!(

@@ -256,16 +256,17 @@ pub struct WeightRow {
     pub length_ratio: Option<f64>,
     /// Median planning time over all its runs, s (the suite table's).
     pub time_median_s: Option<f64>,
-    /// For an oracle row, the network rows at most as long and faster at the median (empty:
-    /// the oracle at this weight is on the front); empty for network rows.
+    /// For an oracle row, the network rows that solved at least as many problems, are at
+    /// most as long on the common ones and faster at the median (empty: no network weight
+    /// beats the oracle at this one); empty for network rows.
     pub dominated_by: Vec<String>,
 }
 
 /// The heuristic line across search weights: on every suite with obstacles, the main
 /// network's `+search` row and the oracle's at the profile's weight and at each of
 /// `EvalConfig::search_weights`, with lengths over the problems all of them solved, and for
-/// each oracle weight the network weights that beat it on both length and median time.
-/// Empty without `search_weights` or without a network.
+/// each oracle weight the network weights that beat it: at least as many solved, at most
+/// as long and faster at the median. Empty without `search_weights` or without a network.
 #[must_use]
 pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
     let network = format!("{}+search", main_c2g_label(out));
@@ -320,12 +321,16 @@ pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
                 dominated_by: Vec::new(),
             });
         }
+        // With no problem that all rows solved there are no lengths to set side by side.
         let suite_rows = rows.get(first..).unwrap_or_default().to_vec();
-        for r in rows.iter_mut().skip(first).filter(|r| r.oracle) {
+        for r in rows.iter_mut().skip(first).filter(|r| r.oracle && !common.is_empty()) {
             r.dominated_by = suite_rows
                 .iter()
                 .filter(|n| {
-                    !n.oracle && n.length <= r.length && faster(n.time_median_s, r.time_median_s)
+                    !n.oracle
+                        && n.successes >= r.successes
+                        && n.length <= r.length
+                        && faster(n.time_median_s, r.time_median_s)
                 })
                 .map(|n| n.planner.clone())
                 .collect();

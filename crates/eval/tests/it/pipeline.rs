@@ -233,9 +233,23 @@ fn a_small_evaluation_runs_exports_and_reports() {
             let total: f64 = common.iter().map(|&i| solved(&r.planner, i).unwrap()).sum();
             assert_eq!(r.length.to_bits(), total.to_bits(), "{r:?}");
             assert_eq!(r.weight, if r.planner.ends_with("@2") { 2.0 } else { 1.5 });
+            // Exactly the network rows that beat it on all three counts.
+            let beats = |n: &&&WeightRow| {
+                !n.oracle
+                    && n.successes >= r.successes
+                    && n.length <= r.length
+                    && n.time_median_s.unwrap() < r.time_median_s.unwrap()
+            };
+            let want: Vec<&str> = if r.oracle {
+                rows.iter().filter(beats).map(|n| n.planner.as_str()).collect()
+            } else {
+                Vec::new()
+            };
+            assert_eq!(r.dominated_by, want, "{r:?}");
             for n in &r.dominated_by {
                 let n = rows.iter().find(|x| &x.planner == n).unwrap();
                 assert!(r.oracle && !n.oracle && n.length <= r.length, "{r:?} {n:?}");
+                assert!(n.successes >= r.successes && r.common > 0, "{r:?} {n:?}");
                 assert!(n.time_median_s.unwrap() < r.time_median_s.unwrap(), "{r:?} {n:?}");
             }
         }
