@@ -146,8 +146,8 @@ pub struct EvalConfig {
     /// with `PlannerConfig::search_weight` set to it (labels `c2g-<model>+search@w`,
     /// `c2g-oracle+search@w`), so that the report can tell whether the network's
     /// length-time front lies below the oracle's, not only at the profile's one weight
-    /// ([`weight_sweep`](crate::weight_sweep)). Each finite, >= 1, distinct; at most 8.
-    /// Default none.
+    /// ([`weight_sweep`](crate::weight_sweep)). Each finite, >= 1, distinct; at most 8; the
+    /// planner's own weight adds no rows. Default none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub search_weights: Vec<f64>,
     /// Cells per side of the cost-to-go cross-section figures. Default 64.

@@ -1,5 +1,6 @@
 //! Figures drawn with plotters, each written as SVG and PNG: cost-to-go cross-sections
-//! (heat maps), ratio histograms, trajectories on their workspaces, bar charts.
+//! (heat maps), ratio histograms, trajectories on their workspaces, bar charts, and
+//! length-time fronts.
 //!
 //! The figure types hold plain numbers (bounds, polygons, poses, values), so this module does
 //! not depend on how the data was produced; `crate::scenes` turns workspaces and results into
@@ -160,6 +161,30 @@ pub struct BarFigure {
     pub log_y: bool,
 }
 
+/// One point of a front: `(median time s, length ratio, label written beside it)`.
+pub type FrontPoint = (f64, f64, String);
+
+/// One suite's length-time front: per series (a heuristic), its points in the order they
+/// are joined.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrontPanel {
+    /// Panel title (the suite).
+    pub title: String,
+    /// `(series label, points)`; a point's label is its search weight.
+    pub series: Vec<(String, Vec<FrontPoint>)>,
+}
+
+/// Length against median time, one panel per suite.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrontFigure {
+    /// Figure title.
+    pub title: String,
+    /// Label of the y axis.
+    pub y_label: String,
+    /// The panels, side by side.
+    pub panels: Vec<FrontPanel>,
+}
+
 /// The SVG and PNG files one figure was written to.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct FigureFiles {
@@ -274,6 +299,11 @@ pub fn write_trajectories(
 
 /// Writes a bar chart (SVG and PNG) as `dir/stem.*`.
 pub fn write_bars(fig: &BarFigure, dir: &Path, stem: &str) -> Result<FigureFiles, EvalError> {
+    render(fig, dir, stem)
+}
+
+/// Writes a length-time front figure (SVG and PNG) as `dir/stem.*`.
+pub fn write_front(fig: &FrontFigure, dir: &Path, stem: &str) -> Result<FigureFiles, EvalError> {
     render(fig, dir, stem)
 }
 
@@ -678,4 +708,86 @@ impl Draw for BarFigure {
                 .map_err(err)
         }
     }
+}
+
+impl Draw for FrontFigure {
+    fn size(&self) -> (u32, u32) {
+        (460 * self.panels.len().max(1) as u32, 440)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let inner = titled(area, &self.title)?;
+        let cells = inner.split_evenly((1, self.panels.len().max(1)));
+        for (panel, cell) in self.panels.iter().zip(&cells) {
+            draw_front_panel(panel, &self.y_label, cell)?;
+        }
+        Ok(())
+    }
+}
+
+fn draw_front_panel<DB: DrawingBackend>(
+    panel: &FrontPanel,
+    y_label: &str,
+    area: &DrawingArea<DB, Shift>,
+) -> Result<(), String> {
+    let points: Vec<(f64, f64)> = panel
+        .series
+        .iter()
+        .flat_map(|(_, p)| p.iter().map(|&(t, l, _)| (t, l)))
+        .filter(|(t, l)| t.is_finite() && *t > 0.0 && l.is_finite())
+        .collect();
+    let tmax = points.iter().fold(0.0f64, |b, p| b.max(p.0));
+    let (lmin, lmax) = points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let thi = if tmax > 0.0 { tmax * 1.25 } else { 1e-3 };
+    let pad = if lmax > lmin { 0.1 * (lmax - lmin) } else { 0.001 };
+    let (llo, lhi) = if lmin.is_finite() { (lmin - pad, lmax + pad) } else { (0.99, 1.01) };
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, ("sans-serif", 16))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..thi, llo..lhi)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("median time, µs")
+        .x_labels(6)
+        .x_label_formatter(&|t| format!("{:.0}", t * 1e6))
+        .y_desc(y_label)
+        .label_style(("sans-serif", 11))
+        .draw()
+        .map_err(err)?;
+    for (label, pts) in &panel.series {
+        let color = planner_color(label);
+        let drawn: Vec<FrontPoint> = pts
+            .iter()
+            .filter(|(t, l, _)| t.is_finite() && *t > 0.0 && l.is_finite())
+            .cloned()
+            .collect();
+        chart
+            .draw_series(LineSeries::new(drawn.iter().map(|p| (p.0, p.1)), color.stroke_width(2)))
+            .map_err(err)?
+            .label(label.as_str())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 14, y)], color.stroke_width(2))
+            });
+        chart
+            .draw_series(drawn.iter().map(|p| Circle::new((p.0, p.1), 4, color.filled())))
+            .map_err(err)?;
+        chart
+            .draw_series(drawn.iter().map(|p| {
+                Text::new(format!(" {}", p.2), (p.0, p.1), ("sans-serif", 11).into_font())
+            }))
+            .map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 11))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(err)
 }

@@ -23,9 +23,9 @@ pub use bench::{BenchConfig, BenchRow, bench_table, run_benches};
 pub use config::{EntryCost, EvalConfig, PlannerEntry};
 pub use error::EvalError;
 pub use figures::{
-    BarFigure, DrawnPath, FigureFiles, HeatPanel, HeatmapFigure, HistogramFigure, Rect, Shape,
-    TrajectoryFigure, TrajectoryPanel, write_bars, write_heatmaps, write_histogram,
-    write_trajectories,
+    BarFigure, DrawnPath, FigureFiles, FrontFigure, FrontPanel, FrontPoint, HeatPanel,
+    HeatmapFigure, HistogramFigure, Rect, Shape, TrajectoryFigure, TrajectoryPanel, write_bars,
+    write_front, write_heatmaps, write_histogram, write_trajectories,
 };
 pub use metrics::{AMORTISE_QUERIES, Outcome, PlannerSummary, mean, quantile, summarize};
 pub use models::HofModel;

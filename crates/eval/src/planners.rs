@@ -189,7 +189,8 @@ impl Lineup {
     /// The lineup of an evaluation: `models`, the profile's `planner` settings, and the
     /// profile's variants (`EvalConfig::variants`) followed by the rows of its
     /// `search_weights`: per weight, the main network's search and the RS oracle's with
-    /// that weight, on the five-obstacle and cluttered suites.
+    /// that weight, on the five-obstacle and cluttered suites. A weight equal to
+    /// `planner.search_weight` adds nothing: the `+search` rows run at it already.
     #[must_use]
     pub fn new(models: Vec<NamedModel>, planner: PlannerConfig, cfg: &EvalConfig) -> Lineup {
         let mut variants = cfg.variants.clone();
@@ -199,7 +200,7 @@ impl Lineup {
         search.search_expansions = cfg.search_expansions;
         search.search_first = cfg.search_first;
         let suites = vec![SuiteKind::FiveObstacles, SuiteKind::Cluttered];
-        for &w in &cfg.search_weights {
+        for &w in cfg.search_weights.iter().filter(|&&w| w != planner.search_weight) {
             let planner = PlannerConfig { search_weight: w, ..search.clone() };
             if let Some(m) = main {
                 variants.push(PlannerEntry {
@@ -846,12 +847,12 @@ mod tests {
 
     #[test]
     fn search_weights_add_the_network_and_oracle_searches_at_each_weight() {
-        let cfg: EvalConfig = ron::from_str("(search_weights: [1.0, 2.5])").unwrap();
+        let cfg: EvalConfig = ron::from_str("(search_weights: [1.0, 1.5, 2.5])").unwrap();
         cfg.validate().unwrap();
         let planner = PlannerConfig { curvature_levels: 7, ..PlannerConfig::default() };
         let lineup = Lineup::new(Vec::new(), planner.clone(), &cfg);
         // Without a network only the oracle's rows are added, with the `+search` rows'
-        // settings and each weight.
+        // settings and each weight but the planner's own (1.5), at which they run already.
         let labels: Vec<&str> = lineup.variants.iter().map(|v| v.label.as_str()).collect();
         assert_eq!(labels, ["c2g-oracle+search@1", "c2g-oracle+search@2.5"]);
         for (v, w) in lineup.variants.iter().zip([1.0, 2.5]) {

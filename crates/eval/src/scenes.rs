@@ -11,9 +11,9 @@ use world::{Bounds, CollisionChecker, Footprint, Obstacle, Workspace};
 
 use crate::EvalError;
 use crate::figures::{
-    BarFigure, DrawnPath, FigureFiles, HeatPanel, HeatmapFigure, HistogramFigure, Rect, Shape,
-    TrajectoryFigure, TrajectoryPanel, write_bars, write_heatmaps, write_histogram,
-    write_trajectories,
+    BarFigure, DrawnPath, FigureFiles, FrontFigure, FrontPanel, FrontPoint, HeatPanel,
+    HeatmapFigure, HistogramFigure, Rect, Shape, TrajectoryFigure, TrajectoryPanel, write_bars,
+    write_front, write_heatmaps, write_histogram, write_trajectories,
 };
 use crate::output::EvalOutput;
 use crate::planners::{NamedModel, TrainedOn, is_weight_row};
@@ -461,6 +461,42 @@ pub fn draw_figures(
              budget, RRT stops at its first solution."
                 .into(),
             write_bars(&fig, dir, "fig12_time")?,
+        );
+    }
+
+    // Beyond the paper: the search's length-time front per heuristic (`search_weights`).
+    let sweep = crate::weight_sweep(out);
+    let panels: Vec<FrontPanel> = SuiteKind::ALL
+        .iter()
+        .filter_map(|&kind| {
+            let rows: Vec<_> = sweep.iter().filter(|r| r.suite == kind).collect();
+            let series = |oracle: bool| -> Vec<FrontPoint> {
+                rows.iter()
+                    .filter(|r| r.oracle == oracle)
+                    .filter_map(|r| Some((r.time_median_s?, r.length_ratio?, r.weight.to_string())))
+                    .collect()
+            };
+            (!rows.is_empty()).then(|| FrontPanel {
+                title: kind.title().to_string(),
+                series: vec![("network".into(), series(false)), ("RS oracle".into(), series(true))],
+            })
+        })
+        .collect();
+    if !panels.is_empty() {
+        let fig = FrontFigure {
+            title: "The search's length against its time, by search weight".into(),
+            y_label: "total length / oracle's at the profile's weight".into(),
+            panels,
+        };
+        push(
+            "front_search_weights",
+            "The best-first search with the network and with the RS oracle as its heuristic, at \
+             each search weight (the labels): total length over the problems every weight \
+             solved, over the oracle's at the profile's weight, against the median planning \
+             time (the report's \"heuristic across search weights\" table). Down and left is \
+             better."
+                .into(),
+            write_front(&fig, dir, "front_search_weights")?,
         );
     }
     Ok(figs)

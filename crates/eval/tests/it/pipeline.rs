@@ -323,6 +323,7 @@ fn a_small_evaluation_runs_exports_and_reports() {
         "fig10_traj_cluttered",
         "fig11_length",
         "fig12_time",
+        "front_search_weights",
     ] {
         assert!(ids.contains(&want), "{want} missing from {ids:?}");
     }
