@@ -146,8 +146,9 @@ pub struct EvalConfig {
     /// with `PlannerConfig::search_weight` set to it (labels `c2g-<model>+search@w`,
     /// `c2g-oracle+search@w`), so that the report can tell whether the network's
     /// length-time front lies below the oracle's, not only at the profile's one weight
-    /// ([`weight_sweep`](crate::weight_sweep)). Each finite, >= 1, distinct; at most 8; the
-    /// planner's own weight adds no rows. Default none.
+    /// ([`weight_sweep`](crate::weight_sweep)). Each finite, >= 1, distinct; at most 8;
+    /// needs `search_variant`; the planner's own weight adds no rows, and nothing runs
+    /// without a trained adaptive model. Default none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub search_weights: Vec<f64>,
     /// Cells per side of the cost-to-go cross-section figures. Default 64.
@@ -228,6 +229,13 @@ impl EvalConfig {
                 return bad("variants.label", format!("{:?}", v.label), "must be unique");
             }
             v.planner.validate().map_err(|e| EvalError::upstream("eval.variants.planner", e))?;
+        }
+        if !self.search_weights.is_empty() && !self.search_variant {
+            return bad(
+                "search_weights",
+                format!("{:?}", self.search_weights),
+                "needs search_variant, whose rows they are set beside",
+            );
         }
         for (i, &w) in self.search_weights.iter().enumerate() {
             let repeated = self.search_weights.iter().take(i).any(|&v| v == w);

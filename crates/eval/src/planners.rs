@@ -155,6 +155,9 @@ pub enum PlannerKind {
     },
 }
 
+/// The suites the `search_weights` rows run on.
+pub(crate) const WEIGHT_SUITES: [SuiteKind; 2] = [SuiteKind::FiveObstacles, SuiteKind::Cluttered];
+
 /// The label of a `+search` row (`base`) run again at search weight `weight`
 /// (`EvalConfig::search_weights`): `c2g-oracle+search@1.25`.
 #[must_use]
@@ -189,8 +192,10 @@ impl Lineup {
     /// The lineup of an evaluation: `models`, the profile's `planner` settings, and the
     /// profile's variants (`EvalConfig::variants`) followed by the rows of its
     /// `search_weights`: per weight, the main network's search and the RS oracle's with
-    /// that weight, on the five-obstacle and cluttered suites. A weight equal to
-    /// `planner.search_weight` adds nothing: the `+search` rows run at it already.
+    /// that weight, on the five-obstacle and cluttered suites (`WEIGHT_SUITES`). A weight
+    /// equal to `planner.search_weight` adds nothing: the `+search` rows run at it already.
+    /// Without a main network (the adaptive plain model) there is nothing to compare, and
+    /// no weight adds a row.
     #[must_use]
     pub fn new(models: Vec<NamedModel>, planner: PlannerConfig, cfg: &EvalConfig) -> Lineup {
         let mut variants = cfg.variants.clone();
@@ -199,22 +204,20 @@ impl Lineup {
         let mut search = planner.clone();
         search.search_expansions = cfg.search_expansions;
         search.search_first = cfg.search_first;
-        let suites = vec![SuiteKind::FiveObstacles, SuiteKind::Cluttered];
-        for &w in cfg.search_weights.iter().filter(|&&w| w != planner.search_weight) {
+        let weights = cfg.search_weights.iter().filter(|&&w| w != planner.search_weight);
+        for (m, &w) in main.into_iter().flat_map(|m| weights.clone().map(move |w| (m, w))) {
             let planner = PlannerConfig { search_weight: w, ..search.clone() };
-            if let Some(m) = main {
-                variants.push(PlannerEntry {
-                    label: weight_label(&format!("c2g-{}+search", m.label), w),
-                    cost: EntryCost::Network(TrainedOn::Adaptive),
-                    planner: planner.clone(),
-                    suites: suites.clone(),
-                });
-            }
+            variants.push(PlannerEntry {
+                label: weight_label(&format!("c2g-{}+search", m.label), w),
+                cost: EntryCost::Network(TrainedOn::Adaptive),
+                planner: planner.clone(),
+                suites: WEIGHT_SUITES.to_vec(),
+            });
             variants.push(PlannerEntry {
                 label: weight_label(crate::ORACLE_SEARCH_LABEL, w),
                 cost: EntryCost::Oracle,
                 planner,
-                suites: suites.clone(),
+                suites: WEIGHT_SUITES.to_vec(),
             });
         }
         Lineup { models, planner, variants }
@@ -846,32 +849,24 @@ mod tests {
     }
 
     #[test]
-    fn search_weights_add_the_network_and_oracle_searches_at_each_weight() {
-        let cfg: EvalConfig = ron::from_str("(search_weights: [1.0, 1.5, 2.5])").unwrap();
+    fn search_weights_need_a_network_and_the_search_rows() {
+        // Without a network there is nothing to set against the oracle: no rows are added
+        // (the eval's integration test checks the rows with one).
+        let cfg: EvalConfig = ron::from_str("(search_weights: [1.0, 2.5])").unwrap();
         cfg.validate().unwrap();
-        let planner = PlannerConfig { curvature_levels: 7, ..PlannerConfig::default() };
-        let lineup = Lineup::new(Vec::new(), planner.clone(), &cfg);
-        // Without a network only the oracle's rows are added, with the `+search` rows'
-        // settings and each weight but the planner's own (1.5), at which they run already.
-        let labels: Vec<&str> = lineup.variants.iter().map(|v| v.label.as_str()).collect();
-        assert_eq!(labels, ["c2g-oracle+search@1", "c2g-oracle+search@2.5"]);
-        for (v, w) in lineup.variants.iter().zip([1.0, 2.5]) {
-            let want = PlannerConfig {
-                search_expansions: cfg.search_expansions,
-                search_first: cfg.search_first,
-                search_weight: w,
-                ..planner.clone()
-            };
-            assert_eq!(v.planner, want);
-            assert_eq!(v.cost, EntryCost::Oracle);
-        }
-        let index = |i| PlannerKind::Entry { index: i };
-        assert!(lineup.planners_for(SuiteKind::Cluttered, &cfg).contains(&index(1)));
-        assert!(!lineup.planners_for(SuiteKind::FreeSpace, &cfg).contains(&index(0)));
-        // Weights below 1, repeated, not finite or too many are refused, and so is a
-        // profile variant whose label has the rows' mark.
-        for bad in ["[0.5]", "[1.5, 1.5]", "[1.0, 1e999]", "[1, 2, 3, 4, 5, 6, 7, 8, 9]"] {
-            let cfg: EvalConfig = ron::from_str(&format!("(search_weights: {bad})")).unwrap();
+        let lineup = Lineup::new(Vec::new(), PlannerConfig::default(), &cfg);
+        assert!(lineup.variants.is_empty(), "{:?}", lineup.variants);
+        // Weights below 1, repeated, not finite or too many are refused, and so are weights
+        // without the `+search` rows they are set beside, and a profile variant whose label
+        // has the rows' mark.
+        for bad in [
+            "(search_weights: [0.5])",
+            "(search_weights: [1.5, 1.5])",
+            "(search_weights: [1.0, 1e999])",
+            "(search_weights: [1, 2, 3, 4, 5, 6, 7, 8, 9])",
+            "(search_weights: [2.0], search_variant: false)",
+        ] {
+            let cfg: EvalConfig = ron::from_str(bad).unwrap();
             let e = cfg.validate().unwrap_err().to_string();
             assert!(e.contains("search_weights"), "{bad}: {e}");
         }

@@ -372,7 +372,9 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
     }
     let sweep = weight_sweep(out);
     for kind in SuiteKind::ALL {
-        let oracles: Vec<_> = sweep.iter().filter(|r| r.suite == kind && r.oracle).collect();
+        // Weights with no problem that every row solved have nothing to compare.
+        let oracles: Vec<_> =
+            sweep.iter().filter(|r| r.suite == kind && r.oracle && r.common > 0).collect();
         if oracles.is_empty() {
             continue;
         }
@@ -570,7 +572,10 @@ fn weight_section(out: &EvalOutput, md: &mut String) {
          every row of the suite solved, over the oracle's at the profile's weight. An oracle \
          weight is *beaten* where some network weight solved as many problems, is at most as \
          long and is faster at the median; where none is, the oracle reaches a length or a \
-         time at that weight that no network weight matches.\n",
+         time at that weight that no network weight matches. The medians are the suite \
+         tables': where half a suite's problems are solved by the straight RS curve, which \
+         both planners try first, the median can fall between those and the rest and tie \
+         the two.\n",
         out.planner.search_weight
     );
     let _ = writeln!(
@@ -582,6 +587,8 @@ fn weight_section(out: &EvalOutput, md: &mut String) {
     for r in &rows {
         let beaten = if !r.oracle {
             String::new()
+        } else if r.common == 0 {
+            "–".into()
         } else if r.dominated_by.is_empty() {
             "**none**".into()
         } else {
@@ -589,14 +596,14 @@ fn weight_section(out: &EvalOutput, md: &mut String) {
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {}/{} | {} | {:.3} m | {} | {} | {} |",
+            "| {} | {} | {} | {}/{} | {} | {} | {} | {} | {} |",
             r.suite.as_str(),
             if r.oracle { "RS oracle" } else { "network" },
             r.weight,
             r.successes,
             r.runs,
             r.common,
-            r.length,
+            if r.common > 0 { format!("{:.3} m", r.length) } else { "–".into() },
             r.length_ratio.map_or_else(|| "–".into(), |v| format!("{v:.4}")),
             seconds(r.time_median_s),
             beaten,

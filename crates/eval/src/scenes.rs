@@ -476,10 +476,11 @@ pub fn draw_figures(
                     .filter_map(|r| Some((r.time_median_s?, r.length_ratio?, r.weight.to_string())))
                     .collect()
             };
-            (!rows.is_empty()).then(|| FrontPanel {
-                title: kind.title().to_string(),
-                series: vec![("network".into(), series(false)), ("RS oracle".into(), series(true))],
-            })
+            let series =
+                vec![("network".into(), series(false)), ("RS oracle".into(), series(true))];
+            // A panel with nothing to place (no problem every weight solved) is left out.
+            let drawn = series.iter().any(|(_, p): &(String, Vec<FrontPoint>)| !p.is_empty());
+            drawn.then(|| FrontPanel { title: kind.title().to_string(), series })
         })
         .collect();
     if !panels.is_empty() {

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::metrics::mean;
 use crate::output::EvalOutput;
-use crate::planners::{is_weight_row, weight_label};
+use crate::planners::{WEIGHT_SUITES, is_weight_row, weight_label};
 use crate::runner::RunRecord;
 use crate::scenes::main_c2g_label;
 use crate::suite::SuiteKind;
@@ -248,7 +248,8 @@ pub struct WeightRow {
     pub successes: usize,
     /// Problems in the suite.
     pub runs: usize,
-    /// Problems every row of the suite's sweep solved.
+    /// Problems every row of the suite's sweep solved; with none, no row has a length to
+    /// compare and no oracle weight is beaten.
     pub common: usize,
     /// Total length over those, m.
     pub length: f64,
@@ -262,7 +263,8 @@ pub struct WeightRow {
     pub dominated_by: Vec<String>,
 }
 
-/// The heuristic line across search weights: on every suite with obstacles, the main
+/// The heuristic line across search weights: on the suites the weights ran on (five
+/// obstacles and cluttered), the main
 /// network's `+search` row and the oracle's at the profile's weight and at each of
 /// `EvalConfig::search_weights`, with lengths over the problems all of them solved, and for
 /// each oracle weight the network weights that beat it: at least as many solved, at most
@@ -281,14 +283,15 @@ pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
         lineup.push((weight_label(ORACLE_SEARCH_LABEL, w), true, w));
     }
     lineup.sort_by(|a, b| a.2.total_cmp(&b.2).then(a.1.cmp(&b.1)));
-    for s in out.summaries.iter().filter(|s| !s.kind.obstacle_free()) {
+    for s in out.summaries.iter().filter(|s| WEIGHT_SUITES.contains(&s.kind)) {
         let present: Vec<_> = lineup
             .iter()
             .filter_map(|(l, o, w)| {
                 s.planners.iter().find(|p| &p.planner == l).map(|p| (p, *o, *w))
             })
             .collect();
-        if present.len() < 2 {
+        // A suite the weights did not run on has only the profile's weight to show.
+        if !present.iter().any(|(p, _, _)| is_weight_row(&p.planner)) {
             continue;
         }
         let solved = |label: &str, i: usize| {

@@ -255,6 +255,39 @@ fn a_small_evaluation_runs_exports_and_reports() {
         }
     }
 
+    let suites: Vec<SuiteKind> = sweep.iter().map(|r| r.suite).collect();
+    assert!(suites.iter().all(|k| [SuiteKind::FiveObstacles, SuiteKind::Cluttered].contains(k)));
+    // A network weight that solves everything, shorter and faster than every row, beats
+    // every oracle weight; where no problem was solved by every row, none is beaten.
+    let mut doctored = out.clone();
+    let fast = "c2g-adaptive+search@2";
+    for r in doctored.records.iter_mut().filter(|r| r.suite == SuiteKind::Cluttered) {
+        r.result.success = true;
+        let length = r.result.length.unwrap_or(10.0);
+        r.result.length = Some(if r.planner == fast { 0.5 } else { length.max(1.0) });
+    }
+    for s in doctored.summaries.iter_mut().filter(|s| s.kind == SuiteKind::Cluttered) {
+        for p in s.planners.iter_mut() {
+            p.successes = p.runs;
+            if p.planner == fast {
+                p.time_median_s = Some(1e-12);
+            }
+        }
+    }
+    let rows = weight_sweep(&doctored);
+    let oracles: Vec<&WeightRow> =
+        rows.iter().filter(|r| r.suite == SuiteKind::Cluttered && r.oracle).collect();
+    assert_eq!(oracles.len(), 2, "{rows:?}");
+    for r in &oracles {
+        assert!(r.common > 0 && r.dominated_by.contains(&fast.to_string()), "{r:?}");
+    }
+    for r in doctored.records.iter_mut().filter(|r| r.planner == ORACLE_SEARCH_LABEL) {
+        r.result.success = false;
+    }
+    for r in weight_sweep(&doctored).iter().filter(|r| r.suite == SuiteKind::Cluttered) {
+        assert!(r.common == 0 && r.dominated_by.is_empty() && r.length_ratio.is_none(), "{r:?}");
+    }
+
     // The oracle planner is exact in free space; RS is optimal there by definition.
     let free = out.summaries.iter().find(|s| s.kind == SuiteKind::FreeSpace).unwrap();
     let oracle = free.planners.iter().find(|p| p.planner == "c2g-oracle").unwrap();
