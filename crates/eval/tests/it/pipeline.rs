@@ -134,6 +134,27 @@ fn a_small_evaluation_runs_exports_and_reports() {
     };
     let model = untrained_model(&tmp.0.join("model"));
     let lineup = Lineup::new(vec![model], planner::PlannerConfig::default(), &cfg);
+    // The weight's rows follow the profile's variants, with the `+search` rows' settings but
+    // for the weight, on the suites with obstacles the weights run on.
+    let added: Vec<(&str, EntryCost)> =
+        lineup.variants.iter().skip(2).map(|v| (v.label.as_str(), v.cost)).collect();
+    assert_eq!(
+        added,
+        [
+            ("c2g-adaptive+search@2", EntryCost::Network(TrainedOn::Adaptive)),
+            ("c2g-oracle+search@2", EntryCost::Oracle)
+        ]
+    );
+    for v in lineup.variants.iter().skip(2) {
+        let want = planner::PlannerConfig {
+            search_expansions: cfg.search_expansions,
+            search_first: cfg.search_first,
+            search_weight: 2.0,
+            ..planner::PlannerConfig::default()
+        };
+        assert_eq!(v.planner, want, "{}", v.label);
+        assert_eq!(v.suites, [SuiteKind::FiveObstacles, SuiteKind::Cluttered]);
+    }
     let (out, full) = evaluate("test", 1.0, suites, &lineup, &cfg, &|_, _| {}).unwrap();
 
     // Hybrid A* records its expansions and its per-goal precompute; the classical heuristic
