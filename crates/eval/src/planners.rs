@@ -201,11 +201,11 @@ impl Lineup {
         let mut variants = cfg.variants.clone();
         let main =
             models.iter().find(|m| m.trained_on == TrainedOn::Adaptive && !m.lower_bound_head);
+        let Some(m) = main else { return Lineup { models, planner, variants } };
         let mut search = planner.clone();
         search.search_expansions = cfg.search_expansions;
         search.search_first = cfg.search_first;
-        let weights = cfg.search_weights.iter().filter(|&&w| w != planner.search_weight);
-        for (m, &w) in main.into_iter().flat_map(|m| weights.clone().map(move |w| (m, w))) {
+        for &w in cfg.search_weights.iter().filter(|&&w| w != planner.search_weight) {
             let planner = PlannerConfig { search_weight: w, ..search.clone() };
             variants.push(PlannerEntry {
                 label: weight_label(&format!("c2g-{}+search", m.label), w),

@@ -476,11 +476,13 @@ pub fn draw_figures(
                     .filter_map(|r| Some((r.time_median_s?, r.length_ratio?, r.weight.to_string())))
                     .collect()
             };
-            let series =
-                vec![("network".into(), series(false)), ("RS oracle".into(), series(true))];
+            let (network, oracle) = (series(false), series(true));
             // A panel with nothing to place (no problem every weight solved) is left out.
-            let drawn = series.iter().any(|(_, p): &(String, Vec<FrontPoint>)| !p.is_empty());
-            drawn.then(|| FrontPanel { title: kind.title().to_string(), series })
+            let drawn = !network.is_empty() || !oracle.is_empty();
+            drawn.then(|| FrontPanel {
+                title: kind.title().to_string(),
+                series: vec![("network".into(), network), ("RS oracle".into(), oracle)],
+            })
         })
         .collect();
     if !panels.is_empty() {

@@ -294,21 +294,35 @@ pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
         if !present.iter().any(|(p, _, _)| is_weight_row(&p.planner)) {
             continue;
         }
-        let solved = |label: &str, i: usize| {
-            out.records
-                .iter()
-                .find(|r| r.suite == s.kind && r.problem == i && r.planner == label)
-                .and_then(|r| r.result.success.then_some(r.result.length).flatten())
-        };
-        let common: Vec<usize> = (0..s.problems)
-            .filter(|&i| present.iter().all(|(p, _, _)| solved(&p.planner, i).is_some()))
+        // Each row's length on each problem it solved, read from the records once.
+        let lengths: Vec<Vec<Option<f64>>> = present
+            .iter()
+            .map(|(p, _, _)| {
+                let mut solved = vec![None; s.problems];
+                let runs =
+                    out.records.iter().filter(|r| r.suite == s.kind && r.planner == p.planner);
+                for r in runs {
+                    if let Some(l) = solved.get_mut(r.problem) {
+                        *l = r.result.success.then_some(r.result.length).flatten();
+                    }
+                }
+                solved
+            })
             .collect();
-        let total = |label: &str| common.iter().filter_map(|&i| solved(label, i)).sum::<f64>();
-        let base = total(ORACLE_SEARCH_LABEL);
-        let first = rows.len();
-        for (p, oracle, weight) in &present {
-            let length = total(&p.planner);
-            rows.push(WeightRow {
+        let at = |l: &[Option<f64>], i: usize| l.get(i).copied().flatten();
+        let common: Vec<usize> =
+            (0..s.problems).filter(|&i| lengths.iter().all(|l| at(l, i).is_some())).collect();
+        let totals: Vec<f64> =
+            lengths.iter().map(|l| common.iter().filter_map(|&i| at(l, i)).sum()).collect();
+        let base = present
+            .iter()
+            .zip(&totals)
+            .find(|((p, _, _), _)| p.planner == ORACLE_SEARCH_LABEL)
+            .map(|(_, &t)| t);
+        let mut suite: Vec<WeightRow> = present
+            .iter()
+            .zip(&totals)
+            .map(|((p, oracle, weight), &length)| WeightRow {
                 suite: s.kind,
                 planner: p.planner.clone(),
                 oracle: *oracle,
@@ -317,27 +331,31 @@ pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
                 runs: s.problems,
                 common: common.len(),
                 length,
-                length_ratio: (!common.is_empty())
-                    .then(|| ratio(Some(length), Some(base)))
-                    .flatten(),
+                length_ratio: (!common.is_empty()).then(|| ratio(Some(length), base)).flatten(),
                 time_median_s: p.time_median_s,
                 dominated_by: Vec::new(),
-            });
-        }
+            })
+            .collect();
         // With no problem that all rows solved there are no lengths to set side by side.
-        let suite_rows = rows.get(first..).unwrap_or_default().to_vec();
-        for r in rows.iter_mut().skip(first).filter(|r| r.oracle && !common.is_empty()) {
-            r.dominated_by = suite_rows
-                .iter()
-                .filter(|n| {
+        let beaten: Vec<Vec<String>> = suite
+            .iter()
+            .map(|r| {
+                if !r.oracle || common.is_empty() {
+                    return Vec::new();
+                }
+                let beats = |n: &&WeightRow| {
                     !n.oracle
                         && n.successes >= r.successes
                         && n.length <= r.length
                         && faster(n.time_median_s, r.time_median_s)
-                })
-                .map(|n| n.planner.clone())
-                .collect();
+                };
+                suite.iter().filter(beats).map(|n| n.planner.clone()).collect()
+            })
+            .collect();
+        for (r, b) in suite.iter_mut().zip(beaten) {
+            r.dominated_by = b;
         }
+        rows.extend(suite);
     }
     rows
 }
