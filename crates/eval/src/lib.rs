@@ -27,7 +27,10 @@ pub use figures::{
     HeatmapFigure, HistogramFigure, Rect, Shape, TrajectoryFigure, TrajectoryPanel, write_bars,
     write_front, write_heatmaps, write_histogram, write_trajectories,
 };
-pub use metrics::{AMORTISE_QUERIES, Outcome, PlannerSummary, mean, quantile, summarize};
+pub use metrics::{
+    AMORTISE_QUERIES, BOOTSTRAP_RESAMPLES, Outcome, PlannerSummary, mean, quantile, ratio_interval,
+    summarize,
+};
 pub use models::HofModel;
 pub use output::{
     EvalOutput, MachineInfo, ModelInfo, RESULTS_FILE, evaluate, read_eval, slug, write_eval,
@@ -51,6 +54,6 @@ pub use solve::{
 };
 pub use suite::{Suite, SuiteContext, SuiteKind, SuiteProblem, build_suites};
 pub use versus::{
-    HYBRID_LABEL, HeuristicRow, ORACLE_SEARCH_LABEL, VersusRow, WeightRow, heuristic_versus_oracle,
-    versus_hybrid, weight_sweep,
+    HYBRID_LABEL, HeuristicRow, LENGTH_TIE_M, ORACLE_SEARCH_LABEL, VersusRow, WeightRow,
+    heuristic_versus_oracle, versus_hybrid, weight_sweep,
 };

@@ -124,6 +124,50 @@ pub fn quantile(values: &[f64], q: f64) -> f64 {
     }
 }
 
+/// Resamples of [`ratio_interval`].
+pub const BOOTSTRAP_RESAMPLES: usize = 2000;
+
+/// A percentile-bootstrap interval of `Σ a / Σ b` over paired values `(a, b)` (one pair a
+/// problem): the pairs are drawn with replacement `resamples` times, from a ChaCha stream
+/// seeded with `seed`, and the interval is the `(1 − level) / 2` and `(1 + level) / 2`
+/// quantiles of the resampled ratios. It says how far the ratio could move had other
+/// problems of the same kind been drawn; a ratio of totals over a few problems can rest on
+/// one of them. The same pairs and seed give the same bits.
+///
+/// `None` without pairs, without resamples, for a level outside `(0, 1)`, or where a pair
+/// is not finite and positive.
+#[must_use]
+pub fn ratio_interval(
+    pairs: &[(f64, f64)],
+    resamples: usize,
+    level: f64,
+    seed: u64,
+) -> Option<[f64; 2]> {
+    use rand::{Rng, SeedableRng};
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    if pairs.is_empty()
+        || resamples == 0
+        || !(level > 0.0 && level < 1.0)
+        || !pairs.iter().all(|&(a, b)| positive(a) && positive(b))
+    {
+        return None;
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let ratios: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let (mut a, mut b) = (0.0, 0.0);
+            for _ in 0..pairs.len() {
+                let (x, y) =
+                    pairs.get(rng.random_range(0..pairs.len())).copied().unwrap_or((0.0, 1.0));
+                a += x;
+                b += y;
+            }
+            a / b
+        })
+        .collect();
+    Some([quantile(&ratios, (1.0 - level) / 2.0), quantile(&ratios, (1.0 + level) / 2.0)])
+}
+
 /// The arithmetic mean; `NaN` for an empty slice.
 #[must_use]
 pub fn mean(values: &[f64]) -> f64 {
@@ -215,6 +259,33 @@ mod tests {
 
     fn fail(time_s: f64) -> Outcome {
         Outcome { time_s, ..Outcome::MISSING }
+    }
+
+    #[test]
+    fn ratio_intervals_hold_the_ratio_and_narrow_with_more_pairs() {
+        // Pairs whose ratios scatter around 1.01.
+        let pairs: Vec<(f64, f64)> =
+            (0..64).map(|i| (5.0 * (1.01 + 0.02 * ((i % 7) as f64 - 3.0) / 3.0), 5.0)).collect();
+        let total = pairs.iter().map(|p| p.0).sum::<f64>() / pairs.iter().map(|p| p.1).sum::<f64>();
+        let [lo, hi] = ratio_interval(&pairs, BOOTSTRAP_RESAMPLES, 0.95, 7).unwrap();
+        assert!(lo < total && total < hi, "{lo} {total} {hi}");
+        assert!(lo > 1.0, "64 pairs all near 1.01 are longer for sure: {lo}");
+        let [lo4, hi4] = ratio_interval(&pairs[..4], BOOTSTRAP_RESAMPLES, 0.95, 7).unwrap();
+        assert!(hi4 - lo4 > hi - lo, "4 pairs give a wider interval than 64");
+        // Deterministic, and a one-pair ratio has no spread.
+        assert_eq!(ratio_interval(&pairs, 500, 0.9, 3), ratio_interval(&pairs, 500, 0.9, 3));
+        assert_eq!(ratio_interval(&[(2.0, 4.0)], 100, 0.95, 1), Some([0.5, 0.5]));
+        // One problem far longer than the rest: the interval reaches far above the others.
+        let mut skewed = vec![(5.0, 5.0); 15];
+        skewed.push((6.0, 5.0));
+        let [lo, hi] = ratio_interval(&skewed, BOOTSTRAP_RESAMPLES, 0.95, 7).unwrap();
+        assert!((lo - 1.0).abs() < 1e-12 && hi > 1.02, "{lo} {hi}");
+        // Refusals.
+        assert_eq!(ratio_interval(&[], 100, 0.95, 1), None);
+        assert_eq!(ratio_interval(&pairs, 0, 0.95, 1), None);
+        assert_eq!(ratio_interval(&pairs, 100, 1.0, 1), None);
+        assert_eq!(ratio_interval(&[(1.0, 0.0)], 100, 0.95, 1), None);
+        assert_eq!(ratio_interval(&[(f64::NAN, 1.0)], 100, 0.95, 1), None);
     }
 
     #[test]

@@ -16,8 +16,8 @@ use crate::runner::SuiteSummary;
 use crate::scenes::{FigureEntry, main_c2g_label, uniform_c2g_label};
 use crate::suite::SuiteKind;
 use crate::versus::{
-    COARSE_LENGTH_TARGET, COARSE_SPEEDUP_TARGET, ORACLE_SEARCH_LABEL, coarse_target_holds,
-    heuristic_versus_oracle, versus_hybrid, weight_sweep,
+    COARSE_LENGTH_TARGET, COARSE_SPEEDUP_TARGET, LENGTH_TIE_M, ORACLE_SEARCH_LABEL,
+    coarse_target_holds, heuristic_versus_oracle, versus_hybrid, weight_sweep,
 };
 use crate::{EntryCost, EvalError};
 
@@ -351,6 +351,38 @@ pub fn headlines(out: &EvalOutput) -> Vec<Headline> {
             None,
             "≤ 1",
             r.length_ratio.map(|l| l <= 1.0),
+        );
+        // How far that ratio could move over other problems of the kind: the suite is a
+        // sample, and a total over a few problems can rest on one of them.
+        let [lo, hi] = r.length_interval.map_or([None, None], |[lo, hi]| [Some(lo), Some(hi)]);
+        add(
+            format!(
+                "{name}: {} length / {ORACLE_SEARCH_LABEL} length, 95 % bootstrap interval over the {} problems both solved: low end",
+                r.planner, r.both
+            ),
+            lo,
+            None,
+            "",
+            None,
+        );
+        add(format!("{name}: the same interval's high end"), hi, None, "", None);
+        add(
+            format!(
+                "{name}: problems where {} is shorter than {ORACLE_SEARCH_LABEL} by over {:.0} mm",
+                r.planner,
+                LENGTH_TIE_M * 1e3
+            ),
+            Some(r.shorter as f64),
+            None,
+            "",
+            None,
+        );
+        add(
+            format!("{name}: problems where it is longer by over {:.0} mm", LENGTH_TIE_M * 1e3),
+            Some(r.longer as f64),
+            None,
+            "",
+            None,
         );
         add(
             format!("{name}: {ORACLE_SEARCH_LABEL} median time / {} median time", r.planner),

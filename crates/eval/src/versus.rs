@@ -168,6 +168,20 @@ pub struct HeuristicRow {
     pub both: usize,
     /// Total length over the problems both solved, over the oracle's total there.
     pub length_ratio: Option<f64>,
+    /// A 95 % interval of `length_ratio` had other problems of the suite's kind been drawn:
+    /// a paired percentile bootstrap over the problems both solved
+    /// ([`crate::ratio_interval`], [`crate::BOOTSTRAP_RESAMPLES`] resamples, a fixed seed).
+    /// Where it holds 1, the suite cannot tell which heuristic is the shorter. Absent in
+    /// outputs written before it existed.
+    #[serde(default)]
+    pub length_interval: Option<[f64; 2]>,
+    /// Problems both solved where the network's path is shorter than the oracle's by more
+    /// than [`LENGTH_TIE_M`].
+    #[serde(default)]
+    pub shorter: usize,
+    /// Problems both solved where it is longer by more than [`LENGTH_TIE_M`].
+    #[serde(default)]
+    pub longer: usize,
     /// The oracle's median time over the network's, all runs of each (the suite table's
     /// medians): above 1, the network is faster.
     pub speedup_median: Option<f64>,
@@ -180,6 +194,13 @@ pub struct HeuristicRow {
     /// the two do the same work, and the rest.
     pub speedup_searched: Option<f64>,
 }
+
+/// Two paths whose lengths differ by at most this, metres, count as tied in
+/// [`HeuristicRow::shorter`] and [`HeuristicRow::longer`].
+pub const LENGTH_TIE_M: f64 = 1e-3;
+
+/// Seed of the bootstrap behind [`HeuristicRow::length_interval`].
+const INTERVAL_SEED: u64 = 0x000c_2960_0000_0095;
 
 /// The main network's `+search` row against [`ORACLE_SEARCH_LABEL`] on every suite with
 /// obstacles where both ran, in suite order.
@@ -200,17 +221,15 @@ pub fn heuristic_versus_oracle(out: &EvalOutput) -> Vec<HeuristicRow> {
         let run = |label: &str, i: usize| {
             records.iter().copied().find(|r| r.problem == i && r.planner == label)
         };
-        let (mut ours, mut theirs, mut speedups) = (0.0, 0.0, Vec::new());
-        let (mut both, mut searched) = (0, 0);
+        let (mut pairs, mut speedups) = (Vec::new(), Vec::new());
+        let mut searched = 0;
         for i in 0..s.problems {
             let (Some(a), Some(b)) = (run(&planner, i), run(ORACLE_SEARCH_LABEL, i)) else {
                 continue;
             };
             let (a, b) = (&a.result, &b.result);
             if let (true, true, Some(la), Some(lb)) = (a.success, b.success, a.length, b.length) {
-                both += 1;
-                ours += la;
-                theirs += lb;
+                pairs.push((la, lb));
             }
             if run("RS", i).is_some_and(|r| !r.result.success) {
                 searched += 1;
@@ -219,12 +238,22 @@ pub fn heuristic_versus_oracle(out: &EvalOutput) -> Vec<HeuristicRow> {
                 }
             }
         }
+        let ours: f64 = pairs.iter().map(|p| p.0).sum();
+        let theirs: f64 = pairs.iter().map(|p| p.1).sum();
         rows.push(HeuristicRow {
             suite: s.kind,
             planner: planner.clone(),
-            both,
+            both: pairs.len(),
             // No pair solved leaves both totals 0, and `ratio` then gives none.
             length_ratio: ratio(Some(ours), Some(theirs)),
+            length_interval: crate::ratio_interval(
+                &pairs,
+                crate::BOOTSTRAP_RESAMPLES,
+                0.95,
+                INTERVAL_SEED,
+            ),
+            shorter: pairs.iter().filter(|(a, b)| a + LENGTH_TIE_M < *b).count(),
+            longer: pairs.iter().filter(|(a, b)| *a > b + LENGTH_TIE_M).count(),
             speedup_median: ratio(oracle.time_median_s, net.time_median_s),
             searched,
             speedup_searched: finite(crate::quantile(&speedups, 0.5)),

@@ -204,17 +204,30 @@ fn a_small_evaluation_runs_exports_and_reports() {
         assert_eq!(h.speedup_searched.is_some(), blocked > 0, "{h:?}");
         let (ours, theirs) = (of("c2g-adaptive+search"), of(ORACLE_SEARCH_LABEL));
         let (mut a, mut b, mut both) = (0.0, 0.0, 0);
+        let (mut shorter, mut longer, mut ratios) = (0, 0, Vec::new());
         for r in &ours {
             let o = theirs.iter().find(|o| o.problem == r.problem).unwrap();
             if let (true, true, Some(x), Some(y)) =
                 (r.result.success, o.result.success, r.result.length, o.result.length)
             {
                 (a, b, both) = (a + x, b + y, both + 1);
+                shorter += usize::from(x + LENGTH_TIE_M < y);
+                longer += usize::from(x > y + LENGTH_TIE_M);
+                ratios.push(x / y);
             }
         }
         assert_eq!(h.both, both, "{h:?}");
         let want = (both > 0).then(|| a / b);
         assert_eq!(h.length_ratio.map(f64::to_bits), want.map(f64::to_bits), "{h:?}");
+        assert_eq!((h.shorter, h.longer), (shorter, longer), "{h:?}");
+        // A resample's ratio of totals is a mean of the problems' own ratios, so the
+        // interval lies within them.
+        assert_eq!(h.length_interval.is_some(), both > 0, "{h:?}");
+        if let Some([lo, hi]) = h.length_interval {
+            let min = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+            let max = ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            assert!(min - 1e-12 <= lo && lo <= hi && hi <= max + 1e-12, "{h:?} {ratios:?}");
+        }
         let summary = out.summaries.iter().find(|s| s.kind == h.suite).unwrap();
         let median = |label: &str| {
             summary.planners.iter().find(|p| p.planner == label).unwrap().time_median_s.unwrap()
