@@ -421,6 +421,12 @@ pub struct TrainConfig {
     pub log_every: u64,
     /// Prepared training data kept in memory, MiB. Default 4096.
     pub cache_mib: usize,
+    /// Train on each workspace's reflections too (`hof_net::Mirrored`: left–right,
+    /// top–bottom and both, the pairs reflected with it and the costs the same), four
+    /// workspaces for each one generated at no cost in trees. Validation stays on the
+    /// workspaces as drawn. Default false.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub mirrors: bool,
 }
 
 impl Default for TrainConfig {
@@ -449,6 +455,7 @@ impl Default for TrainConfig {
             checkpoint_every: 500,
             log_every: 10,
             cache_mib: 4096,
+            mirrors: false,
         }
     }
 }

@@ -154,6 +154,97 @@ impl SampleSource for dataset_io::Dataset {
     }
 }
 
+/// Index stride of [`Mirrored`]'s reflected copies: copy `k` of workspace `w` is
+/// `w + k · MIRROR_STRIDE`, so a source's own indices must stay below it.
+pub const MIRROR_STRIDE: u32 = 1 << 28;
+
+/// Another source with each workspace also reflected onto its own bounds
+/// ([`world::Mirror::ALL`]: left–right, top–bottom, both), its pairs with it and the same
+/// costs, since a reflected path is as long as the original (`TrainConfig::mirrors`). Every
+/// group holds its workspaces, then their three reflections; copy `k` of workspace `w` has
+/// index `w + k · MIRROR_STRIDE`. A workspace with an occupancy grid is kept unreflected.
+pub struct Mirrored<'a> {
+    source: &'a dyn SampleSource,
+}
+
+impl<'a> Mirrored<'a> {
+    /// `source`, each workspace with its reflections.
+    #[must_use]
+    pub fn new(source: &'a dyn SampleSource) -> Mirrored<'a> {
+        Mirrored { source }
+    }
+}
+
+/// One reflection of a workspace's samples, or `None` where it cannot be reflected.
+fn reflect(ws: &WorkspaceSamples, m: world::Mirror, k: u32) -> Option<WorkspaceSamples> {
+    let workspace = match &ws.workspace {
+        Some(w) => Some(m.workspace(w)?),
+        None => None,
+    };
+    let b = ws.bounds;
+    let pairs = ws
+        .pairs
+        .iter()
+        .map(|p| {
+            let s = m.pose(&b, &Pose::new(p[0], p[1], p[2]));
+            let t = m.pose(&b, &Pose::new(p[3], p[4], p[5]));
+            [s.x, s.y, s.theta, t.x, t.y, t.theta]
+        })
+        .collect();
+    Some(WorkspaceSamples {
+        index: ws.index + k * MIRROR_STRIDE,
+        bounds: b,
+        rho: ws.rho,
+        obstacle_free: ws.obstacle_free,
+        points: ws.points.iter().map(|&p| m.unit_point(p)).collect(),
+        pairs,
+        costs: ws.costs.clone(),
+        workspace,
+    })
+}
+
+impl SampleSource for Mirrored<'_> {
+    fn name(&self) -> String {
+        format!("{} (with reflections)", self.source.name())
+    }
+
+    fn groups(&self) -> Vec<Vec<u32>> {
+        self.source
+            .groups()
+            .into_iter()
+            .map(|g| {
+                (0..4u32).flat_map(|k| g.iter().map(move |&w| w + k * MIRROR_STRIDE)).collect()
+            })
+            .collect()
+    }
+
+    fn load_group(&self, group: usize) -> Result<Vec<WorkspaceSamples>, NetError> {
+        let ws = self.source.load_group(group)?;
+        if let Some(w) = ws.iter().find(|w| w.index >= MIRROR_STRIDE) {
+            return Err(NetError::NoData {
+                what: "reflected workspaces",
+                reason: format!(
+                    "{}: workspace index {} is not below {MIRROR_STRIDE}, the reflections' stride",
+                    self.source.name(),
+                    w.index
+                ),
+            });
+        }
+        let mut out = ws.clone();
+        for (k, m) in (1u32..).zip(world::Mirror::ALL.into_iter().skip(1)) {
+            // A workspace that cannot be reflected is visited as itself in its copies'
+            // places, so that the groups keep the indices they list.
+            out.extend(ws.iter().map(|w| {
+                reflect(w, m, k).unwrap_or_else(|| WorkspaceSamples {
+                    index: w.index + k * MIRROR_STRIDE,
+                    ..w.clone()
+                })
+            }));
+        }
+        Ok(out)
+    }
+}
+
 /// Workspaces held in memory, in groups (for tests, synthetic data and small runs).
 #[derive(Clone, Debug, Default)]
 pub struct MemorySource {
@@ -492,5 +583,80 @@ mod tests {
         let all = FirstWorkspaces::new(&source, 10);
         assert_eq!(all.groups(), source.groups());
         assert!(FirstWorkspaces::new(&source, 0).groups().is_empty());
+    }
+
+    #[test]
+    fn reflections_keep_the_costs_and_every_invariant_feature() {
+        // A cluttered workspace, its pairs and costs as a dataset would hold them.
+        let mut generator = world::GeneratorConfig::cluttered();
+        generator.count = [6, 8];
+        let workspace = generator.generate(3).unwrap();
+        let b = workspace.bounds;
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let pairs: Vec<[f64; 6]> = (0..64)
+            .map(|_| {
+                let mut p = [0.0; 6];
+                for (i, v) in p.iter_mut().enumerate() {
+                    *v = match i % 3 {
+                        0 => rng.random_range(b.xmin..b.xmax),
+                        1 => rng.random_range(b.ymin..b.ymax),
+                        _ => rng.random_range(-3.0..3.0),
+                    };
+                }
+                p
+            })
+            .collect();
+        let costs: Vec<f64> = (0..64).map(|i| 3.0 + f64::from(i) * 0.1).collect();
+        let samples = WorkspaceSamples {
+            index: 7,
+            bounds: b,
+            rho: 1.0,
+            obstacle_free: false,
+            points: vec![[0.25, 0.5], [0.75, 0.125]],
+            pairs,
+            costs,
+            workspace: Some(workspace),
+        };
+        let source = MemorySource { name: "m".into(), groups: vec![vec![samples.clone()]] };
+        let mirrored = Mirrored::new(&source);
+        let s = MIRROR_STRIDE;
+        assert_eq!(mirrored.groups(), vec![vec![7, 7 + s, 7 + 2 * s, 7 + 3 * s]]);
+        let loaded = mirrored.load_group(0).unwrap();
+        let indices: Vec<u32> = loaded.iter().map(|w| w.index).collect();
+        assert_eq!(indices, mirrored.groups()[0]);
+        assert_eq!(loaded[0], samples, "the workspace itself comes first, unchanged");
+        assert_eq!(loaded[1].points, vec![[0.75, 0.5], [0.25, 0.125]]);
+        assert_eq!(loaded[2].points[1], [0.75, 0.875]);
+        assert_eq!(loaded[3].points[1], [0.25, 0.875]);
+
+        // What the network sees: the RS distance, the holonomic distance and detour, and the
+        // blocked flag are the same for a pair and its reflection; the poses are not.
+        let cfg = ModelConfig {
+            head: HeadKind::LowerBound,
+            inputs: Inputs::GeodesicBlocked { resolution: 0.25 },
+            ..ModelConfig::default()
+        };
+        let d = cfg.pair_features();
+        let prepared: Vec<Prepared> = loaded
+            .iter()
+            .map(|w| Prepared::new(w, None, &cfg, CostScale::WorkspaceDiagonal, "m").unwrap())
+            .collect();
+        let (mut blocked, mut moved) = (0, 0);
+        for p in &prepared[1..] {
+            assert_eq!(p.item.y, prepared[0].item.y, "the same costs");
+            for (a, b) in p.item.rs.iter().zip(&prepared[0].item.rs) {
+                assert!((a - b).abs() < 1e-5, "RS {a} against {b}");
+            }
+            for (row, orig) in p.item.x.chunks(d).zip(prepared[0].item.x.chunks(d)) {
+                moved += usize::from(row[..PAIR_FEATURES] != orig[..PAIR_FEATURES]);
+                // The holonomic distance and the RS distance (scaled), and their ratio.
+                for k in PAIR_FEATURES..PAIR_FEATURES + 3 {
+                    assert!((row[k] - orig[k]).abs() < 1e-4, "feature {k}: {row:?} {orig:?}");
+                }
+                assert_eq!(row[d - 1], orig[d - 1], "the blocked flag");
+                blocked += usize::from(orig[d - 1] > 0.5);
+            }
+        }
+        assert!(blocked > 0 && moved > 0, "{blocked} blocked, {moved} moved");
     }
 }

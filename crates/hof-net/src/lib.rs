@@ -24,7 +24,9 @@ mod train;
 
 pub use check::{GradientCheck, check_gradients};
 pub use config::{HeadKind, Inputs, Loss, LrSchedule, ModelConfig, TrainConfig};
-pub use data::{FirstWorkspaces, MemorySource, SampleSource, WorkspaceSamples};
+pub use data::{
+    FirstWorkspaces, MIRROR_STRIDE, MemorySource, Mirrored, SampleSource, WorkspaceSamples,
+};
 pub use encoder::{HofHead, PointNetEncoder};
 pub use error::NetError;
 pub use features::{

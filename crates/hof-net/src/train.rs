@@ -14,7 +14,7 @@ use std::time::Instant;
 use safetensors::SafeTensors;
 use serde::{Deserialize, Serialize};
 
-use crate::data::{GroupCache, SampleSource, mix, permutation, visit};
+use crate::data::{GroupCache, MIRROR_STRIDE, Mirrored, SampleSource, mix, permutation, visit};
 use crate::features::CostScale;
 use crate::metrics::{Collected, EvalReport, ValWorkspace, collect, load_validation};
 use crate::model::{Model, Provenance};
@@ -367,8 +367,17 @@ pub fn train(
             )
         }
     };
+    // The reflections, where asked for, train beside their workspaces; a held-out
+    // workspace's reflections are held out with it.
+    let mirrored = Mirrored::new(train);
+    let source: &dyn SampleSource = if tc.mirrors {
+        groups = mirrored.groups();
+        &mirrored
+    } else {
+        train
+    };
     for g in &mut groups {
-        g.retain(|w| !held.contains(w));
+        g.retain(|w| !held.contains(&(w % MIRROR_STRIDE)));
     }
     let train_workspaces: usize = groups.iter().map(Vec::len).sum();
     if train_workspaces == 0 {
@@ -441,7 +450,7 @@ pub fn train(
     let mut t = Trainable::new(model_cfg, params, adam)?;
     let mut csv = LossCsv::open(&dir.join(LOSS_CSV), (start_step > 0).then_some(start_step))?;
     let mut cache = GroupCache::new(
-        train,
+        source,
         model_cfg,
         CostScale::WorkspaceDiagonal,
         tc.cache_mib.saturating_mul(1 << 20),

@@ -9,6 +9,7 @@ mod generator;
 mod geom;
 mod holonomic;
 mod map;
+mod mirror;
 mod obstacle;
 mod polygon;
 mod result;
@@ -25,6 +26,7 @@ pub use holonomic::{DistanceField, HolonomicGrid, MAX_HOLONOMIC_NODES};
 pub use map::{
     FREE, GridMap, MAX_MAP_CELLS, MapMode, MapYaml, OCCUPIED, OccupancyGrid, UNKNOWN, UnknownCells,
 };
+pub use mirror::Mirror;
 pub use obstacle::Obstacle;
 pub use result::{FailureKind, PlanResult};
 pub use shortcut::{Piece, shortest_chain, shortest_chain_with_tail};

@@ -147,6 +147,30 @@ fn training_is_deterministic_across_runs_and_thread_counts() {
 }
 
 #[test]
+fn reflections_train_four_workspaces_for_one_and_leave_out_the_held_out_ones() {
+    let model = tiny_model(HeadKind::Plain);
+    let opts = TrainOptions { seed: 5, ..TrainOptions::default() };
+    let tc = TrainConfig { mirrors: true, val_fraction: 0.25, ..tiny_train(4) };
+    let (train_src, val) = sources(4, 200);
+    // With a validation split: every training workspace four times over.
+    let a = TempDir::new("mirror-a");
+    let r = train(&model, &tc, &train_src, Some(&val), &a.0, &opts, &mut |_| {}).unwrap();
+    assert_eq!((r.train_workspaces, r.val_workspaces), (16, 1), "{r:?}");
+    // Without one: one of the four held out, and its reflections with it.
+    let b = TempDir::new("mirror-b");
+    let r = train(&model, &tc, &train_src, None, &b.0, &opts, &mut |_| {}).unwrap();
+    assert_eq!((r.train_workspaces, r.val_workspaces), (12, 1), "{r:?}");
+    // Deterministic, and not the run without reflections.
+    let c = TempDir::new("mirror-c");
+    train(&model, &tc, &train_src, Some(&val), &c.0, &opts, &mut |_| {}).unwrap();
+    assert!(bytes(&a.0, WEIGHTS_FILE) == bytes(&c.0, WEIGHTS_FILE));
+    let d = TempDir::new("mirror-d");
+    let plain = TrainConfig { mirrors: false, ..tc };
+    train(&model, &plain, &train_src, Some(&val), &d.0, &opts, &mut |_| {}).unwrap();
+    assert!(bytes(&a.0, WEIGHTS_FILE) != bytes(&d.0, WEIGHTS_FILE));
+}
+
+#[test]
 fn resume_after_an_interruption_continues_to_the_same_bytes() {
     let model = tiny_model(HeadKind::LowerBound);
     let tc = tiny_train(6);
