@@ -213,7 +213,11 @@ impl SampleSource for Mirrored<'_> {
             .groups()
             .into_iter()
             .map(|g| {
-                (0..4u32).flat_map(|k| g.iter().map(move |&w| w + k * MIRROR_STRIDE)).collect()
+                // An index at or above the stride wraps here and is refused by
+                // `load_group`.
+                (0..4u32)
+                    .flat_map(|k| g.iter().map(move |&w| w.wrapping_add(k * MIRROR_STRIDE)))
+                    .collect()
             })
             .collect()
     }
@@ -658,5 +662,10 @@ mod tests {
             }
         }
         assert!(blocked > 0 && moved > 0, "{blocked} blocked, {moved} moved");
+
+        // An index the copies' stride cannot hold is an error, not a wrapped index.
+        let big = MemorySource { name: "big".into(), groups: vec![vec![ws(u32::MAX - 1)]] };
+        let err = Mirrored::new(&big).load_group(0).unwrap_err().to_string();
+        assert!(err.contains("not below"), "{err}");
     }
 }

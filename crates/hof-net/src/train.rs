@@ -376,8 +376,9 @@ pub fn train(
     } else {
         train
     };
+    let drawn = |w: u32| if tc.mirrors { w % MIRROR_STRIDE } else { w };
     for g in &mut groups {
-        g.retain(|w| !held.contains(&(w % MIRROR_STRIDE)));
+        g.retain(|&w| !held.contains(&drawn(w)));
     }
     let train_workspaces: usize = groups.iter().map(Vec::len).sum();
     if train_workspaces == 0 {
