@@ -162,7 +162,9 @@ pub const MIRROR_STRIDE: u32 = 1 << 28;
 /// ([`world::Mirror::ALL`]: left–right, top–bottom, both), its pairs with it and the same
 /// costs, since a reflected path is as long as the original (`TrainConfig::mirrors`). Every
 /// group holds its workspaces, then their three reflections; copy `k` of workspace `w` has
-/// index `w + k · MIRROR_STRIDE`. A workspace with an occupancy grid is kept unreflected.
+/// index `w + k · MIRROR_STRIDE`. A workspace with an occupancy grid is not reflected: its
+/// three copies are the workspace itself, so that it trains four times as often as it
+/// would without reflections, like every other workspace, on the same samples.
 pub struct Mirrored<'a> {
     source: &'a dyn SampleSource,
 }

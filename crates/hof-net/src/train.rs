@@ -331,6 +331,15 @@ pub fn train(
     // Which workspaces train and which validate.
     let mut groups = train.groups();
     let all: Vec<u32> = groups.iter().flatten().copied().collect();
+    if let Some(w) = all.iter().find(|&&w| tc.mirrors && w >= MIRROR_STRIDE) {
+        return Err(NetError::NoData {
+            what: "reflected workspaces",
+            reason: format!(
+                "{}: workspace index {w} is not below {MIRROR_STRIDE}, the reflections' stride",
+                train.name()
+            ),
+        });
+    }
     let (val_set, held): (Vec<ValWorkspace>, Vec<u32>) = match val {
         Some(v) => (
             load_validation(v, None, tc.val_pairs_per_workspace, seed, model_cfg, false)?,

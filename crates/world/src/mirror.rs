@@ -139,9 +139,38 @@ mod tests {
                         assert_eq!(free, mc.pose_free(&m.pose(&b, &q)), "{m:?} {q:?}");
                     }
                 }
-                // Reflecting twice is the identity.
+                // Reflecting twice is the identity, obstacle by obstacle.
                 let back = m.workspace(&mw).unwrap();
                 assert_eq!(back.obstacles.len(), ws.obstacles.len());
+                for (a, o) in back.obstacles.iter().zip(&ws.obstacles) {
+                    let (va, vo) = (a.vertices().unwrap(), o.vertices().unwrap());
+                    match (va, vo) {
+                        (Some(va), Some(vo)) => {
+                            assert_eq!(va.len(), vo.len());
+                            for (p, q) in va.iter().zip(&vo) {
+                                assert!(
+                                    (p[0] - q[0]).abs() < 1e-9 && (p[1] - q[1]).abs() < 1e-9,
+                                    "{m:?}: {a:?} against {o:?}"
+                                );
+                            }
+                        }
+                        (None, None) => {
+                            for (p, q) in a.extent().iter().zip(o.extent()) {
+                                assert!((p - q).abs() < 1e-9, "{m:?}: {a:?} against {o:?}");
+                            }
+                        }
+                        _ => panic!("{m:?}: {a:?} against {o:?}"),
+                    }
+                }
+                // A single reflection moves some obstacle.
+                if !m.is_identity() {
+                    assert!(
+                        mw.obstacles
+                            .iter()
+                            .zip(&ws.obstacles)
+                            .any(|(a, o)| a.extent() != o.extent())
+                    );
+                }
                 let p = Pose::new(1.25, 7.5, 0.3);
                 let q = m.pose(&ws.bounds, &m.pose(&ws.bounds, &p));
                 assert!((q.x - p.x).abs() < 1e-12 && (q.y - p.y).abs() < 1e-12);

@@ -204,7 +204,7 @@ fn a_small_evaluation_runs_exports_and_reports() {
         assert_eq!(h.speedup_searched.is_some(), blocked > 0, "{h:?}");
         let (ours, theirs) = (of("c2g-adaptive+search"), of(ORACLE_SEARCH_LABEL));
         let (mut a, mut b, mut both) = (0.0, 0.0, 0);
-        let (mut shorter, mut longer, mut ratios) = (0, 0, Vec::new());
+        let (mut shorter, mut longer, mut ratios, mut pairs) = (0, 0, Vec::new(), Vec::new());
         for r in &ours {
             let o = theirs.iter().find(|o| o.problem == r.problem).unwrap();
             if let (true, true, Some(x), Some(y)) =
@@ -214,6 +214,7 @@ fn a_small_evaluation_runs_exports_and_reports() {
                 shorter += usize::from(x + LENGTH_TIE_M < y);
                 longer += usize::from(x > y + LENGTH_TIE_M);
                 ratios.push(x / y);
+                pairs.push((x, y));
             }
         }
         assert_eq!(h.both, both, "{h:?}");
@@ -222,6 +223,9 @@ fn a_small_evaluation_runs_exports_and_reports() {
         assert_eq!((h.shorter, h.longer), (shorter, longer), "{h:?}");
         // A resample's ratio of totals is a mean of the problems' own ratios, so the
         // interval lies within them.
+        let want =
+            ratio_interval(&interval_pairs(&pairs), BOOTSTRAP_RESAMPLES, 0.95, INTERVAL_SEED);
+        assert_eq!(h.length_interval, want, "{h:?}");
         assert_eq!(h.length_interval.is_some(), both > 0, "{h:?}");
         if let Some([lo, hi]) = h.length_interval {
             let min = ratios.iter().copied().fold(f64::INFINITY, f64::min);
@@ -421,6 +425,26 @@ fn a_small_evaluation_runs_exports_and_reports() {
     let summary: ReportSummary =
         serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
     assert!(!summary.headlines.is_empty());
+    // Each suite's length ratio against the oracle comes with its interval and counts.
+    for suite in ["five obstacles", "cluttered"] {
+        let rows: Vec<&str> = summary
+            .headlines
+            .iter()
+            .map(|h| h.what.as_str())
+            .filter(|w| w.starts_with(&format!("{suite}: ")))
+            .collect();
+        for needle in [
+            "95 % bootstrap interval",
+            "interval's high end",
+            "is shorter than",
+            "longer by over 1 mm",
+        ] {
+            assert!(
+                rows.iter().any(|w| w.contains(needle)),
+                "{suite}: no headline with {needle:?}: {rows:?}"
+            );
+        }
+    }
     for s in &summary.suites {
         for p in &s.planners {
             assert!(p.success_rate.is_finite() && p.time_median_s.unwrap().is_finite());

@@ -165,9 +165,15 @@ fn reflections_train_four_workspaces_for_one_and_leave_out_the_held_out_ones() {
     train(&model, &tc, &train_src, Some(&val), &c.0, &opts, &mut |_| {}).unwrap();
     assert!(bytes(&a.0, WEIGHTS_FILE) == bytes(&c.0, WEIGHTS_FILE));
     let d = TempDir::new("mirror-d");
-    let plain = TrainConfig { mirrors: false, ..tc };
+    let plain = TrainConfig { mirrors: false, ..tc.clone() };
     train(&model, &plain, &train_src, Some(&val), &d.0, &opts, &mut |_| {}).unwrap();
     assert!(bytes(&a.0, WEIGHTS_FILE) != bytes(&d.0, WEIGHTS_FILE));
+    // An index the reflections' stride cannot hold is refused before training starts.
+    let mut far = train_src.clone();
+    far.groups[0][0].index = MIRROR_STRIDE;
+    let e = TempDir::new("mirror-e");
+    let err = train(&model, &tc, &far, Some(&val), &e.0, &opts, &mut |_| {}).unwrap_err();
+    assert!(err_text(&err).contains("not below"), "{}", err_text(&err));
 }
 
 #[test]
