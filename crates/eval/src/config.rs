@@ -217,7 +217,7 @@ impl EvalConfig {
         for (i, v) in self.variants.iter().enumerate() {
             let builtin = ["RS", "RRT", "RRT*", crate::HYBRID_LABEL].contains(&v.label.as_str())
                 || v.label.starts_with("c2g-oracle")
-                || v.label.contains('@');
+                || crate::planners::is_weight_row(&v.label);
             if v.label.trim().is_empty() || builtin {
                 return bad(
                     "variants.label",

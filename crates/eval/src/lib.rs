@@ -55,5 +55,5 @@ pub use solve::{
 pub use suite::{Suite, SuiteContext, SuiteKind, SuiteProblem, build_suites};
 pub use versus::{
     HYBRID_LABEL, HeuristicRow, INTERVAL_SEED, LENGTH_TIE_M, ORACLE_SEARCH_LABEL, VersusRow,
-    WeightRow, heuristic_versus_oracle, interval_pairs, versus_hybrid, weight_sweep,
+    WeightRow, heuristic_versus_oracle, versus_hybrid, weight_sweep,
 };

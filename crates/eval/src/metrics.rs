@@ -134,8 +134,9 @@ pub const BOOTSTRAP_RESAMPLES: usize = 2000;
 /// problems of the same kind been drawn; a ratio of totals over a few problems can rest on
 /// one of them. The same pairs and seed give the same bits.
 ///
-/// `None` without pairs, without resamples, for a level outside `(0, 1)`, or where a pair
-/// is not finite and positive.
+/// Pairs with a side that is not finite and positive (a problem whose start is its goal)
+/// are left out. `None` without pairs left, without resamples, or for a level outside
+/// `(0, 1)`.
 #[must_use]
 pub fn ratio_interval(
     pairs: &[(f64, f64)],
@@ -145,11 +146,9 @@ pub fn ratio_interval(
 ) -> Option<[f64; 2]> {
     use rand::{Rng, SeedableRng};
     let positive = |x: f64| x.is_finite() && x > 0.0;
-    if pairs.is_empty()
-        || resamples == 0
-        || !(level > 0.0 && level < 1.0)
-        || !pairs.iter().all(|&(a, b)| positive(a) && positive(b))
-    {
+    let pairs: Vec<(f64, f64)> =
+        pairs.iter().copied().filter(|&(a, b)| positive(a) && positive(b)).collect();
+    if pairs.is_empty() || resamples == 0 || !(level > 0.0 && level < 1.0) {
         return None;
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -286,6 +285,8 @@ mod tests {
         assert_eq!(ratio_interval(&pairs, 100, 1.0, 1), None);
         assert_eq!(ratio_interval(&[(1.0, 0.0)], 100, 0.95, 1), None);
         assert_eq!(ratio_interval(&[(f64::NAN, 1.0)], 100, 0.95, 1), None);
+        // A pair with nothing to compare is left out, not the whole interval.
+        assert_eq!(ratio_interval(&[(2.0, 4.0), (0.0, 0.0)], 100, 0.95, 1), Some([0.5, 0.5]));
     }
 
     #[test]

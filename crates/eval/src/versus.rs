@@ -170,8 +170,8 @@ pub struct HeuristicRow {
     pub length_ratio: Option<f64>,
     /// A 95 % interval of `length_ratio` had other problems of the suite's kind been drawn:
     /// a paired percentile bootstrap over the problems both solved
-    /// ([`crate::ratio_interval`] of [`interval_pairs`], [`crate::BOOTSTRAP_RESAMPLES`]
-    /// resamples, [`INTERVAL_SEED`]).
+    /// ([`crate::ratio_interval`], [`crate::BOOTSTRAP_RESAMPLES`] resamples,
+    /// [`INTERVAL_SEED`]).
     /// Where it holds 1, the suite cannot tell which heuristic is the shorter. Absent in
     /// outputs written before it existed.
     #[serde(default)]
@@ -202,13 +202,6 @@ pub const LENGTH_TIE_M: f64 = 1e-3;
 
 /// Seed of the bootstrap behind [`HeuristicRow::length_interval`].
 pub const INTERVAL_SEED: u64 = 0x000c_2960_0000_0095;
-
-/// The pairs of lengths [`HeuristicRow::length_interval`] resamples: those of positive
-/// length on both sides (a problem whose start is its goal has nothing to compare).
-#[must_use]
-pub fn interval_pairs(pairs: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    pairs.iter().copied().filter(|&(a, b)| a > 0.0 && b > 0.0).collect()
-}
 
 /// The main network's `+search` row against [`ORACLE_SEARCH_LABEL`] on every suite with
 /// obstacles where both ran, in suite order.
@@ -255,7 +248,7 @@ pub fn heuristic_versus_oracle(out: &EvalOutput) -> Vec<HeuristicRow> {
             // No pair solved leaves both totals 0, and `ratio` then gives none.
             length_ratio: ratio(Some(ours), Some(theirs)),
             length_interval: crate::ratio_interval(
-                &interval_pairs(&pairs),
+                &pairs,
                 crate::BOOTSTRAP_RESAMPLES,
                 0.95,
                 INTERVAL_SEED,

@@ -177,11 +177,26 @@ impl<'a> Mirrored<'a> {
     }
 }
 
-/// One reflection of a workspace's samples, or `None` where it cannot be reflected.
-fn reflect(ws: &WorkspaceSamples, m: world::Mirror, k: u32) -> Option<WorkspaceSamples> {
+/// The error for a workspace index that [`Mirrored`]'s copies cannot be numbered after.
+pub(crate) fn stride_error(source: &str, index: u32) -> NetError {
+    NetError::NoData {
+        what: "reflected workspaces",
+        reason: format!(
+            "{source}: workspace index {index} is not below {MIRROR_STRIDE}, the reflections' stride"
+        ),
+    }
+}
+
+/// Copy `k` of a workspace's samples, reflected by `m`. A workspace that cannot be reflected
+/// (an occupancy grid) is copied as it is, so that the groups keep the indices they list.
+fn reflect(ws: &WorkspaceSamples, m: world::Mirror, k: u32) -> WorkspaceSamples {
+    let index = ws.index + k * MIRROR_STRIDE;
     let workspace = match &ws.workspace {
-        Some(w) => Some(m.workspace(w)?),
         None => None,
+        Some(w) => match m.workspace(w) {
+            Some(reflected) => Some(reflected),
+            None => return WorkspaceSamples { index, ..ws.clone() },
+        },
     };
     let b = ws.bounds;
     let pairs = ws
@@ -193,8 +208,8 @@ fn reflect(ws: &WorkspaceSamples, m: world::Mirror, k: u32) -> Option<WorkspaceS
             [s.x, s.y, s.theta, t.x, t.y, t.theta]
         })
         .collect();
-    Some(WorkspaceSamples {
-        index: ws.index + k * MIRROR_STRIDE,
+    WorkspaceSamples {
+        index,
         bounds: b,
         rho: ws.rho,
         obstacle_free: ws.obstacle_free,
@@ -202,7 +217,7 @@ fn reflect(ws: &WorkspaceSamples, m: world::Mirror, k: u32) -> Option<WorkspaceS
         pairs,
         costs: ws.costs.clone(),
         workspace,
-    })
+    }
 }
 
 impl SampleSource for Mirrored<'_> {
@@ -225,29 +240,16 @@ impl SampleSource for Mirrored<'_> {
     }
 
     fn load_group(&self, group: usize) -> Result<Vec<WorkspaceSamples>, NetError> {
-        let ws = self.source.load_group(group)?;
+        let mut ws = self.source.load_group(group)?;
         if let Some(w) = ws.iter().find(|w| w.index >= MIRROR_STRIDE) {
-            return Err(NetError::NoData {
-                what: "reflected workspaces",
-                reason: format!(
-                    "{}: workspace index {} is not below {MIRROR_STRIDE}, the reflections' stride",
-                    self.source.name(),
-                    w.index
-                ),
-            });
+            return Err(stride_error(&self.source.name(), w.index));
         }
-        let mut out = ws.clone();
+        let mut copies = Vec::with_capacity(3 * ws.len());
         for (k, m) in (1u32..).zip(world::Mirror::ALL.into_iter().skip(1)) {
-            // A workspace that cannot be reflected is visited as itself in its copies'
-            // places, so that the groups keep the indices they list.
-            out.extend(ws.iter().map(|w| {
-                reflect(w, m, k).unwrap_or_else(|| WorkspaceSamples {
-                    index: w.index + k * MIRROR_STRIDE,
-                    ..w.clone()
-                })
-            }));
+            copies.extend(ws.iter().map(|w| reflect(w, m, k)));
         }
-        Ok(out)
+        ws.append(&mut copies);
+        Ok(ws)
     }
 }
 

@@ -14,7 +14,9 @@ use std::time::Instant;
 use safetensors::SafeTensors;
 use serde::{Deserialize, Serialize};
 
-use crate::data::{GroupCache, MIRROR_STRIDE, Mirrored, SampleSource, mix, permutation, visit};
+use crate::data::{
+    GroupCache, MIRROR_STRIDE, Mirrored, SampleSource, mix, permutation, stride_error, visit,
+};
 use crate::features::CostScale;
 use crate::metrics::{Collected, EvalReport, ValWorkspace, collect, load_validation};
 use crate::model::{Model, Provenance};
@@ -331,14 +333,8 @@ pub fn train(
     // Which workspaces train and which validate.
     let mut groups = train.groups();
     let all: Vec<u32> = groups.iter().flatten().copied().collect();
-    if let Some(w) = all.iter().find(|&&w| tc.mirrors && w >= MIRROR_STRIDE) {
-        return Err(NetError::NoData {
-            what: "reflected workspaces",
-            reason: format!(
-                "{}: workspace index {w} is not below {MIRROR_STRIDE}, the reflections' stride",
-                train.name()
-            ),
-        });
+    if let Some(&w) = all.iter().find(|&&w| tc.mirrors && w >= MIRROR_STRIDE) {
+        return Err(stride_error(&train.name(), w));
     }
     let (val_set, held): (Vec<ValWorkspace>, Vec<u32>) = match val {
         Some(v) => (

@@ -223,8 +223,7 @@ fn a_small_evaluation_runs_exports_and_reports() {
         assert_eq!((h.shorter, h.longer), (shorter, longer), "{h:?}");
         // A resample's ratio of totals is a mean of the problems' own ratios, so the
         // interval lies within them.
-        let want =
-            ratio_interval(&interval_pairs(&pairs), BOOTSTRAP_RESAMPLES, 0.95, INTERVAL_SEED);
+        let want = ratio_interval(&pairs, BOOTSTRAP_RESAMPLES, 0.95, INTERVAL_SEED);
         assert_eq!(h.length_interval, want, "{h:?}");
         assert_eq!(h.length_interval.is_some(), both > 0, "{h:?}");
         if let Some([lo, hi]) = h.length_interval {
