@@ -33,6 +33,33 @@ pub struct PlannerEntry {
     pub suites: Vec<SuiteKind>,
 }
 
+/// The heuristic line's own problems (`eval.heuristic_set`): more five-obstacle problems
+/// and cluttered workspaces, drawn apart from the suites', on which only the network's
+/// `+search` row, the RS oracle's and the straight RS curve run. A length ratio of two
+/// searches that differ by a few tenths of a per cent needs hundreds of problems to have a
+/// sign; the suites, which run RRT* for a second a problem, cannot hold that many.
+///
+/// ```ron
+/// heuristic_set: (five_obstacle_problems: 256, cluttered_workspaces: 128),
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HeuristicSet {
+    /// Start/goal pairs on boxes5 (`SuiteKind::HeuristicFive`). Default 0.
+    pub five_obstacle_problems: usize,
+    /// Workspaces from the cluttered suite's generator (`SuiteKind::HeuristicCluttered`),
+    /// each with `problems_per_workspace` pairs. Default 0.
+    pub cluttered_workspaces: usize,
+}
+
+impl HeuristicSet {
+    /// Whether the set is empty, so that nothing runs (and nothing is written).
+    #[must_use]
+    pub fn is_off(&self) -> bool {
+        self.five_obstacle_problems == 0 && self.cluttered_workspaces == 0
+    }
+}
+
 /// The most weights `EvalConfig::search_weights` may name.
 const MAX_SEARCH_WEIGHTS: usize = 8;
 
@@ -142,7 +169,7 @@ pub struct EvalConfig {
     /// setup included; finite and >= 0. Default 0.05.
     pub timing_budget_s: f64,
     /// The heuristic line across search weights: for each weight, the main network's
-    /// `+search` row and the RS oracle's run again on the five-obstacle and cluttered suites
+    /// `+search` row and the RS oracle's run again on the five-obstacle and cluttered suites (and the heuristic sets)
     /// with `PlannerConfig::search_weight` set to it (labels `c2g-<model>+search@w`,
     /// `c2g-oracle+search@w`), so that the report can tell whether the network's
     /// length-time front lies below the oracle's, not only at the profile's one weight
@@ -151,6 +178,10 @@ pub struct EvalConfig {
     /// without a trained adaptive model. Default none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub search_weights: Vec<f64>,
+    /// The heuristic line's own problems ([`HeuristicSet`]); needs `search_variant`.
+    /// Default none, and then not serialised.
+    #[serde(skip_serializing_if = "HeuristicSet::is_off")]
+    pub heuristic_set: HeuristicSet,
     /// Cells per side of the cost-to-go cross-section figures. Default 64.
     pub figure_grid: usize,
     /// Goals of the cost-to-go cross-sections as `[x, y, θ]` with x and y as fractions of the
@@ -192,6 +223,7 @@ impl Default for EvalConfig {
             timing_runs: 5,
             timing_budget_s: 0.05,
             search_weights: Vec::new(),
+            heuristic_set: HeuristicSet::default(),
             figure_grid: 64,
             figure_goals: vec![
                 [0.5, 0.5, 0.0],
@@ -235,6 +267,13 @@ impl EvalConfig {
                 "search_weights",
                 format!("{:?}", self.search_weights),
                 "needs search_variant, whose rows they are set beside",
+            );
+        }
+        if !self.heuristic_set.is_off() && !self.search_variant {
+            return bad(
+                "heuristic_set",
+                format!("{:?}", self.heuristic_set),
+                "needs search_variant: the set runs the +search rows",
             );
         }
         for (i, &w) in self.search_weights.iter().enumerate() {
@@ -289,7 +328,8 @@ impl EvalConfig {
         if let Some(g) = &self.cluttered_from {
             g.validate().map_err(|e| EvalError::upstream("eval.cluttered_from", e))?;
         }
-        if self.cluttered_workspaces > 0 && self.problems_per_workspace == 0 {
+        let workspaces = self.cluttered_workspaces + self.heuristic_set.cluttered_workspaces;
+        if workspaces > 0 && self.problems_per_workspace == 0 {
             return bad(
                 "problems_per_workspace",
                 "0".into(),
@@ -307,5 +347,7 @@ impl EvalConfig {
             + self.cluttered_workspaces * self.problems_per_workspace
             + 2 * self.hard_problems
             + self.parking.problem_count()
+            + self.heuristic_set.five_obstacle_problems
+            + self.heuristic_set.cluttered_workspaces * self.problems_per_workspace
     }
 }

@@ -20,7 +20,7 @@ mod suite;
 mod versus;
 
 pub use bench::{BenchConfig, BenchRow, bench_table, run_benches};
-pub use config::{EntryCost, EvalConfig, PlannerEntry};
+pub use config::{EntryCost, EvalConfig, HeuristicSet, PlannerEntry};
 pub use error::EvalError;
 pub use figures::{
     BarFigure, DrawnPath, FigureFiles, FrontFigure, FrontPanel, FrontPoint, HeatPanel,

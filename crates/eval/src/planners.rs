@@ -155,8 +155,14 @@ pub enum PlannerKind {
     },
 }
 
-/// The suites the `search_weights` rows run on.
-pub(crate) const WEIGHT_SUITES: [SuiteKind; 2] = [SuiteKind::FiveObstacles, SuiteKind::Cluttered];
+/// The suites the `search_weights` rows run on: those with obstacles, and the heuristic
+/// line's own sets.
+pub(crate) const WEIGHT_SUITES: [SuiteKind; 4] = [
+    SuiteKind::FiveObstacles,
+    SuiteKind::Cluttered,
+    SuiteKind::HeuristicFive,
+    SuiteKind::HeuristicCluttered,
+];
 
 /// The label of a `+search` row (`base`) run again at search weight `weight`
 /// (`EvalConfig::search_weights`): `c2g-oracle+search@1.25`.
@@ -192,7 +198,7 @@ impl Lineup {
     /// The lineup of an evaluation: `models`, the profile's `planner` settings, and the
     /// profile's variants (`EvalConfig::variants`) followed by the rows of its
     /// `search_weights`: per weight, the main network's search and the RS oracle's with
-    /// that weight, on the five-obstacle and cluttered suites (`WEIGHT_SUITES`). A weight
+    /// that weight, on the five-obstacle and cluttered suites and the heuristic sets (`WEIGHT_SUITES`). A weight
     /// equal to `planner.search_weight` adds nothing: the `+search` rows run at it already.
     /// Without a main network (the adaptive plain model) there is nothing to compare, and
     /// no weight adds a row.
@@ -280,6 +286,34 @@ impl Lineup {
     #[must_use]
     pub fn planners_for(&self, kind: SuiteKind, cfg: &EvalConfig) -> Vec<PlannerKind> {
         let mut out = Vec::new();
+        if kind.is_heuristic_set() {
+            // The two searches of the heuristic line, and the straight curve that tells
+            // which problems need a search at all.
+            let main = self
+                .models
+                .iter()
+                .position(|m| m.trained_on == TrainedOn::Adaptive && !m.lower_bound_head);
+            if let Some(model) = main.filter(|_| cfg.search_variant) {
+                out.push(PlannerKind::C2g {
+                    model,
+                    floored: false,
+                    no_expansion: false,
+                    search: true,
+                    coarse: false,
+                });
+            }
+            if cfg.search_variant {
+                out.push(PlannerKind::C2gOracle { search: true });
+            }
+            // The same two searches at the `search_weights`.
+            for (index, v) in self.variants.iter().enumerate() {
+                if is_weight_row(&v.label) && v.suites.contains(&kind) {
+                    out.push(PlannerKind::Entry { index });
+                }
+            }
+            out.push(PlannerKind::ReedsShepp);
+            return out;
+        }
         for (i, m) in self.models.iter().enumerate() {
             let main = m.trained_on == TrainedOn::Adaptive && !m.lower_bound_head;
             if !main && !kind.is_hard() && !cfg.uniform_on_all_suites {

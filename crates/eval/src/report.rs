@@ -689,6 +689,8 @@ pub fn write_report(
         (SuiteKind::HardReversed, "Table IV a", "Fig. 13, bottom left"),
         (SuiteKind::HardParallel, "Table IV b", "Fig. 13, bottom right"),
         (SuiteKind::Parking, "Parking", "beyond the paper"),
+        (SuiteKind::HeuristicFive, "Heuristic set a", "beyond the paper"),
+        (SuiteKind::HeuristicCluttered, "Heuristic set b", "beyond the paper"),
     ];
     for (kind, table, paper) in numbered {
         let Some(s) = out.summaries.iter().find(|s| s.kind == kind) else { continue };
@@ -701,8 +703,10 @@ pub fn write_report(
     weight_section(out, &mut md);
 
     let _ = writeln!(md, "## Planner variants across suites\n");
+    // The heuristic line's sets run two searches only; their table is above.
+    let summaries: Vec<_> = out.summaries.iter().filter(|s| !s.kind.is_heuristic_set()).collect();
     let mut labels: Vec<&str> = Vec::new();
-    for s in &out.summaries {
+    for s in &summaries {
         for p in &s.planners {
             if p.planner.starts_with("c2g") && !labels.contains(&p.planner.as_str()) {
                 labels.push(&p.planner);
@@ -710,14 +714,14 @@ pub fn write_report(
         }
     }
     let _ = write!(md, "| variant |");
-    for s in &out.summaries {
+    for s in &summaries {
         let _ = write!(md, " {} success | length / ref |", s.kind.as_str());
     }
     let _ = writeln!(md);
-    let _ = writeln!(md, "|---|{}", "---|---|".repeat(out.summaries.len()));
+    let _ = writeln!(md, "|---|{}", "---|---|".repeat(summaries.len()));
     for l in labels {
         let _ = write!(md, "| {l} |");
-        for s in &out.summaries {
+        for s in &summaries {
             match s.planners.iter().find(|p| p.planner == l) {
                 Some(p) => {
                     let _ = write!(md, " {} | {} |", pct(p.success_rate), ratio(p.length_ratio));

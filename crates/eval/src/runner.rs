@@ -247,10 +247,17 @@ fn prepare_networks<'a>(
 }
 
 /// The reference of a suite's length ratios: the optimal RS curve in obstacle-free suites,
-/// RRT* in clutter.
+/// the RS oracle's search on the heuristic line's sets (where RRT* does not run), RRT* in
+/// clutter.
 #[must_use]
 pub fn reference_label(kind: SuiteKind) -> &'static str {
-    if kind.obstacle_free() { "RS optimum" } else { "RRT*" }
+    if kind.obstacle_free() {
+        "RS optimum"
+    } else if kind.is_heuristic_set() {
+        crate::ORACLE_SEARCH_LABEL
+    } else {
+        "RRT*"
+    }
 }
 
 /// Reduces the records of each suite to per-planner summaries.
@@ -279,10 +286,10 @@ pub fn summarize_suites(suites: &[Suite], records: &[RunRecord]) -> Vec<SuiteSum
             let reference: Vec<Outcome> = if s.kind.obstacle_free() {
                 lower.iter().map(|l| Outcome::solved(*l, 0.0)).collect()
             } else {
-                outcomes_of("RRT*")
+                outcomes_of(reference_label(s.kind))
             };
             let ref_label = reference_label(s.kind);
-            let has_ref = s.kind.obstacle_free() || labels.iter().any(|l| l == "RRT*");
+            let has_ref = s.kind.obstacle_free() || labels.iter().any(|l| l == ref_label);
             let rrt = labels.iter().any(|l| l == "RRT").then(|| outcomes_of("RRT"));
             let planners: Vec<PlannerSummary> = labels
                 .iter()

@@ -315,7 +315,8 @@ pub fn draw_figures(
     // Figs. 8–10 and 13: trajectories.
     let main = main_c2g_label(out);
     let uniform = uniform_c2g_label(out);
-    for s in &out.suites {
+    // The heuristic line's sets are for its totals; their paths are those of the suites'.
+    for s in out.suites.iter().filter(|s| !s.kind.is_heuristic_set()) {
         let wanted: Vec<String> = if s.kind.is_hard() {
             // The paper's Fig. 13 compares the networks without help from the RS expansion.
             let has = |l: &str| out.records.iter().any(|r| r.suite == s.kind && r.planner == l);
@@ -389,6 +390,7 @@ pub fn draw_figures(
             SuiteKind::HardReversed => ("fig13_traj_hard_reversed", "Fig. 13, bottom left"),
             SuiteKind::HardParallel => ("fig13_traj_hard_parallel", "Fig. 13, bottom right"),
             SuiteKind::Parking => ("traj_parking", ""),
+            SuiteKind::HeuristicFive | SuiteKind::HeuristicCluttered => continue,
         };
         let cols = panels.len().min(4);
         // The parking suite has no figure in the paper: its trajectories are drawn over the site.
@@ -409,7 +411,7 @@ pub fn draw_figures(
 
     // Figs. 11 and 12: bar charts of length and time.
     let main_suites: Vec<&crate::runner::SuiteSummary> =
-        out.summaries.iter().filter(|s| !s.kind.is_hard()).collect();
+        out.summaries.iter().filter(|s| !s.kind.is_hard() && !s.kind.is_heuristic_set()).collect();
     if !main_suites.is_empty() {
         let mut labels: Vec<String> = Vec::new();
         for s in &main_suites {

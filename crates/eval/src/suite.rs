@@ -36,17 +36,27 @@ pub enum SuiteKind {
     /// Held-out workspaces on the profile's site: bay to bay and entrance to bay (beyond the
     /// paper; `eval.parking`).
     Parking,
+    /// More five-obstacle problems, drawn apart from that suite's, for the heuristic line
+    /// alone (`eval.heuristic_set`): only the network's search, the RS oracle's and the
+    /// straight RS curve run on them, so that their length ratio rests on hundreds of
+    /// problems rather than a few dozen (beyond the paper).
+    HeuristicFive,
+    /// More cluttered workspaces, drawn as the cluttered suite's but apart from them, for the
+    /// heuristic line alone (as [`SuiteKind::HeuristicFive`]).
+    HeuristicCluttered,
 }
 
 impl SuiteKind {
     /// Every suite, in report order.
-    pub const ALL: [SuiteKind; 6] = [
+    pub const ALL: [SuiteKind; 8] = [
         SuiteKind::FreeSpace,
         SuiteKind::FiveObstacles,
         SuiteKind::Cluttered,
         SuiteKind::HardReversed,
         SuiteKind::HardParallel,
         SuiteKind::Parking,
+        SuiteKind::HeuristicFive,
+        SuiteKind::HeuristicCluttered,
     ];
 
     /// The file-name-safe name (`free_space`, ...).
@@ -59,6 +69,8 @@ impl SuiteKind {
             SuiteKind::HardReversed => "hard_reversed",
             SuiteKind::HardParallel => "hard_parallel",
             SuiteKind::Parking => "parking",
+            SuiteKind::HeuristicFive => "heuristic_five_obstacles",
+            SuiteKind::HeuristicCluttered => "heuristic_cluttered",
         }
     }
 
@@ -72,6 +84,8 @@ impl SuiteKind {
             SuiteKind::HardReversed => "Hard: reversed heading, close by",
             SuiteKind::HardParallel => "Hard: parallel, beside",
             SuiteKind::Parking => "Parking lot: bay to bay, entrance to bay",
+            SuiteKind::HeuristicFive => "Heuristic set: five obstacles (boxes5), more problems",
+            SuiteKind::HeuristicCluttered => "Heuristic set: cluttered, more workspaces",
         }
     }
 
@@ -87,6 +101,24 @@ impl SuiteKind {
     pub fn is_hard(self) -> bool {
         matches!(self, SuiteKind::HardReversed | SuiteKind::HardParallel)
     }
+
+    /// Whether this is one of the heuristic line's own sets, on which only the two
+    /// searches and the straight RS curve run.
+    #[must_use]
+    pub fn is_heuristic_set(self) -> bool {
+        matches!(self, SuiteKind::HeuristicFive | SuiteKind::HeuristicCluttered)
+    }
+}
+
+/// What a five-obstacle or cluttered suite is drawn as: its size, the names its seeds are
+/// derived under (so that two suites of one kind never share a problem) and the prefix of
+/// its problems' names.
+struct Draw {
+    suite: SuiteKind,
+    count: usize,
+    pair_stream: &'static str,
+    workspace_stream: &'static str,
+    prefix: &'static str,
 }
 
 /// One problem of a suite with its free-space RS distance (a lower bound on any path).
@@ -130,8 +162,32 @@ pub fn build_suites(cfg: &EvalConfig, ctx: &SuiteContext) -> Result<Vec<Suite>, 
     for kind in SuiteKind::ALL {
         let problems = match kind {
             SuiteKind::FreeSpace => free_space(cfg, ctx, &rs)?,
-            SuiteKind::FiveObstacles => five_obstacles(cfg, ctx, &rs)?,
-            SuiteKind::Cluttered => cluttered(cfg, ctx, &rs)?,
+            SuiteKind::FiveObstacles => five_obstacles(cfg, ctx, &rs, &five_draw(cfg))?,
+            SuiteKind::Cluttered => cluttered(cfg, ctx, &rs, &cluttered_draw(cfg))?,
+            SuiteKind::HeuristicFive => five_obstacles(
+                cfg,
+                ctx,
+                &rs,
+                &Draw {
+                    suite: kind,
+                    count: cfg.heuristic_set.five_obstacle_problems,
+                    pair_stream: "heuristic_five_obstacles",
+                    workspace_stream: "",
+                    prefix: "hfive",
+                },
+            )?,
+            SuiteKind::HeuristicCluttered => cluttered(
+                cfg,
+                ctx,
+                &rs,
+                &Draw {
+                    suite: kind,
+                    count: cfg.heuristic_set.cluttered_workspaces,
+                    pair_stream: "heuristic_cluttered_pair",
+                    workspace_stream: "heuristic_cluttered_workspace",
+                    prefix: "hcluttered",
+                },
+            )?,
             SuiteKind::HardReversed | SuiteKind::HardParallel => hard(cfg, ctx, &rs, kind)?,
             SuiteKind::Parking => crate::parking::parking(cfg, ctx, &rs)?,
         };
@@ -241,57 +297,77 @@ fn free_space(
         .collect()
 }
 
+fn five_draw(cfg: &EvalConfig) -> Draw {
+    Draw {
+        suite: SuiteKind::FiveObstacles,
+        count: cfg.five_obstacle_problems,
+        pair_stream: "five_obstacles",
+        workspace_stream: "",
+        prefix: "five",
+    }
+}
+
+fn cluttered_draw(cfg: &EvalConfig) -> Draw {
+    Draw {
+        suite: SuiteKind::Cluttered,
+        count: cfg.cluttered_workspaces,
+        pair_stream: "cluttered_pair",
+        workspace_stream: "cluttered_workspace",
+        prefix: "cluttered",
+    }
+}
+
+/// `draw.count` start/goal pairs on boxes5.
 fn five_obstacles(
     cfg: &EvalConfig,
     ctx: &SuiteContext,
     rs: &ReedsShepp,
+    draw: &Draw,
 ) -> Result<Vec<SuiteProblem>, EvalError> {
-    if cfg.five_obstacle_problems == 0 {
+    if draw.count == 0 {
         return Ok(Vec::new());
     }
     let ws = five_obstacle_workspace(ctx)?;
     let ck = checker(&ws, ctx.rho)?;
-    (0..cfg.five_obstacle_problems)
+    (0..draw.count)
         .map(|i| {
-            let mut rng = rng_for(cfg.seed, "five_obstacles", i as u64);
-            let (start, goal) = random_pair(
-                &ck,
-                &mut rng,
-                cfg.min_separation_rho * ctx.rho,
-                SuiteKind::FiveObstacles,
-            )?;
-            SuiteProblem::new(rs, format!("five-{i:03}"), &ws, (start, goal), None)
+            let mut rng = rng_for(cfg.seed, draw.pair_stream, i as u64);
+            let (start, goal) =
+                random_pair(&ck, &mut rng, cfg.min_separation_rho * ctx.rho, draw.suite)?;
+            SuiteProblem::new(rs, format!("{}-{i:03}", draw.prefix), &ws, (start, goal), None)
         })
         .collect()
 }
 
+/// `draw.count` fresh workspaces with `problems_per_workspace` start/goal pairs each.
 fn cluttered(
     cfg: &EvalConfig,
     ctx: &SuiteContext,
     rs: &ReedsShepp,
+    draw: &Draw,
 ) -> Result<Vec<SuiteProblem>, EvalError> {
     let mut out = Vec::new();
     let mut index = 0u64;
-    for w in 0..cfg.cluttered_workspaces {
+    for w in 0..draw.count {
         // Skip any seed the training or validation sets used.
         let seed = loop {
-            let s = derive_seed(cfg.seed, "cluttered_workspace", index);
+            let s = derive_seed(cfg.seed, draw.workspace_stream, index);
             index += 1;
             if !ctx.excluded_seeds.contains(&s) {
                 break s;
             }
         };
         let mut ws = ctx.generator.generate(seed).map_err(|e| EvalError::upstream("world", e))?;
-        ws.name = format!("eval-cluttered-{w:03}");
+        ws.name = format!("eval-{}-{w:03}", draw.prefix);
         let ck = checker(&ws, ctx.rho)?;
         for k in 0..cfg.problems_per_workspace {
             let mut rng =
-                rng_for(cfg.seed, "cluttered_pair", (w * cfg.problems_per_workspace + k) as u64);
+                rng_for(cfg.seed, draw.pair_stream, (w * cfg.problems_per_workspace + k) as u64);
             let (start, goal) =
-                random_pair(&ck, &mut rng, cfg.min_separation_rho * ctx.rho, SuiteKind::Cluttered)?;
+                random_pair(&ck, &mut rng, cfg.min_separation_rho * ctx.rho, draw.suite)?;
             out.push(SuiteProblem::new(
                 rs,
-                format!("cluttered-{w:03}-{k}"),
+                format!("{}-{w:03}-{k}", draw.prefix),
                 &ws,
                 (start, goal),
                 Some(seed),

@@ -79,6 +79,50 @@ fn suites_are_deterministic_valid_and_sized() {
 }
 
 #[test]
+fn the_heuristic_sets_are_drawn_apart_and_leave_the_suites_as_they_were() {
+    let plain = small_config();
+    let cfg = EvalConfig {
+        heuristic_set: HeuristicSet { five_obstacle_problems: 3, cluttered_workspaces: 2 },
+        ..small_config()
+    };
+    assert_eq!(cfg.problem_count(), plain.problem_count() + 3 + 2);
+    let ctx = context();
+    let (a, b) = (build_suites(&plain, &ctx).unwrap(), build_suites(&cfg, &ctx).unwrap());
+    // The suites come first and are the same, bit for bit; the sets follow.
+    assert_eq!(b[..a.len()], a[..]);
+    let sets: Vec<(SuiteKind, usize)> =
+        b[a.len()..].iter().map(|s| (s.kind, s.problems.len())).collect();
+    assert_eq!(sets, [(SuiteKind::HeuristicFive, 3), (SuiteKind::HeuristicCluttered, 2)]);
+    let of = |kind| b.iter().find(|s| s.kind == kind).unwrap();
+    for (set, suite) in [
+        (SuiteKind::HeuristicFive, SuiteKind::FiveObstacles),
+        (SuiteKind::HeuristicCluttered, SuiteKind::Cluttered),
+    ] {
+        assert!(set.is_heuristic_set() && !suite.is_heuristic_set());
+        for p in &of(set).problems {
+            p.problem.validate().unwrap();
+            // The set's problems are its own: no start pose, and no workspace seed, of the
+            // suite of the same kind.
+            for q in &of(suite).problems {
+                assert_ne!(p.problem.start, q.problem.start, "{}", p.problem.name);
+                if let Some(seed) = p.workspace_seed {
+                    assert_ne!(Some(seed), q.workspace_seed, "{}", p.problem.name);
+                }
+            }
+            let same_map = p.problem.workspace == of(suite).problems[0].problem.workspace;
+            assert_eq!(same_map, set == SuiteKind::HeuristicFive, "{}", p.problem.name);
+        }
+    }
+    // The set needs the search rows it is for.
+    let bad = EvalConfig { search_variant: false, search_weights: Vec::new(), ..cfg.clone() };
+    assert!(bad.validate().unwrap_err().to_string().contains("heuristic_set"));
+    // Written only where it is on, so that profiles without it read and write as before.
+    assert!(!ron::to_string(&plain).unwrap().contains("heuristic_set"));
+    let text = ron::to_string(&cfg).unwrap();
+    assert_eq!(ron::from_str::<EvalConfig>(&text).unwrap(), cfg);
+}
+
+#[test]
 fn bad_config_is_an_error_naming_the_field() {
     let cfg = EvalConfig { figure_grid: 1, ..EvalConfig::default() };
     let e = build_suites(&cfg, &context()).unwrap_err();
@@ -88,6 +132,14 @@ fn bad_config_is_an_error_naming_the_field() {
     let text = "(free_problems: 3, colour: 1)";
     assert!(ron::from_str::<EvalConfig>(text).unwrap_err().to_string().contains("colour"));
 }
+
+/// The suites the search weights run on, and the heuristic line is drawn on.
+const WEIGHTED: [SuiteKind; 4] = [
+    SuiteKind::FiveObstacles,
+    SuiteKind::Cluttered,
+    SuiteKind::HeuristicFive,
+    SuiteKind::HeuristicCluttered,
+];
 
 fn untrained_model(dir: &std::path::Path) -> NamedModel {
     let cfg = hof_net::ModelConfig {
@@ -110,7 +162,10 @@ fn untrained_model(dir: &std::path::Path) -> NamedModel {
 #[test]
 fn a_small_evaluation_runs_exports_and_reports() {
     let tmp = crate::tmp("eval");
-    let cfg = small_config();
+    let cfg = EvalConfig {
+        heuristic_set: HeuristicSet { five_obstacle_problems: 2, cluttered_workspaces: 1 },
+        ..small_config()
+    };
     let ctx = context();
     let suites = build_suites(&cfg, &ctx).unwrap();
     let search = planner::PlannerConfig {
@@ -153,7 +208,21 @@ fn a_small_evaluation_runs_exports_and_reports() {
             ..planner::PlannerConfig::default()
         };
         assert_eq!(v.planner, want, "{}", v.label);
-        assert_eq!(v.suites, [SuiteKind::FiveObstacles, SuiteKind::Cluttered]);
+        assert_eq!(v.suites, WEIGHTED);
+    }
+    // On the heuristic sets only the two searches (at every weight) and the straight curve
+    // run.
+    for kind in [SuiteKind::HeuristicFive, SuiteKind::HeuristicCluttered] {
+        let labels: Vec<String> =
+            lineup.planners_for(kind, &cfg).iter().map(|k| lineup.label(k)).collect();
+        let want = [
+            "c2g-adaptive+search",
+            ORACLE_SEARCH_LABEL,
+            "c2g-adaptive+search@2",
+            "c2g-oracle+search@2",
+            "RS",
+        ];
+        assert_eq!(labels, want, "{kind:?}");
     }
     let (out, full) = evaluate("test", 1.0, suites, &lineup, &cfg, &|_, _| {}).unwrap();
 
@@ -176,7 +245,8 @@ fn a_small_evaluation_runs_exports_and_reports() {
     assert!(solved.count() >= 2, "the classical heuristic guides the search home");
     // Every c2g row is set against Hybrid A* on every suite, on the problems both solved.
     let versus = versus_hybrid(&out);
-    for s in &out.summaries {
+    assert!(versus.iter().all(|v| !v.suite.is_heuristic_set()), "no Hybrid A* on the sets");
+    for s in out.summaries.iter().filter(|s| !s.kind.is_heuristic_set()) {
         let rows: Vec<&VersusRow> = versus.iter().filter(|v| v.suite == s.kind).collect();
         assert!(rows.iter().any(|v| v.planner == "c2g-adaptive+coarse"), "{:?}", s.kind);
         for v in rows {
@@ -194,7 +264,16 @@ fn a_small_evaluation_runs_exports_and_reports() {
     // The network's search is set against the oracle's, paired, on the suites with obstacles.
     let heuristic = heuristic_versus_oracle(&out);
     let suites: Vec<SuiteKind> = heuristic.iter().map(|h| h.suite).collect();
-    assert_eq!(suites, [SuiteKind::FiveObstacles, SuiteKind::Cluttered]);
+    assert_eq!(suites, WEIGHTED);
+    // On the sets the oracle's search is the length reference, RRT* not being run there.
+    for kind in [SuiteKind::HeuristicFive, SuiteKind::HeuristicCluttered] {
+        assert_eq!(reference_label(kind), ORACLE_SEARCH_LABEL);
+        let summary = out.summaries.iter().find(|s| s.kind == kind).unwrap();
+        assert_eq!(summary.reference, ORACLE_SEARCH_LABEL, "{kind:?}");
+        let oracle = summary.planners.iter().find(|p| p.planner == ORACLE_SEARCH_LABEL).unwrap();
+        assert_eq!(oracle.length_ratio.is_some(), oracle.successes > 0, "{oracle:?}");
+        assert!(oracle.length_ratio.is_none_or(|r| (r - 1.0).abs() < 1e-12), "{oracle:?}");
+    }
     for h in &heuristic {
         let of = |label: &str| -> Vec<&RunRecord> {
             full.iter().filter(|r| r.suite == h.suite && r.planner == label).collect()
@@ -244,7 +323,7 @@ fn a_small_evaluation_runs_exports_and_reports() {
     // weight it does not beat on both length and median time.
     let sweep = weight_sweep(&out);
     assert!(versus.iter().all(|v| !v.planner.contains('@')), "{versus:?}");
-    for kind in [SuiteKind::FiveObstacles, SuiteKind::Cluttered] {
+    for kind in WEIGHTED {
         let rows: Vec<&WeightRow> = sweep.iter().filter(|r| r.suite == kind).collect();
         let labels: Vec<&str> = rows.iter().map(|r| r.planner.as_str()).collect();
         assert_eq!(
@@ -293,7 +372,7 @@ fn a_small_evaluation_runs_exports_and_reports() {
     }
 
     let suites: Vec<SuiteKind> = sweep.iter().map(|r| r.suite).collect();
-    assert!(suites.iter().all(|k| [SuiteKind::FiveObstacles, SuiteKind::Cluttered].contains(k)));
+    assert!(suites.iter().all(|k| WEIGHTED.contains(k)));
     // A network weight that solves everything, shorter and faster than every row, beats
     // every oracle weight; where no problem was solved by every row, none is beaten.
     let mut doctored = out.clone();
