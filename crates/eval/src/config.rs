@@ -169,11 +169,11 @@ pub struct EvalConfig {
     /// setup included; finite and >= 0. Default 0.05.
     pub timing_budget_s: f64,
     /// The heuristic line across search weights: for each weight, the main network's
-    /// `+search` row and the RS oracle's run again on the five-obstacle and cluttered suites (and the heuristic sets)
-    /// with `PlannerConfig::search_weight` set to it (labels `c2g-<model>+search@w`,
-    /// `c2g-oracle+search@w`), so that the report can tell whether the network's
-    /// length-time front lies below the oracle's, not only at the profile's one weight
-    /// ([`weight_sweep`](crate::weight_sweep)). Each finite, >= 1, distinct; at most 8;
+    /// `+search` row and the RS oracle's run again on the five-obstacle and cluttered suites
+    /// and the heuristic sets with `PlannerConfig::search_weight` set to it (labels
+    /// `c2g-<model>+search@w`, `c2g-oracle+search@w`), so that the report can tell whether
+    /// the network's length-time front lies below the oracle's, not only at the profile's
+    /// one weight ([`weight_sweep`](crate::weight_sweep)). Each finite, >= 1, distinct; at most 8;
     /// needs `search_variant`; the planner's own weight adds no rows, and nothing runs
     /// without a trained adaptive model. Default none.
     #[serde(skip_serializing_if = "Vec::is_empty")]

@@ -198,8 +198,9 @@ impl Lineup {
     /// The lineup of an evaluation: `models`, the profile's `planner` settings, and the
     /// profile's variants (`EvalConfig::variants`) followed by the rows of its
     /// `search_weights`: per weight, the main network's search and the RS oracle's with
-    /// that weight, on the five-obstacle and cluttered suites and the heuristic sets (`WEIGHT_SUITES`). A weight
-    /// equal to `planner.search_weight` adds nothing: the `+search` rows run at it already.
+    /// that weight, on the five-obstacle and cluttered suites and the heuristic sets
+    /// (`WEIGHT_SUITES`). A weight equal to `planner.search_weight` adds nothing: the
+    /// `+search` rows run at it already.
     /// Without a main network (the adaptive plain model) there is nothing to compare, and
     /// no weight adds a row.
     #[must_use]

@@ -40,6 +40,7 @@ pub enum SuiteKind {
     /// alone (`eval.heuristic_set`): only the network's search, the RS oracle's and the
     /// straight RS curve run on them, so that their length ratio rests on hundreds of
     /// problems rather than a few dozen (beyond the paper).
+    #[serde(rename = "heuristic_five_obstacles")]
     HeuristicFive,
     /// More cluttered workspaces, drawn as the cluttered suite's but apart from them, for the
     /// heuristic line alone (as [`SuiteKind::HeuristicFive`]).

@@ -116,6 +116,10 @@ fn the_heuristic_sets_are_drawn_apart_and_leave_the_suites_as_they_were() {
     // The set needs the search rows it is for.
     let bad = EvalConfig { search_variant: false, search_weights: Vec::new(), ..cfg.clone() };
     assert!(bad.validate().unwrap_err().to_string().contains("heuristic_set"));
+    // Every suite is written by the name its files go under.
+    for kind in SuiteKind::ALL {
+        assert_eq!(serde_json::to_string(&kind).unwrap(), format!("\"{}\"", kind.as_str()));
+    }
     // Written only where it is on, so that profiles without it read and write as before.
     assert!(!ron::to_string(&plain).unwrap().contains("heuristic_set"));
     let text = ron::to_string(&cfg).unwrap();
