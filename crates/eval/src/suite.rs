@@ -85,8 +85,8 @@ impl SuiteKind {
             SuiteKind::HardReversed => "Hard: reversed heading, close by",
             SuiteKind::HardParallel => "Hard: parallel, beside",
             SuiteKind::Parking => "Parking lot: bay to bay, entrance to bay",
-            SuiteKind::HeuristicFive => "Heuristic set: five obstacles (boxes5), more problems",
-            SuiteKind::HeuristicCluttered => "Heuristic set: cluttered, more workspaces",
+            SuiteKind::HeuristicFive => "Five obstacles (boxes5), the heuristic line's problems",
+            SuiteKind::HeuristicCluttered => "Cluttered, the heuristic line's workspaces",
         }
     }
 
