@@ -500,6 +500,9 @@ fn a_small_evaluation_runs_exports_and_reports() {
         "expansions / solved",
         "## The heuristic across search weights",
         "| cluttered | RS oracle | 2 |",
+        "| heuristic_cluttered | RS oracle | 2 |",
+        "## Heuristic set a — ",
+        "## Heuristic set b — ",
     ] {
         assert!(md.contains(needle), "report lacks {needle}");
     }
@@ -508,7 +511,8 @@ fn a_small_evaluation_runs_exports_and_reports() {
         serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
     assert!(!summary.headlines.is_empty());
     // Each suite's length ratio against the oracle comes with its interval and counts.
-    for suite in ["five obstacles", "cluttered"] {
+    for suite in ["five obstacles", "cluttered", "heuristic five obstacles", "heuristic cluttered"]
+    {
         let rows: Vec<&str> = summary
             .headlines
             .iter()
