@@ -264,7 +264,13 @@ impl Lineup {
     /// The plain-head model trained on `on`, the first in lineup order.
     #[must_use]
     pub fn model_for(&self, on: TrainedOn) -> Option<&NamedModel> {
-        self.models.iter().find(|m| m.trained_on == on && !m.lower_bound_head)
+        self.models.get(self.model_index(on)?)
+    }
+
+    /// The index in [`Lineup::models`] of [`Lineup::model_for`]'s model.
+    #[must_use]
+    pub fn model_index(&self, on: TrainedOn) -> Option<usize> {
+        self.models.iter().position(|m| m.trained_on == on && !m.lower_bound_head)
     }
 
     /// The index in [`Lineup::models`] of the network planner `kind` follows, if it
@@ -276,7 +282,7 @@ impl Lineup {
             PlannerKind::Entry { index } => match self.variants.get(*index)?.cost {
                 EntryCost::Oracle | EntryCost::Classical => None,
                 EntryCost::Network(on) | EntryCost::Floored(on) | EntryCost::MaxClassical(on) => {
-                    self.models.iter().position(|m| m.trained_on == on && !m.lower_bound_head)
+                    self.model_index(on)
                 }
             },
             _ => None,
@@ -286,35 +292,10 @@ impl Lineup {
     /// The planners run on a suite of `kind`, in table order.
     #[must_use]
     pub fn planners_for(&self, kind: SuiteKind, cfg: &EvalConfig) -> Vec<PlannerKind> {
-        let mut out = Vec::new();
         if kind.is_heuristic_set() {
-            // The two searches of the heuristic line, and the straight curve that tells
-            // which problems need a search at all.
-            let main = self
-                .models
-                .iter()
-                .position(|m| m.trained_on == TrainedOn::Adaptive && !m.lower_bound_head);
-            if let Some(model) = main.filter(|_| cfg.search_variant) {
-                out.push(PlannerKind::C2g {
-                    model,
-                    floored: false,
-                    no_expansion: false,
-                    search: true,
-                    coarse: false,
-                });
-            }
-            if cfg.search_variant {
-                out.push(PlannerKind::C2gOracle { search: true });
-            }
-            // The same two searches at the `search_weights`.
-            for (index, v) in self.variants.iter().enumerate() {
-                if is_weight_row(&v.label) && v.suites.contains(&kind) {
-                    out.push(PlannerKind::Entry { index });
-                }
-            }
-            out.push(PlannerKind::ReedsShepp);
-            return out;
+            return self.heuristic_set_planners(kind, cfg);
         }
+        let mut out = Vec::new();
         for (i, m) in self.models.iter().enumerate() {
             let main = m.trained_on == TrainedOn::Adaptive && !m.lower_bound_head;
             if !main && !kind.is_hard() && !cfg.uniform_on_all_suites {
@@ -367,6 +348,32 @@ impl Lineup {
             out.push(PlannerKind::Rrt);
             out.push(PlannerKind::RrtStar);
         }
+        out
+    }
+
+    /// The planners of a heuristic set: the main network's search and the oracle's, each
+    /// also at the `search_weights`, and the straight curve that tells which problems need
+    /// a search at all. Nothing but the curve without `search_variant`.
+    fn heuristic_set_planners(&self, kind: SuiteKind, cfg: &EvalConfig) -> Vec<PlannerKind> {
+        let mut out = Vec::new();
+        if cfg.search_variant {
+            if let Some(model) = self.model_index(TrainedOn::Adaptive) {
+                out.push(PlannerKind::C2g {
+                    model,
+                    floored: false,
+                    no_expansion: false,
+                    search: true,
+                    coarse: false,
+                });
+            }
+            out.push(PlannerKind::C2gOracle { search: true });
+            for (index, v) in self.variants.iter().enumerate() {
+                if is_weight_row(&v.label) && v.suites.contains(&kind) {
+                    out.push(PlannerKind::Entry { index });
+                }
+            }
+        }
+        out.push(PlannerKind::ReedsShepp);
         out
     }
 }

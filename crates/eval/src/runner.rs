@@ -283,12 +283,12 @@ pub fn summarize_suites(suites: &[Suite], records: &[RunRecord]) -> Vec<SuiteSum
                 }
                 v
             };
+            let ref_label = reference_label(s.kind);
             let reference: Vec<Outcome> = if s.kind.obstacle_free() {
                 lower.iter().map(|l| Outcome::solved(*l, 0.0)).collect()
             } else {
-                outcomes_of(reference_label(s.kind))
+                outcomes_of(ref_label)
             };
-            let ref_label = reference_label(s.kind);
             let has_ref = s.kind.obstacle_free() || labels.iter().any(|l| l == ref_label);
             let rrt = labels.iter().any(|l| l == "RRT").then(|| outcomes_of("RRT"));
             let planners: Vec<PlannerSummary> = labels

@@ -315,8 +315,17 @@ pub fn draw_figures(
     // Figs. 8–10 and 13: trajectories.
     let main = main_c2g_label(out);
     let uniform = uniform_c2g_label(out);
-    // The heuristic line's sets are for its totals; their paths are those of the suites'.
-    for s in out.suites.iter().filter(|s| !s.kind.is_heuristic_set()) {
+    for s in &out.suites {
+        let (id, paper) = match s.kind {
+            SuiteKind::FreeSpace => ("fig8_traj_free", "Fig. 8"),
+            SuiteKind::FiveObstacles => ("fig9_traj_five", "Fig. 9"),
+            SuiteKind::Cluttered => ("fig10_traj_cluttered", "Fig. 10"),
+            SuiteKind::HardReversed => ("fig13_traj_hard_reversed", "Fig. 13, bottom left"),
+            SuiteKind::HardParallel => ("fig13_traj_hard_parallel", "Fig. 13, bottom right"),
+            SuiteKind::Parking => ("traj_parking", ""),
+            // The heuristic line's sets are for its totals; their paths are like the suites'.
+            SuiteKind::HeuristicFive | SuiteKind::HeuristicCluttered => continue,
+        };
         let wanted: Vec<String> = if s.kind.is_hard() {
             // The paper's Fig. 13 compares the networks without help from the RS expansion.
             let has = |l: &str| out.records.iter().any(|r| r.suite == s.kind && r.planner == l);
@@ -383,15 +392,6 @@ pub fn draw_figures(
         if panels.is_empty() {
             continue;
         }
-        let (id, paper) = match s.kind {
-            SuiteKind::FreeSpace => ("fig8_traj_free", "Fig. 8"),
-            SuiteKind::FiveObstacles => ("fig9_traj_five", "Fig. 9"),
-            SuiteKind::Cluttered => ("fig10_traj_cluttered", "Fig. 10"),
-            SuiteKind::HardReversed => ("fig13_traj_hard_reversed", "Fig. 13, bottom left"),
-            SuiteKind::HardParallel => ("fig13_traj_hard_parallel", "Fig. 13, bottom right"),
-            SuiteKind::Parking => ("traj_parking", ""),
-            SuiteKind::HeuristicFive | SuiteKind::HeuristicCluttered => continue,
-        };
         let cols = panels.len().min(4);
         // The parking suite has no figure in the paper: its trajectories are drawn over the site.
         let (title, source) = if paper.is_empty() {

@@ -115,10 +115,15 @@ impl SuiteKind {
 /// derived under (so that two suites of one kind never share a problem) and the prefix of
 /// its problems' names.
 struct Draw {
+    /// The suite, for errors.
     suite: SuiteKind,
+    /// Problems on boxes5, or cluttered workspaces.
     count: usize,
+    /// The name the start/goal pairs' seeds are derived under.
     pair_stream: &'static str,
+    /// The name the workspaces' seeds are derived under (cluttered draws only).
     workspace_stream: &'static str,
+    /// The problems' names begin with it.
     prefix: &'static str,
 }
 
