@@ -179,6 +179,8 @@ pub struct FrontPanel {
 pub struct FrontFigure {
     /// Figure title.
     pub title: String,
+    /// Label of the x axis (the times are drawn in µs).
+    pub x_label: String,
     /// Label of the y axis.
     pub y_label: String,
     /// The panels, side by side.
@@ -719,7 +721,7 @@ impl Draw for FrontFigure {
         let inner = titled(area, &self.title)?;
         let cells = inner.split_evenly((1, self.panels.len().max(1)));
         for (panel, cell) in self.panels.iter().zip(&cells) {
-            draw_front_panel(panel, &self.y_label, cell)?;
+            draw_front_panel(panel, (&self.x_label, &self.y_label), cell)?;
         }
         Ok(())
     }
@@ -727,7 +729,7 @@ impl Draw for FrontFigure {
 
 fn draw_front_panel<DB: DrawingBackend>(
     panel: &FrontPanel,
-    y_label: &str,
+    (x_label, y_label): (&str, &str),
     area: &DrawingArea<DB, Shift>,
 ) -> Result<(), String> {
     let points: Vec<(f64, f64)> = panel
@@ -752,7 +754,7 @@ fn draw_front_panel<DB: DrawingBackend>(
         .map_err(err)?;
     chart
         .configure_mesh()
-        .x_desc("median time, µs")
+        .x_desc(x_label)
         .x_labels(6)
         .x_label_formatter(&|t| format!("{:.0}", t * 1e6))
         .y_desc(y_label)

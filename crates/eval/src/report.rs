@@ -607,15 +607,16 @@ fn weight_section(out: &EvalOutput, md: &mut String) {
          time at that weight that no network weight matches. The medians are the suite \
          tables': where half a suite's problems are solved by the straight RS curve, which \
          both planners try first, the median can fall between those and the rest and tie \
-         the two.\n",
+         the two. The last time column is the median over the problems where that curve is \
+         blocked alone, where there is something to search (the front figure's).\n",
         out.planner.search_weight
     );
     let _ = writeln!(
         md,
-        "| suite | heuristic | weight | success | problems in the total | total length | / oracle at {} | time median | beaten by |",
+        "| suite | heuristic | weight | success | problems in the total | total length | / oracle at {} | time median | beaten by | time median, RS curve blocked |",
         out.planner.search_weight
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         let beaten = if !r.oracle {
             String::new()
@@ -628,7 +629,7 @@ fn weight_section(out: &EvalOutput, md: &mut String) {
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {}/{} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {}/{} | {} | {} | {} | {} | {} | {} |",
             r.suite.as_str(),
             if r.oracle { "RS oracle" } else { "network" },
             r.weight,
@@ -639,6 +640,7 @@ fn weight_section(out: &EvalOutput, md: &mut String) {
             r.length_ratio.map_or_else(|| "–".into(), |v| format!("{v:.4}")),
             seconds(r.time_median_s),
             beaten,
+            seconds(r.time_median_searched_s),
         );
     }
     let _ = writeln!(md);

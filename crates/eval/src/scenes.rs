@@ -475,7 +475,9 @@ pub fn draw_figures(
             let series = |oracle: bool| -> Vec<FrontPoint> {
                 rows.iter()
                     .filter(|r| r.oracle == oracle)
-                    .filter_map(|r| Some((r.time_median_s?, r.length_ratio?, r.weight.to_string())))
+                    .filter_map(|r| {
+                        Some((r.time_median_searched_s?, r.length_ratio?, r.weight.to_string()))
+                    })
                     .collect()
             };
             let (network, oracle) = (series(false), series(true));
@@ -490,6 +492,7 @@ pub fn draw_figures(
     if !panels.is_empty() {
         let fig = FrontFigure {
             title: "The search's length against its time, by search weight".into(),
+            x_label: "median time where the straight RS curve is blocked, µs".into(),
             y_label: "total length / oracle's at the profile's weight".into(),
             panels,
         };
@@ -498,7 +501,8 @@ pub fn draw_figures(
             "The best-first search with the network and with the RS oracle as its heuristic, at \
              each search weight (the labels): total length over the problems every weight \
              solved, over the oracle's at the profile's weight, against the median planning \
-             time (the report's \"heuristic across search weights\" table). Down and left is \
+             time over the problems where the straight RS curve is blocked (the report's \
+             \"heuristic across search weights\" table, its last column). Down and left is \
              better."
                 .into(),
             write_front(&fig, dir, "front_search_weights")?,

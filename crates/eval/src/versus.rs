@@ -287,6 +287,13 @@ pub struct WeightRow {
     pub length_ratio: Option<f64>,
     /// Median planning time over all its runs, s (the suite table's).
     pub time_median_s: Option<f64>,
+    /// Median planning time over its runs on the problems where the straight RS curve (the
+    /// `RS` row) is blocked, s: where there is something to search. In clutter half the
+    /// problems or more are solved by that curve, which both heuristics try first, so the
+    /// suite median ties the two by construction; this one does not. Absent where no
+    /// problem is blocked, and in outputs written before it existed.
+    #[serde(default)]
+    pub time_median_searched_s: Option<f64>,
     /// For an oracle row, the network rows that solved at least as many problems, are at
     /// most as long on the common ones and faster at the median (empty: no network weight
     /// beats the oracle at this one); empty for network rows.
@@ -324,6 +331,23 @@ pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
         if !present.iter().any(|(p, _, _)| is_weight_row(&p.planner)) {
             continue;
         }
+        let mut blocked = vec![false; s.problems];
+        for r in out.records.iter().filter(|r| r.suite == s.kind && r.planner == "RS") {
+            if let Some(b) = blocked.get_mut(r.problem) {
+                *b = !r.result.success;
+            }
+        }
+        // Each row's median time over the problems the straight curve does not solve.
+        let searched_median = |label: &str| {
+            let times: Vec<f64> = out
+                .records
+                .iter()
+                .filter(|r| r.suite == s.kind && r.planner == label)
+                .filter(|r| blocked.get(r.problem).copied().unwrap_or(false))
+                .map(|r| r.result.planning_time_s)
+                .collect();
+            finite(crate::quantile(&times, 0.5))
+        };
         // Each row's length on each problem it solved, read from the records once.
         let lengths: Vec<Vec<Option<f64>>> = present
             .iter()
@@ -363,6 +387,7 @@ pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
                 length,
                 length_ratio: (!common.is_empty()).then(|| ratio(Some(length), base)).flatten(),
                 time_median_s: p.time_median_s,
+                time_median_searched_s: searched_median(&p.planner),
                 dominated_by: Vec::new(),
             })
             .collect();

@@ -353,6 +353,21 @@ fn a_small_evaluation_runs_exports_and_reports() {
             let total: f64 = common.iter().map(|&i| solved(&r.planner, i).unwrap()).sum();
             assert_eq!(r.length.to_bits(), total.to_bits(), "{r:?}");
             assert_eq!(r.weight, if r.planner.ends_with("@2") { 2.0 } else { 1.5 });
+            // The median where there is something to search: over this row's runs on the
+            // problems whose straight RS curve is blocked, and none where none is.
+            let blocked: Vec<usize> = full
+                .iter()
+                .filter(|x| x.suite == kind && x.planner == "RS" && !x.result.success)
+                .map(|x| x.problem)
+                .collect();
+            let times: Vec<f64> = full
+                .iter()
+                .filter(|x| x.suite == kind && x.planner == r.planner)
+                .filter(|x| blocked.contains(&x.problem))
+                .map(|x| x.result.planning_time_s)
+                .collect();
+            let want = (!times.is_empty()).then(|| quantile(&times, 0.5));
+            assert_eq!(r.time_median_searched_s, want, "{r:?}");
             // Exactly the network rows that beat it on all three counts.
             let beats = |n: &&&WeightRow| {
                 !n.oracle
@@ -375,6 +390,8 @@ fn a_small_evaluation_runs_exports_and_reports() {
         }
     }
 
+    // Some problem of the small suites needs a search, so the searched medians are there.
+    assert!(sweep.iter().any(|r| r.time_median_searched_s.is_some()), "{sweep:?}");
     let suites: Vec<SuiteKind> = sweep.iter().map(|r| r.suite).collect();
     assert!(suites.iter().all(|k| WEIGHTED.contains(k)));
     // A network weight that solves everything, shorter and faster than every row, beats
