@@ -607,13 +607,13 @@ fn weight_section(out: &EvalOutput, md: &mut String) {
          time at that weight that no network weight matches. The medians are the suite \
          tables': where half a suite's problems are solved by the straight RS curve, which \
          both planners try first, the median can fall between those and the rest and tie \
-         the two. The last time column is the median over the problems where that curve is \
+         the two. The second time column is the median over the problems where that curve is \
          blocked alone, where there is something to search (the front figure's).\n",
         out.planner.search_weight
     );
     let _ = writeln!(
         md,
-        "| suite | heuristic | weight | success | problems in the total | total length | / oracle at {} | time median | beaten by | time median, RS curve blocked |",
+        "| suite | heuristic | weight | success | problems in the total | total length | / oracle at {} | time median | time median, RS curve blocked | beaten by |",
         out.planner.search_weight
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
@@ -639,8 +639,8 @@ fn weight_section(out: &EvalOutput, md: &mut String) {
             if r.common > 0 { format!("{:.3} m", r.length) } else { "–".into() },
             r.length_ratio.map_or_else(|| "–".into(), |v| format!("{v:.4}")),
             seconds(r.time_median_s),
-            beaten,
             seconds(r.time_median_searched_s),
+            beaten,
         );
     }
     let _ = writeln!(md);

@@ -502,7 +502,7 @@ pub fn draw_figures(
              each search weight (the labels): total length over the problems every weight \
              solved, over the oracle's at the profile's weight, against the median planning \
              time over the problems where the straight RS curve is blocked (the report's \
-             \"heuristic across search weights\" table, its last column). Down and left is \
+             \"heuristic across search weights\" table, its second time column). Down and left is \
              better."
                 .into(),
             write_front(&fig, dir, "front_search_weights")?,
