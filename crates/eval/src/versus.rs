@@ -224,7 +224,8 @@ pub fn heuristic_versus_oracle(out: &EvalOutput) -> Vec<HeuristicRow> {
         };
         let (mut pairs, mut speedups) = (Vec::new(), Vec::new());
         let mut searched = 0;
-        for i in 0..s.problems {
+        let blocked = rs_blocked(out, s.kind, s.problems);
+        for (i, &blocked) in blocked.iter().enumerate() {
             let (Some(a), Some(b)) = (run(&planner, i), run(ORACLE_SEARCH_LABEL, i)) else {
                 continue;
             };
@@ -232,7 +233,7 @@ pub fn heuristic_versus_oracle(out: &EvalOutput) -> Vec<HeuristicRow> {
             if let (true, true, Some(la), Some(lb)) = (a.success, b.success, a.length, b.length) {
                 pairs.push((la, lb));
             }
-            if run("RS", i).is_some_and(|r| !r.result.success) {
+            if blocked {
                 searched += 1;
                 if a.planning_time_s > 0.0 {
                     speedups.push(b.planning_time_s / a.planning_time_s);
@@ -261,6 +262,18 @@ pub fn heuristic_versus_oracle(out: &EvalOutput) -> Vec<HeuristicRow> {
         });
     }
     rows
+}
+
+/// Per problem of the `kind` suite's `problems`, whether the straight RS curve (the `RS`
+/// row) ran and failed: the problems where there is something to search.
+fn rs_blocked(out: &EvalOutput, kind: SuiteKind, problems: usize) -> Vec<bool> {
+    let mut blocked = vec![false; problems];
+    for r in out.records.iter().filter(|r| r.suite == kind && r.planner == "RS") {
+        if let Some(b) = blocked.get_mut(r.problem) {
+            *b = !r.result.success;
+        }
+    }
+    blocked
 }
 
 /// One heuristic at one search weight on one suite (`EvalConfig::search_weights`).
@@ -331,12 +344,7 @@ pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
         if !present.iter().any(|(p, _, _)| is_weight_row(&p.planner)) {
             continue;
         }
-        let mut blocked = vec![false; s.problems];
-        for r in out.records.iter().filter(|r| r.suite == s.kind && r.planner == "RS") {
-            if let Some(b) = blocked.get_mut(r.problem) {
-                *b = !r.result.success;
-            }
-        }
+        let blocked = rs_blocked(out, s.kind, s.problems);
         // Each row's median time over the problems the straight curve does not solve.
         let searched_median = |label: &str| {
             let times: Vec<f64> = out
