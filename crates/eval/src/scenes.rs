@@ -481,7 +481,8 @@ pub fn draw_figures(
                     .collect()
             };
             let (network, oracle) = (series(false), series(true));
-            // A panel with nothing to place (no problem every weight solved) is left out.
+            // A panel with nothing to place (no problem every weight solved, or none whose
+            // straight RS curve is blocked) is left out.
             let drawn = !network.is_empty() || !oracle.is_empty();
             drawn.then(|| FrontPanel {
                 title: kind.title().to_string(),

@@ -345,32 +345,26 @@ pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
             continue;
         }
         let blocked = rs_blocked(out, s.kind, s.problems);
-        // Each row's median time over the problems the straight curve does not solve.
-        let searched_median = |label: &str| {
-            let times: Vec<f64> = out
-                .records
-                .iter()
-                .filter(|r| r.suite == s.kind && r.planner == label)
-                .filter(|r| blocked.get(r.problem).copied().unwrap_or(false))
-                .map(|r| r.result.planning_time_s)
-                .collect();
-            finite(crate::quantile(&times, 0.5))
-        };
-        // Each row's length on each problem it solved, read from the records once.
-        let lengths: Vec<Vec<Option<f64>>> = present
+        // Each row's length on each problem it solved, and its median time over the
+        // problems the straight curve does not solve, read from the records once.
+        let (lengths, searched_medians): (Vec<Vec<Option<f64>>>, Vec<Option<f64>>) = present
             .iter()
             .map(|(p, _, _)| {
                 let mut solved = vec![None; s.problems];
+                let mut searched_times = Vec::new();
                 let runs =
                     out.records.iter().filter(|r| r.suite == s.kind && r.planner == p.planner);
                 for r in runs {
                     if let Some(l) = solved.get_mut(r.problem) {
                         *l = r.result.success.then_some(r.result.length).flatten();
                     }
+                    if blocked.get(r.problem).copied().unwrap_or(false) {
+                        searched_times.push(r.result.planning_time_s);
+                    }
                 }
-                solved
+                (solved, finite(crate::quantile(&searched_times, 0.5)))
             })
-            .collect();
+            .unzip();
         let at = |l: &[Option<f64>], i: usize| l.get(i).copied().flatten();
         let common: Vec<usize> =
             (0..s.problems).filter(|&i| lengths.iter().all(|l| at(l, i).is_some())).collect();
@@ -384,7 +378,8 @@ pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
         let mut suite: Vec<WeightRow> = present
             .iter()
             .zip(&totals)
-            .map(|((p, oracle, weight), &length)| WeightRow {
+            .zip(searched_medians)
+            .map(|(((p, oracle, weight), &length), time_median_searched_s)| WeightRow {
                 suite: s.kind,
                 planner: p.planner.clone(),
                 oracle: *oracle,
@@ -395,7 +390,7 @@ pub fn weight_sweep(out: &EvalOutput) -> Vec<WeightRow> {
                 length,
                 length_ratio: (!common.is_empty()).then(|| ratio(Some(length), base)).flatten(),
                 time_median_s: p.time_median_s,
-                time_median_searched_s: searched_median(&p.planner),
+                time_median_searched_s,
                 dominated_by: Vec::new(),
             })
             .collect();
